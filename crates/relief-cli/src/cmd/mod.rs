@@ -1,0 +1,7 @@
+//! One module per subcommand. Each has an `Args` (clap) and a `run`.
+
+pub mod height;
+pub mod horizon;
+pub mod normal;
+pub mod parallax;
+pub mod tangents;

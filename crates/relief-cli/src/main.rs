@@ -1,0 +1,62 @@
+//! `relief`: the command-line program. Thin glue over the library crates: every subcommand parses
+//! its arguments, calls one stage, and reports one line.
+//!
+//! Exit status: 0 on success, 1 when an input is bad or a stage fails (one line naming the file and
+//! the cause, nothing written), 2 for usage errors.
+
+mod cmd;
+mod error;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Make flat surfaces look rough: bake normal, parallax and horizon maps, generate tangents.
+#[derive(Debug, Parser)]
+#[command(name = "relief", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Turn a height (or depth) map into a normal map.
+    Normal(cmd::normal::Args),
+    /// Turn a normal map back into a height map (integrate its slopes).
+    Height(cmd::height::Args),
+    /// Add MikkTSpace tangents to a glTF or GLB file.
+    Tangents(cmd::tangents::Args),
+    /// Trace every texel of a height map with one parallax technique and score it against the exact hit.
+    Parallax(cmd::parallax::Args),
+    /// Bake horizon maps (self-shadowing) from a height map.
+    Horizon(cmd::horizon::Args),
+}
+
+fn main() -> ExitCode {
+    // A panic is a bug in relief, but the user still gets one line, not a backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        eprintln!("relief: internal error (please report): {msg}");
+    }));
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Normal(args) => cmd::normal::run(args),
+        Command::Height(args) => cmd::height::run(args),
+        Command::Tangents(args) => cmd::tangents::run(args),
+        Command::Parallax(args) => cmd::parallax::run(args),
+        Command::Horizon(args) => cmd::horizon::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("relief: {e}");
+            ExitCode::from(e.code())
+        }
+    }
+}

@@ -1,0 +1,2 @@
+//! Ground truth by ray tracing with obvhs: displaced height-field meshes, shadow rays and hits.
+#![deny(missing_docs)]

@@ -1,0 +1,4 @@
+//! relief's cross-crate integration tests, one binary (as ripgrep does) for fast linking.
+
+// The layering invariants of ARCHITECTURE.md, checked from `cargo metadata`.
+mod architecture;

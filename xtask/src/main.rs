@@ -1,0 +1,96 @@
+//! `cargo xtask`: every relief workflow behind one command that needs only cargo.
+//!
+//! * `cargo xtask test`    every test of the workspace, and naga validation of every shader.
+//! * `cargo xtask bench`   the benchmarks (release), with their tables.
+//! * `cargo xtask shaders` parse and validate every `.wgsl` under `shaders/` with naga.
+//! * `cargo xtask bless`   rewrite the golden images after a deliberate change.
+
+mod shaders;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let task = args.first().map(String::as_str).unwrap_or("help");
+    let rest = &args[args.len().min(1)..];
+    let result = match task {
+        "test" => test(rest),
+        "bench" => bench(rest),
+        "shaders" => shaders::validate_all(&project_root()).map(|n| println!("xtask: {n} shader files valid")),
+        "bless" => bless(rest),
+        "help" | "--help" | "-h" => {
+            print_help();
+            Ok(())
+        }
+        other => Err(format!("unknown task `{other}`; try `cargo xtask help`")),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn print_help() {
+    println!(
+        "cargo xtask <task>\n\n\
+         test     run every test (unit, doc, integration, image-diff) and validate the shaders\n\
+         bench    run the benchmarks in release and print their tables [-- filter]\n\
+         shaders  parse and validate every .wgsl under shaders/ with naga\n\
+         bless    rewrite the golden images under tests/golden/ from the current renderer"
+    );
+}
+
+/// The workspace root: xtask lives one level below it.
+pub fn project_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+fn cargo() -> Command {
+    let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    c.current_dir(project_root());
+    c
+}
+
+fn run(step: &str, mut cmd: Command) -> Result<(), String> {
+    println!("xtask: == {step}");
+    let status = cmd.status().map_err(|e| format!("{step}: could not start: {e}"))?;
+    if status.success() { Ok(()) } else { Err(format!("{step} failed ({status})")) }
+}
+
+fn test(rest: &[String]) -> Result<(), String> {
+    let mut ran = Vec::new();
+    let n = shaders::validate_all(&project_root())?;
+    ran.push(format!("naga validated {n} shader files"));
+
+    let mut unit = cargo();
+    unit.args(["test", "--workspace", "--lib", "--bins", "--tests"]).args(rest);
+    run("unit and integration tests", unit)?;
+    ran.push("cargo test --workspace --lib --bins --tests".into());
+
+    let mut doc = cargo();
+    doc.args(["test", "--workspace", "--doc"]);
+    run("doc tests", doc)?;
+    ran.push("cargo test --workspace --doc".into());
+
+    println!("xtask: ran:");
+    for r in &ran {
+        println!("xtask:   {r}");
+    }
+    Ok(())
+}
+
+fn bench(rest: &[String]) -> Result<(), String> {
+    let mut b = cargo();
+    b.args(["bench", "--workspace"]).args(rest);
+    run("benchmarks (release)", b)
+}
+
+fn bless(_rest: &[String]) -> Result<(), String> {
+    let mut t = cargo();
+    t.env("RELIEF_BLESS", "1").args(["test", "--package", "relief-tests", "--test", "integration", "golden"]);
+    run("rewrite golden images", t)
+}

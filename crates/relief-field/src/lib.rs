@@ -49,6 +49,8 @@
 
 use glam::Vec2;
 
+pub mod procedural;
+
 /// Why a [`HeightField`] or [`Surface`] could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FieldError {

@@ -71,6 +71,16 @@ fn test(rest: &[String]) -> Result<(), String> {
     run("unit and integration tests", unit)?;
     ran.push("cargo test --workspace --lib --bins --tests".into());
 
+    // The renderer's tests run once more on the other software path, so both stay green: the
+    // first pass takes the default adapter (lavapipe where Vulkan is installed), this one GL.
+    if project_root().join("crates/relief-render").exists() {
+        let mut gl = cargo();
+        gl.env("WGPU_BACKEND", "gl")
+            .args(["test", "--package", "relief-render", "--package", "relief-tests", "--lib", "--tests"]);
+        run("renderer tests on GL (llvmpipe through EGL)", gl)?;
+        ran.push("WGPU_BACKEND=gl cargo test -p relief-render -p relief-tests".into());
+    }
+
     let mut doc = cargo();
     doc.args(["test", "--workspace", "--doc"]);
     run("doc tests", doc)?;

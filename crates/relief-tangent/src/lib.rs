@@ -1,2 +1,375 @@
-//! MikkTSpace-exact tangent frames for indexed triangle meshes, written from the algorithm.
+//! MikkTSpace-exact tangent frames for indexed triangle (and quad) meshes, written from the
+//! algorithm.
+//!
+//! A normal map stores its normals in *tangent space*: +x along the texture's u axis, +y along
+//! its v axis, +z out of the surface. To apply such a map to a mesh, every vertex needs the same
+//! tangent frame the map was baked with. The de-facto standard is MikkTSpace (Blender,
+//! Substance, xNormal, Unity, Unreal, and glTF when a file carries no tangents). This crate
+//! computes it:
+//!
+//! - [`Method::MikkTSpace`] is the algorithm itself (welding, per-triangle tangents from UV
+//!   derivatives, per-vertex groups that never join across a handedness flip, angle-weighted
+//!   averaging projected onto the normal, degenerate triangles inheriting from neighbours). Per
+//!   face corner it agrees with the reference implementation (checked against
+//!   `bevy_mikktspace` 1.0 in this crate's tests) to well under 0.01 degree, with the same
+//!   handedness.
+//! - [`Method::Fast`] accumulates per-vertex tangents and orthogonalises them (Gram-Schmidt). It
+//!   never splits a vertex, so it is wrong at mirrored UV seams; use it when speed matters more
+//!   than matching a baker.
+//!
+//! # Conventions
+//! UVs are in relief's convention: v grows *up* the picture (OpenGL style, the convention
+//! MikkTSpace was written for). With it, the bitangent is `cross(normal, tangent.xyz) * w` and
+//! points the way a normal map's green channel does. Files whose UV origin is the top-left corner
+//! (glTF) must be converted with `v = 1 - v` before they come here (relief-io does this).
+//!
+//! Normals are used as given and should be unit length (glTF requires it); the tangent is made
+//! perpendicular to the normal by projection, as MikkTSpace does.
+//!
+//! # Fallbacks
+//! Where MikkTSpace gives no usable frame (a zero-UV-area or collinear triangle with no good
+//! neighbour, a sliver whose corner angles are zero), this crate returns a *fallback*: the world
+//! axis least aligned with the normal (+X, or +Y when the normal is within about 25 degrees of
+//! ±X), made perpendicular to the normal and normalised, with `w = +1`; for a zero normal it is
+//! (1, 0, 0, +1). A fallback tangent is always finite, unit length and perpendicular to the
+//! normal; [`Tangents::fallback_corners`] says how many face corners got one.
+//!
+//! # Example
+//! ```
+//! use relief_tangent::{shapes, Method};
+//! let mesh = shapes::uv_sphere(16, 8);
+//! let split = relief_tangent::tangent_mesh(&mesh, Method::MikkTSpace).unwrap();
+//! assert_eq!(split.tangents.len(), split.mesh.positions.len());
+//! assert_eq!(split.fallback_corners, 0);
+//! ```
 #![deny(missing_docs)]
+
+mod fast;
+mod mikktspace;
+pub mod shapes;
+
+use glam::Vec3;
+
+/// How the faces of a [`Mesh`] are laid out in [`Mesh::indices`].
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum Faces {
+    /// Every three indices are one triangle.
+    #[default]
+    Triangles,
+    /// Every four indices are one quad (split by MikkTSpace's rule, see [`Mesh::triangulated`]).
+    Quads,
+    /// One entry per face, each 3 (triangle) or 4 (quad); the indices follow in that order.
+    Mixed(Vec<u8>),
+}
+
+/// An indexed mesh of triangles and quads with one normal and one UV per vertex.
+///
+/// Corner `k` of the mesh is `indices[k]`; faces take their corners in order (see [`Faces`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Mesh {
+    /// Vertex positions.
+    pub positions: Vec<[f32; 3]>,
+    /// Vertex normals, unit length, one per position.
+    pub normals: Vec<[f32; 3]>,
+    /// Texture coordinates, one per position, in relief's convention (v up).
+    pub uvs: Vec<[f32; 2]>,
+    /// Vertex indices of the face corners, faces one after another.
+    pub indices: Vec<u32>,
+    /// How `indices` divides into faces.
+    pub faces: Faces,
+}
+
+/// Which tangent algorithm to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// MikkTSpace, exactly: the frames bakers use. Splits vertices where one vertex gets two frames.
+    #[default]
+    MikkTSpace,
+    /// Per-vertex accumulation plus Gram-Schmidt; no splitting, so not exact at UV seams.
+    Fast,
+}
+
+/// Why a mesh cannot be given tangents.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TangentError {
+    /// The attribute arrays have different lengths.
+    #[error("mesh has {positions} positions but {normals} normals and {uvs} UVs")]
+    LengthMismatch {
+        /// Number of positions.
+        positions: usize,
+        /// Number of normals.
+        normals: usize,
+        /// Number of UVs.
+        uvs: usize,
+    },
+    /// An index points past the last vertex.
+    #[error("index {index} at corner {corner} is out of range ({vertices} vertices)")]
+    IndexOutOfRange {
+        /// The corner (position in `indices`).
+        corner: usize,
+        /// The index found there.
+        index: u32,
+        /// Number of vertices.
+        vertices: usize,
+    },
+    /// The number of indices does not match the face layout.
+    #[error("{indices} indices do not make whole faces ({expected} expected)")]
+    IndexCount {
+        /// Number of indices given.
+        indices: usize,
+        /// Number the face layout needs.
+        expected: usize,
+    },
+    /// A face that is neither a triangle nor a quad.
+    #[error("face {face} has {size} corners; only triangles and quads are supported")]
+    FaceSize {
+        /// The face.
+        face: usize,
+        /// Its corner count.
+        size: u8,
+    },
+    /// A NaN or infinite value in an attribute.
+    #[error("vertex {vertex} has a non-finite {attribute}")]
+    NonFinite {
+        /// "position", "normal" or "uv".
+        attribute: &'static str,
+        /// The vertex.
+        vertex: usize,
+    },
+    /// More vertices than 32-bit indices can address.
+    #[error("mesh is too large ({0} vertices)")]
+    TooLarge(usize),
+}
+
+/// Tangents per face corner, as the algorithm produced them.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Tangents {
+    /// One `[x, y, z, w]` per corner (parallel to [`Mesh::indices`]): xyz unit and perpendicular
+    /// to the corner's normal, `w` = +1 or -1, the handedness (bitangent =
+    /// `cross(normal, xyz) * w`).
+    pub corners: Vec<[f32; 4]>,
+    /// How many corners got the documented fallback because the algorithm gave no frame.
+    pub fallback_corners: usize,
+}
+
+/// A mesh re-indexed so every vertex has one tangent: vertices split where corners disagree.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SplitMesh {
+    /// The re-indexed mesh (same faces and layout; vertices `0..n` are the input's, extra copies
+    /// follow).
+    pub mesh: Mesh,
+    /// One tangent per vertex of [`SplitMesh::mesh`].
+    pub tangents: Vec<[f32; 4]>,
+    /// For every vertex of [`SplitMesh::mesh`], the input vertex it copies (identity for the first
+    /// `n`); use it to split any other attribute the same way.
+    pub source: Vec<u32>,
+    /// How many corners fell back (see [`Tangents::fallback_corners`]).
+    pub fallback_corners: usize,
+}
+
+impl Mesh {
+    /// Number of faces.
+    pub fn face_count(&self) -> usize {
+        match &self.faces {
+            Faces::Triangles => self.indices.len() / 3,
+            Faces::Quads => self.indices.len() / 4,
+            Faces::Mixed(sizes) => sizes.len(),
+        }
+    }
+
+    /// Checks lengths, face sizes, index ranges and finiteness.
+    pub fn validate(&self) -> Result<(), TangentError> {
+        let n = self.positions.len();
+        if self.normals.len() != n || self.uvs.len() != n {
+            return Err(TangentError::LengthMismatch {
+                positions: n,
+                normals: self.normals.len(),
+                uvs: self.uvs.len(),
+            });
+        }
+        if n > u32::MAX as usize {
+            return Err(TangentError::TooLarge(n));
+        }
+        let expected = match &self.faces {
+            Faces::Triangles => self.indices.len().div_ceil(3) * 3,
+            Faces::Quads => self.indices.len().div_ceil(4) * 4,
+            Faces::Mixed(sizes) => {
+                let mut sum = 0usize;
+                for (face, &size) in sizes.iter().enumerate() {
+                    if size != 3 && size != 4 {
+                        return Err(TangentError::FaceSize { face, size });
+                    }
+                    sum += size as usize;
+                }
+                sum
+            }
+        };
+        if expected != self.indices.len() {
+            return Err(TangentError::IndexCount { indices: self.indices.len(), expected });
+        }
+        if let Some((corner, &index)) =
+            self.indices.iter().enumerate().find(|(_, i)| **i as usize >= n)
+        {
+            return Err(TangentError::IndexOutOfRange { corner, index, vertices: n });
+        }
+        let bad3 = |v: &[f32; 3]| !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite());
+        if let Some(vertex) = self.positions.iter().position(bad3) {
+            return Err(TangentError::NonFinite { attribute: "position", vertex });
+        }
+        if let Some(vertex) = self.normals.iter().position(bad3) {
+            return Err(TangentError::NonFinite { attribute: "normal", vertex });
+        }
+        if let Some(vertex) = self.uvs.iter().position(|v| !(v[0].is_finite() && v[1].is_finite()))
+        {
+            return Err(TangentError::NonFinite { attribute: "uv", vertex });
+        }
+        Ok(())
+    }
+
+    /// Calls `f(face, first_corner, size)` for every face.
+    fn for_each_face(&self, mut f: impl FnMut(usize, usize, usize)) {
+        match &self.faces {
+            Faces::Triangles => (0..self.indices.len() / 3).for_each(|i| f(i, 3 * i, 3)),
+            Faces::Quads => (0..self.indices.len() / 4).for_each(|i| f(i, 4 * i, 4)),
+            Faces::Mixed(sizes) => {
+                let mut start = 0;
+                for (i, &s) in sizes.iter().enumerate() {
+                    f(i, start, s as usize);
+                    start += s as usize;
+                }
+            }
+        }
+    }
+
+    /// The faces as triangles, quads split along the diagonal MikkTSpace uses (the shorter UV
+    /// diagonal; on a tie, the shorter position diagonal). Render with these triangles, or the
+    /// interpolated frames will not match the baker's. The mesh must be valid.
+    pub fn triangulated(&self) -> Vec<u32> {
+        let mut out = Vec::with_capacity(self.indices.len() * 3 / 2);
+        self.for_each_face(|_, start, size| {
+            let c = &self.indices[start..start + size];
+            if size == 3 {
+                out.extend_from_slice(c);
+            } else {
+                for half in mikktspace::quad_halves(self, c) {
+                    out.extend(half.iter().map(|&k| c[k as usize]));
+                }
+            }
+        });
+        out
+    }
+}
+
+/// Computes tangents per face corner with `method`.
+pub fn generate(mesh: &Mesh, method: Method) -> Result<Tangents, TangentError> {
+    mesh.validate()?;
+    let (mut corners, missing) = match method {
+        Method::MikkTSpace => mikktspace::generate(mesh),
+        Method::Fast => fast::generate(mesh),
+    };
+    let mut fallback_corners = 0;
+    for (k, t) in corners.iter_mut().enumerate() {
+        let n = Vec3::from(mesh.normals[mesh.indices[k] as usize]);
+        if missing[k] || !usable(*t) {
+            *t = fallback_tangent_v(n);
+            fallback_corners += 1;
+        }
+    }
+    Ok(Tangents { corners, fallback_corners })
+}
+
+/// Computes tangents with `method` and splits vertices where corners disagree.
+pub fn tangent_mesh(mesh: &Mesh, method: Method) -> Result<SplitMesh, TangentError> {
+    let t = generate(mesh, method)?;
+    Ok(split(mesh, &t))
+}
+
+/// Whether a produced tangent is usable as it is: finite, unit length, w = ±1.
+fn usable(t: [f32; 4]) -> bool {
+    let v = Vec3::new(t[0], t[1], t[2]);
+    v.is_finite() && (v.length_squared() - 1.0).abs() < 1e-3 && (t[3] == 1.0 || t[3] == -1.0)
+}
+
+/// The documented fallback frame for normal `n`: the world axis least aligned with it, made
+/// perpendicular to it, w = +1.
+pub fn fallback_tangent(n: [f32; 3]) -> [f32; 4] {
+    fallback_tangent_v(Vec3::from(n))
+}
+
+fn fallback_tangent_v(n: Vec3) -> [f32; 4] {
+    let len = n.length();
+    if !(len > 1e-20) || !len.is_finite() {
+        return [1.0, 0.0, 0.0, 1.0];
+    }
+    let n = n / len;
+    let axis = if n.x.abs() < 0.9 { Vec3::X } else { Vec3::Y };
+    let t = (axis - n * n.dot(axis)).normalize();
+    [t.x, t.y, t.z, 1.0]
+}
+
+/// Splits the vertices of `mesh` so every vertex has one tangent from `tangents`.
+///
+/// The first `n` vertices keep their place and take the tangent of their first corner; each
+/// further frame of the same vertex becomes a new vertex at the end. A vertex no corner uses gets
+/// the fallback tangent.
+pub fn split(mesh: &Mesh, tangents: &Tangents) -> SplitMesh {
+    let n = mesh.positions.len();
+    const NONE: u32 = u32::MAX;
+    let mut out_tangents: Vec<[f32; 4]> = vec![[0.0; 4]; n];
+    let mut used = vec![false; n];
+    // Chain of extra copies per vertex, so lookups need no allocation per vertex.
+    let mut next_copy: Vec<u32> = vec![NONE; n];
+    let mut source: Vec<u32> = (0..n as u32).collect();
+    let mut indices = Vec::with_capacity(mesh.indices.len());
+    let same = |a: &[f32; 4], b: &[f32; 4]| a.map(f32::to_bits) == b.map(f32::to_bits);
+    for (k, &v) in mesh.indices.iter().enumerate() {
+        let t = tangents.corners[k];
+        let vi = v as usize;
+        if !used[vi] {
+            used[vi] = true;
+            out_tangents[vi] = t;
+            indices.push(v);
+            continue;
+        }
+        let mut cur = v;
+        loop {
+            if same(&out_tangents[cur as usize], &t) {
+                indices.push(cur);
+                break;
+            }
+            let nx = next_copy[cur as usize];
+            if nx == NONE {
+                let new = out_tangents.len() as u32;
+                out_tangents.push(t);
+                next_copy.push(NONE);
+                source.push(v);
+                next_copy[cur as usize] = new;
+                indices.push(new);
+                break;
+            }
+            cur = nx;
+        }
+    }
+    for i in 0..n {
+        if !used[i] {
+            out_tangents[i] = fallback_tangent(mesh.normals[i]);
+        }
+    }
+    let pick = |src: &[[f32; 3]]| source.iter().map(|&s| src[s as usize]).collect::<Vec<_>>();
+    let out_mesh = Mesh {
+        positions: pick(&mesh.positions),
+        normals: pick(&mesh.normals),
+        uvs: source.iter().map(|&s| mesh.uvs[s as usize]).collect(),
+        indices,
+        faces: mesh.faces.clone(),
+    };
+    SplitMesh {
+        mesh: out_mesh,
+        tangents: out_tangents,
+        source,
+        fallback_corners: tangents.fallback_corners,
+    }
+}
+
+#[cfg(test)]
+mod tests;

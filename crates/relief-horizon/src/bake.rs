@@ -1,0 +1,514 @@
+//! The two bakers: brute-force ray marching (the reference) and the convex-hull line sweep.
+
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use rayon::prelude::*;
+use relief_field::{Edge, Surface};
+
+use crate::{HorizonMap, HorizonOptions, Method};
+
+/// Bakes a horizon map of `surface` with `method` (see the crate docs for the definition).
+#[must_use]
+pub fn bake(surface: &Surface, options: &HorizonOptions, method: Method) -> HorizonMap {
+    bake_with_progress(surface, options, method, &|_, _| {})
+}
+
+/// [`bake`] with [`Method::Sweep`].
+#[must_use]
+pub fn bake_sweep(surface: &Surface, options: &HorizonOptions) -> HorizonMap {
+    bake(surface, options, Method::Sweep)
+}
+
+/// [`bake`] with [`Method::March`].
+#[must_use]
+pub fn bake_march(surface: &Surface, options: &HorizonOptions) -> HorizonMap {
+    bake(surface, options, Method::March)
+}
+
+/// [`bake`], calling `progress(done, total)` after each direction (`total` = the direction count),
+/// from the calling thread.
+#[must_use]
+pub fn bake_with_progress(
+    surface: &Surface,
+    options: &HorizonOptions,
+    method: Method,
+    progress: &(dyn Fn(u32, u32) + Sync),
+) -> HorizonMap {
+    let (w, h) = surface.field.size();
+    let d = options.directions.count();
+    let n = w as usize * h as usize * d as usize;
+    let mut sin_alpha = vec![0.0f32; n];
+    match method {
+        Method::March => {
+            for k in 0..d {
+                let dir = Dir::new(surface, options, k);
+                march_direction(surface, &dir, &mut sin_alpha);
+                progress(k + 1, d);
+            }
+        }
+        Method::Sweep => {
+            let out: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+            for k in 0..d {
+                let dir = Dir::new(surface, options, k);
+                sweep_direction(surface, &dir, &out);
+                progress(k + 1, d);
+            }
+            for (o, a) in sin_alpha.iter_mut().zip(&out) {
+                *o = f32::from_bits(a.load(Ordering::Relaxed));
+            }
+        }
+    }
+    HorizonMap { width: w, height: h, directions: options.directions, sin_alpha }
+}
+
+/// One direction in texel space: the ray advances one texel along the major axis `a` per step
+/// and `m_step` texels across it (`|m_step| <= 1`).
+struct Dir {
+    k: usize,
+    d: usize,
+    /// The major axis is x (columns).
+    along_x: bool,
+    la: i64,
+    lb: i64,
+    /// Step sign along the major axis.
+    s: i64,
+    /// Lines `b = c + m_line * a`.
+    m_line: f64,
+    /// Across change per forward step, `m_line * s`.
+    m_step: f64,
+    /// Steps per UV unit: a slope per step times this is a slope in UV units.
+    per_uv: f64,
+    amplitude: f64,
+    edge: Edge,
+    /// Periodic edges: how many steps a ray looks ahead.
+    reach: i64,
+    /// Steps allowed by the distance limit.
+    limit: Option<i64>,
+}
+
+impl Dir {
+    fn new(surface: &Surface, options: &HorizonOptions, k: u32) -> Self {
+        let (w, h) = surface.field.size();
+        let (c, s) = options.directions.direction(k);
+        let (dx, dy) = (f64::from(w) * c, f64::from(h) * s);
+        let along_x = dx.abs() >= dy.abs();
+        let (da, db, la, lb) =
+            if along_x { (dx, dy, w, h) } else { (dy, dx, h, w) };
+        let step = if da > 0.0 { 1 } else { -1 };
+        let m_line = db / da;
+        let per_uv = da.abs();
+        let (la, lb) = (i64::from(la), i64::from(lb));
+        let reach = match surface.edge {
+            Edge::Mirror => 2 * la.max(lb),
+            _ => la.max(lb),
+        };
+        let limit = options.max_distance().map(|t| (f64::from(t) * per_uv + 1e-9).floor() as i64);
+        Dir {
+            k: k as usize,
+            d: options.directions.count() as usize,
+            along_x,
+            la,
+            lb,
+            s: step,
+            m_line,
+            m_step: m_line * step as f64,
+            per_uv,
+            amplitude: f64::from(surface.amplitude()),
+            edge: surface.edge,
+            reach,
+            limit,
+        }
+    }
+
+    /// Physical height at major index `a`, minor coordinate `b` (texel units): relief-field's
+    /// bilinear surface on the texel-centre line `a`.
+    #[inline]
+    fn sample(&self, surface: &Surface, a: i64, b: f64) -> f64 {
+        let b0 = b.floor();
+        let f = b - b0;
+        let bi = b0 as i64;
+        let t0 = f64::from(self.texel(surface, a, bi));
+        let v = if f == 0.0 { t0 } else { t0 + (f64::from(self.texel(surface, a, bi + 1)) - t0) * f };
+        self.amplitude * v
+    }
+
+    #[inline]
+    fn texel(&self, surface: &Surface, a: i64, b: i64) -> f32 {
+        if self.along_x {
+            surface.field.texel(a, b, self.edge)
+        } else {
+            surface.field.texel(b, a, self.edge)
+        }
+    }
+
+    #[inline]
+    fn texel_index(&self, a: i64, b: i64) -> usize {
+        let (i, j) = if self.along_x { (a, b) } else { (b, a) };
+        let w = if self.along_x { self.la } else { self.lb };
+        (j * w + i) as usize
+    }
+
+    /// Clamp edge: steps from `(a0, b0)` to the first sample past the border in both coordinates
+    /// (from there the surface is constant), at most `la + lb` steps past the major-axis border.
+    fn clamp_end(&self, a0: i64, b0: f64) -> i64 {
+        let k_a = if self.s > 0 { self.la - a0 } else { a0 + 1 };
+        let k_b = if self.m_step > 0.0 {
+            ((self.lb - 1) as f64 - b0) / self.m_step
+        } else if self.m_step < 0.0 {
+            b0 / -self.m_step
+        } else {
+            f64::INFINITY
+        };
+        let cap = k_a + self.la + self.lb;
+        let k_b = if k_b.is_finite() { (k_b.floor() as i64 + 1).min(cap) } else { cap };
+        k_a.max(k_b)
+    }
+
+    /// Steps a ray from `(a0, b0)` may look ahead.
+    fn ray_steps(&self, a0: i64, b0: f64) -> i64 {
+        let edge = match self.edge {
+            Edge::Clamp => self.clamp_end(a0, b0),
+            _ => self.reach,
+        };
+        match self.limit {
+            Some(t) => edge.min(t),
+            None => edge,
+        }
+    }
+
+    /// A maximum slope per step into `sin(alpha)`.
+    #[inline]
+    fn finish(&self, slope_step: f64) -> f32 {
+        let mut slope = slope_step * self.per_uv;
+        if self.limit.is_none() {
+            // The far surface comes back up to the base plane (see the crate docs).
+            slope = slope.max(0.0);
+        }
+        if slope.is_nan() {
+            slope = 0.0;
+        }
+        slope.atan().sin() as f32
+    }
+}
+
+fn march_direction(surface: &Surface, dir: &Dir, out: &mut [f32]) {
+    let (w, _) = surface.field.size();
+    let w = w as usize;
+    out.par_chunks_mut(w * dir.d).enumerate().for_each(|(j, row)| {
+        for i in 0..w {
+            let (a0, b0) = if dir.along_x { (i as i64, j as i64) } else { (j as i64, i as i64) };
+            let h0 = dir.sample(surface, a0, b0 as f64);
+            let steps = dir.ray_steps(a0, b0 as f64);
+            let mut best = f64::NEG_INFINITY;
+            for k in 1..=steps {
+                let hk = dir.sample(surface, a0 + dir.s * k, b0 as f64 + dir.m_step * k as f64);
+                let slope = (hk - h0) / k as f64;
+                if slope > best {
+                    best = slope;
+                }
+            }
+            row[i * dir.d + dir.k] = dir.finish(best);
+        }
+    });
+}
+
+/// A texel on a line, seen from forward position `p` at its own height `h`, looking at the line's
+/// samples beyond position `q` (`q = p` for a texel on the line; `q = p + NEAR` for one beside
+/// it, whose nearest samples are taken on its own ray instead).
+struct Receiver {
+    p: usize,
+    q: usize,
+    h: f64,
+    on_line: bool,
+    index: usize,
+}
+
+/// Samples a texel beside its line takes on its own ray before the line's samples take over: the
+/// error of borrowing a neighbouring line's profile (at most half a texel across) falls off with
+/// distance, so the near field, where it would be largest, is exact.
+const NEAR: usize = 8;
+
+#[derive(Default)]
+struct Buffers {
+    h: Vec<f64>,
+    receivers: Vec<Receiver>,
+    best: Vec<f64>,
+    beside: Vec<Receiver>,
+    best_beside: Vec<f64>,
+    stack: Vec<usize>,
+    hull: Vec<usize>,
+    pending: Vec<(i64, i64, f64)>,
+}
+
+fn sweep_direction(surface: &Surface, dir: &Dir, out: &[AtomicU32]) {
+    // Line c holds the texels (a, c + round(m_line a)); c spans every texel.
+    let (lo, hi) = {
+        let ends = [0.0, dir.m_line * (dir.la - 1) as f64];
+        let r = |x: f64| (x + 0.5).floor() as i64;
+        (-r(ends[0].max(ends[1])), dir.lb - 1 - r(ends[0].min(ends[1])))
+    };
+    (lo..=hi).into_par_iter().for_each_init(Buffers::default, |buf, c| {
+        sweep_line(surface, dir, c, buf);
+        let on = buf.receivers.iter().zip(&buf.best);
+        for (r, &best) in on.chain(buf.beside.iter().zip(&buf.best_beside)) {
+            out[r.index * dir.d + dir.k].store(dir.finish(best).to_bits(), Ordering::Relaxed);
+        }
+    });
+}
+
+fn sweep_line(surface: &Surface, dir: &Dir, c: i64, buf: &mut Buffers) {
+    buf.receivers.clear();
+    buf.h.clear();
+    buf.pending.clear();
+    let mut a_back = None;
+    let mut a_front = 0;
+    // Receivers in forward order: a runs with the step sign.
+    for step in 0..dir.la {
+        let a = if dir.s > 0 { step } else { dir.la - 1 - step };
+        let ma = dir.m_line * a as f64;
+        let shift = (ma + 0.5).floor();
+        let b = c + shift as i64;
+        if b < 0 || b >= dir.lb {
+            continue;
+        }
+        a_back.get_or_insert(a);
+        a_front = a;
+        buf.pending.push((a, b, shift - ma));
+    }
+    let Some(a_back) = a_back else { return };
+    let line_b = |a: i64| c as f64 + dir.m_line * a as f64;
+    let span = (a_front - a_back) * dir.s;
+    let n = match dir.edge {
+        Edge::Clamp => dir.clamp_end(a_back, line_b(a_back)),
+        _ => span + dir.limit.map_or(dir.reach, |t| t.min(dir.reach)),
+    }
+    .max(span)
+        + 1;
+    for q in 0..n {
+        let a = a_back + dir.s * q;
+        buf.h.push(dir.sample(surface, a, line_b(a)));
+    }
+    buf.beside.clear();
+    buf.best_beside.clear();
+    for &(a, b, delta) in &buf.pending {
+        let p = ((a - a_back) * dir.s) as usize;
+        let index = dir.texel_index(a, b);
+        if delta == 0.0 {
+            buf.receivers.push(Receiver { p, q: p, h: buf.h[p], on_line: true, index });
+            continue;
+        }
+        // Beside the line: the near samples on the texel's own ray, exactly as the march takes them.
+        let h0 = dir.sample(surface, a, b as f64);
+        let steps = dir.ray_steps(a, b as f64);
+        let mut near = f64::NEG_INFINITY;
+        for k in 1..=steps.min(NEAR as i64) {
+            let hk = dir.sample(surface, a + dir.s * k, b as f64 + dir.m_step * k as f64);
+            near = near.max((hk - h0) / k as f64);
+        }
+        buf.best_beside.push(near);
+        buf.beside.push(Receiver { p, q: p + NEAR, h: h0, on_line: false, index });
+    }
+    buf.best.clear();
+    buf.best.resize(buf.receivers.len(), f64::NEG_INFINITY);
+    let window = match dir.edge {
+        Edge::Clamp => dir.limit,
+        _ => dir.limit.map(|t| t.min(dir.reach)),
+    };
+    solve(&buf.h, &buf.receivers, window, &mut buf.stack, &mut buf.hull, &mut buf.best);
+    // Those beside the line look at the line from NEAR samples on, up to the same window end.
+    let n = buf.h.len();
+    let far = buf.beside.iter().take_while(|r| r.q < n).count();
+    if let Some(window) = window.map(|k| k - NEAR as i64) {
+        if window > 0 {
+            solve(&buf.h, &buf.beside[..far], Some(window), &mut buf.stack, &mut buf.hull, &mut buf.best_beside);
+        }
+    } else {
+        solve(&buf.h, &buf.beside[..far], None, &mut buf.stack, &mut buf.hull, &mut buf.best_beside);
+    }
+}
+
+/// The steepest slope per step from every receiver to the samples in its window: beyond `q`, up
+/// to `q + window` when a window is given.
+fn solve(h: &[f64], recv: &[Receiver], window: Option<i64>, stack: &mut Vec<usize>, hull: &mut Vec<usize>, best: &mut [f64]) {
+    if recv.is_empty() {
+        return;
+    }
+    match window {
+        None => suffix_hulls(h, recv, None, stack, best),
+        Some(k) if k <= 0 => {}
+        Some(k) => {
+            let k = k as usize;
+            suffix_hulls(h, recv, Some(k), stack, best);
+            prefix_hulls(h, recv, k, hull, best);
+        }
+    }
+}
+
+/// `(hb - hp) / (qb - qp)` compared across two points b1, b2 seen from p: is slope to 2 >= slope
+/// to 1? (Both lie ahead of p.)
+#[inline]
+fn at_least_as_steep(h: &[f64], p: usize, hp: f64, q1: usize, q2: usize) -> bool {
+    (h[q2] - hp) * (q1 - p) as f64 >= (h[q1] - hp) * (q2 - p) as f64
+}
+
+#[inline]
+fn slope(h: &[f64], p: usize, hp: f64, q: usize) -> f64 {
+    (h[q] - hp) / (q - p) as f64
+}
+
+/// The steepest slope from `(p, hp)` to the vertices `v(0..len)` of an upper convex hull, listed
+/// from near to far; slopes along the hull rise then fall, so a binary search finds the top.
+fn tangent(h: &[f64], p: usize, hp: f64, len: usize, v: impl Fn(usize) -> usize) -> f64 {
+    if len == 0 {
+        return f64::NEG_INFINITY;
+    }
+    let (mut lo, mut hi) = (0, len - 1);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if !at_least_as_steep(h, p, hp, v(mid + 1), v(mid)) {
+            // Strictly steeper further on: the top is beyond mid.
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    slope(h, p, hp, v(lo))
+}
+
+/// Timonen's sweep from the far end back: the stack is the upper hull of the samples ahead. With
+/// `block = Some(k)` the hull is restarted at the end of every block of `k` samples, so it only
+/// holds the samples ahead within the receiver's block.
+fn suffix_hulls(h: &[f64], recv: &[Receiver], block: Option<usize>, stack: &mut Vec<usize>, best: &mut [f64]) {
+    stack.clear();
+    let mut r = recv.len();
+    for q in (0..h.len()).rev() {
+        if let Some(k) = block {
+            if (q + 1) % k == 0 {
+                stack.clear();
+            }
+        }
+        let here = (r > 0 && recv[r - 1].q == q).then(|| {
+            r -= 1;
+            r
+        });
+        let off_line = here.filter(|&i| !recv[i].on_line);
+        if let Some(i) = off_line {
+            let len = stack.len();
+            let s = tangent(h, recv[i].p, recv[i].h, len, |x| stack[len - 1 - x]);
+            best[i] = best[i].max(s);
+        }
+        // Pop what the new sample hides (Timonen's Algorithm 1), then push it.
+        let hp = h[q];
+        while stack.len() >= 2 {
+            let (t1, t2) = (stack[stack.len() - 1], stack[stack.len() - 2]);
+            if at_least_as_steep(h, q, hp, t1, t2) {
+                stack.pop();
+            } else {
+                break;
+            }
+        }
+        if let Some(i) = here.filter(|&i| recv[i].on_line) {
+            if let Some(&t) = stack.last() {
+                best[i] = best[i].max(slope(h, q, hp, t));
+            }
+        }
+        stack.push(q);
+    }
+}
+
+/// The part of a receiver's window that lies in the next block: the hull of a growing prefix of
+/// that block, built forward, queried by binary search.
+fn prefix_hulls(h: &[f64], recv: &[Receiver], k: usize, hull: &mut Vec<usize>, best: &mut [f64]) {
+    let mut block = usize::MAX;
+    let mut next = 0;
+    for (i, r) in recv.iter().enumerate() {
+        let b = r.q / k;
+        if b != block {
+            block = b;
+            hull.clear();
+            next = (b + 1) * k;
+        }
+        let last = (r.q + k).min(h.len() - 1);
+        while next <= last {
+            while hull.len() >= 2 {
+                let (a, m) = (hull[hull.len() - 2], hull[hull.len() - 1]);
+                // m on or below the chord a -> next: not on the upper hull.
+                if (h[m] - h[a]) * (next - a) as f64 <= (h[next] - h[a]) * (m - a) as f64 {
+                    hull.pop();
+                } else {
+                    break;
+                }
+            }
+            hull.push(next);
+            next += 1;
+        }
+        let s = tangent(h, r.p, r.h, hull.len(), |x| hull[x]);
+        best[i] = best[i].max(s);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Directions;
+
+    /// Brute force over the same samples, for the 1D solvers.
+    fn brute(h: &[f64], recv: &[Receiver], k: Option<usize>) -> Vec<f64> {
+        recv.iter()
+            .map(|r| {
+                let end = k.map_or(h.len() - 1, |k| (r.q + k).min(h.len() - 1));
+                (r.q + 1..=end).map(|q| slope(h, r.p, r.h, q)).fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn hull_solvers_equal_brute_force_on_random_profiles() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for trial in 0..400 {
+            let n = 1 + (rnd() * 60.0) as usize;
+            // Some profiles with plateaus and repeats, to exercise ties.
+            let h: Vec<f64> =
+                (0..n).map(|_| if trial % 3 == 0 { (rnd() * 4.0).floor() } else { rnd() }).collect();
+            let mut recv = Vec::new();
+            for q in 0..n {
+                if rnd() < 0.7 {
+                    let on_line = rnd() < 0.5;
+                    let hr = if on_line { h[q] } else { rnd() * 1.5 - 0.2 };
+                    let p = if on_line { q } else { q.saturating_sub((rnd() * 3.0) as usize) };
+                    recv.push(Receiver { p, q, h: hr, on_line, index: recv.len() });
+                }
+            }
+            for k in [None, Some(1), Some(2), Some(3), Some(7), Some(100)] {
+                let mut best = vec![f64::NEG_INFINITY; recv.len()];
+                let (mut stack, mut hull) = (Vec::new(), Vec::new());
+                suffix_hulls(&h, &recv, k, &mut stack, &mut best);
+                if let Some(k) = k {
+                    prefix_hulls(&h, &recv, k, &mut hull, &mut best);
+                }
+                let want = brute(&h, &recv, k);
+                for (i, (g, w)) in best.iter().zip(&want).enumerate() {
+                    assert!(
+                        g == w || (g - w).abs() < 1e-12,
+                        "trial {trial} window {k:?} receiver {i}: got {g}, want {w}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn directions_are_exact_on_the_octants() {
+        let d = Directions::Sixteen;
+        assert_eq!(d.direction(4), (0.0, 1.0));
+        assert_eq!(d.direction(8), (-1.0, 0.0));
+        let (c, s) = d.direction(1);
+        assert!((c - 22.5f64.to_radians().cos()).abs() < 1e-15 && s > 0.38);
+    }
+}

@@ -243,222 +243,84 @@ fn fans(tris: &[Tri], vertex_count: usize) -> Fans {
     Fans { start, entry }
 }
 
-/// Neighbours inside one fan, as fan-local positions: across the edge into the vertex (`prev`)
-/// and the edge out of it (`next`).
-fn fan_neighbours(tris: &[Tri], fan: &[u32], prev: &mut [u32], next: &mut [u32]) {
-    let k = fan.len();
-    let around = |e: u32| {
-        let tri = &tris[(e / 3) as usize];
-        let j = (e % 3) as usize;
-        (tri.w[(j + 1) % 3], tri.w[(j + 2) % 3])
-    };
-    for a in 0..k {
-        let (nx, pv) = around(fan[a]);
-        let mut p = NONE;
-        let mut n = NONE;
-        for b in 0..k {
-            let (nxb, pvb) = around(fan[b]);
-            // The triangle across edge (v -> nx) runs it the other way: its previous vertex is nx.
-            if n == NONE && pvb == nx && b != a {
-                n = b as u32;
-            }
-            if p == NONE && nxb == pv && b != a {
-                p = b as u32;
-            }
-            if n != NONE && p != NONE {
-                break;
-            }
-        }
-        prev[a] = p;
-        next[a] = n;
-    }
-}
-
-/// Floods one group from fan position `seed`; `accept(tri)` says whether a triangle joins (and,
-/// for group-with-any triangles, fixes their handedness).
-fn flood(
-    seed: usize,
-    label: u32,
-    fan: &[u32],
-    prev: &[u32],
-    next: &[u32],
-    assigned: &mut [u32],
-    stack: &mut Vec<u32>,
-    mut accept: impl FnMut(usize) -> bool,
-) {
-    assigned[seed] = label;
-    stack.clear();
-    stack.push(prev[seed]);
-    stack.push(next[seed]);
-    while let Some(b) = stack.pop() {
-        if b == NONE {
-            continue;
-        }
-        let b = b as usize;
-        if assigned[b] != NONE || !accept((fan[b] / 3) as usize) {
-            continue;
-        }
-        assigned[b] = label;
-        stack.push(prev[b]);
-        stack.push(next[b]);
-    }
-}
-
-/// Everything the per-fan passes read.
-struct Ctx<'a> {
-    mesh: &'a Mesh,
-    tris: &'a [Tri],
-    fans: &'a Fans,
-}
-
-impl Ctx<'_> {
-    fn range(&self, v: usize) -> std::ops::Range<usize> {
-        self.fans.start[v] as usize..self.fans.start[v + 1] as usize
-    }
-}
-
-/// Per-fan scratch, reused across the vertices of a block so no vertex allocates.
+/// One fan, gathered into flat local arrays so the passes below touch each triangle once.
 #[derive(Default)]
-struct Scratch {
-    stack: Vec<u32>,
+struct Fan {
+    /// Triangle of each fan position.
+    tri: Vec<u32>,
+    /// Output corner id of each fan position.
+    corner: Vec<u32>,
+    flags: Vec<u8>,
+    /// Welded ids of the next and previous corner of the triangle.
+    nx: Vec<u32>,
+    pv: Vec<u32>,
+    /// Neighbours (fan positions) across the edge into the vertex and out of it.
+    prev: Vec<u32>,
+    next: Vec<u32>,
+    /// Group label per fan position: `id << 1 | orientation`, or NONE.
+    assigned: Vec<u32>,
+    /// First-order tangent / bitangent projected onto the normal's plane.
     s: Vec<Vec3>,
     t: Vec<Vec3>,
+    stack: Vec<u32>,
     members: Vec<u32>,
     sub: Vec<u32>,
 }
 
-/// Angle-weighted, projected average of the first-order tangents of `members` (fan positions) at
-/// the fan's vertex.
-fn evaluate(ctx: &Ctx, fan: &[u32], members: &[u32], n: Vec3) -> Vec3 {
-    let mut sum = Vec3::ZERO;
-    for &m in members {
-        let e = fan[m as usize];
-        let tri = &ctx.tris[(e / 3) as usize];
-        if tri.flags & GROUP_WITH_ANY != 0 {
-            continue;
+impl Fan {
+    fn load(&mut self, tris: &[Tri], entries: &[u32]) {
+        self.tri.clear();
+        self.corner.clear();
+        self.flags.clear();
+        self.nx.clear();
+        self.pv.clear();
+        for &e in entries {
+            let (t, j) = ((e / 3) as usize, (e % 3) as usize);
+            let tri = &tris[t];
+            self.tri.push(t as u32);
+            self.corner.push(tri.c[j]);
+            self.flags.push(tri.flags);
+            self.nx.push(tri.w[(j + 1) % 3]);
+            self.pv.push(tri.w[(j + 2) % 3]);
         }
-        let i = (e % 3) as usize;
-        let p = [1, 0, 2].map(|j| pos(ctx.mesh, tri.c[(i + j) % 3]));
-        let v = [p[0] - p[1], p[2] - p[1]].map(|v| nz(v - n.dot(v) * n));
-        let cos = v[0].dot(v[1]).clamp(-1.0, 1.0);
-        let angle = (cos as f64).acos() as f32;
-        sum += angle * nz(tri.s - n.dot(tri.s) * n);
+        let k = entries.len();
+        self.prev.clear();
+        self.next.clear();
+        self.prev.resize(k, NONE);
+        self.next.resize(k, NONE);
+        // The triangle across edge (v -> nx) runs it the other way: its previous vertex is nx.
+        // First match in triangle order, as the reference's sorted edge list pairs them.
+        for a in 0..k {
+            let (nx, pv) = (self.nx[a], self.pv[a]);
+            for b in 0..k {
+                if self.next[a] == NONE && self.pv[b] == nx && b != a {
+                    self.next[a] = b as u32;
+                }
+                if self.prev[a] == NONE && self.nx[b] == pv && b != a {
+                    self.prev[a] = b as u32;
+                }
+            }
+        }
     }
-    nz(sum)
-}
 
-/// Groups (if `group` is set) and evaluates every fan of vertices `v0..v1`, writing one
-/// `[x, y, z, w]` per fan position into `out` (w = 0: no frame).
-fn process_block(
-    ctx: &Ctx,
-    v0: usize,
-    v1: usize,
-    base: usize,
-    prev: &[u32],
-    next: &[u32],
-    assigned: &mut [u32],
-    out: &mut [[f32; 4]],
-    group: &[bool],
-    sc: &mut Scratch,
-) {
-    for v in v0..v1 {
-        let r = ctx.range(v);
-        if r.is_empty() {
-            continue;
-        }
-        let fan = &ctx.fans.entry[r.clone()];
-        let lo = r.start - base;
-        let hi = r.end - base;
-        let (prev, next) = (&prev[r.clone()], &next[r.clone()]);
-        let assigned = &mut assigned[lo..hi];
-        let out = &mut out[lo..hi];
-        let tri_of = |b: usize| &ctx.tris[(fan[b] / 3) as usize];
-        if group[v] {
-            // Seeds in fan order = the reference's global seed order restricted to this vertex.
-            let mut count = 0u32;
-            for a in 0..fan.len() {
-                let f = tri_of(a).flags;
-                if assigned[a] != NONE || f & GROUP_WITH_ANY != 0 {
-                    continue;
-                }
-                let o = f & ORIENT;
-                let label = (count << 1) | (o != 0) as u32;
-                count += 1;
-                flood(a, label, fan, prev, next, assigned, &mut sc.stack, |t| {
-                    ctx.tris[t].flags & ORIENT == o
-                });
-            }
-        }
-        let first = &ctx.tris[(fan[0] / 3) as usize];
-        let n = Vec3::from(ctx.mesh.normals[ctx.mesh.indices[first.c[(fan[0] % 3) as usize] as usize] as usize]);
-        // Projected first-order frames, for the reference's sub-group test.
-        sc.s.clear();
-        sc.t.clear();
-        for b in 0..fan.len() {
-            let tri = tri_of(b);
-            sc.s.push(nz(tri.s - n.dot(tri.s) * n));
-            sc.t.push(nz(tri.t - n.dot(tri.t) * n));
-        }
-        for x in out.iter_mut() {
-            *x = [0.0; 4];
-        }
-        let groups = assigned.iter().filter(|&&a| a != NONE).map(|a| (a >> 1) + 1).max().unwrap_or(0);
-        for g in 0..groups {
-            sc.members.clear();
-            let mut label = 0;
-            for (b, &a) in assigned.iter().enumerate() {
-                if a != NONE && a >> 1 == g {
-                    sc.members.push(b as u32);
-                    label = a;
-                }
-            }
-            let w = if label & 1 != 0 { 1.0 } else { -1.0 };
-            let joins = |a: u32, b: u32| {
-                let (ta, tb) = (tri_of(a as usize), tri_of(b as usize));
-                let any = (ta.flags | tb.flags) & GROUP_WITH_ANY != 0;
-                let same_face = same_face(fan[a as usize] / 3, fan[b as usize] / 3, ctx.tris);
-                any || same_face
-                    || (sc.s[a as usize].dot(sc.s[b as usize]) > -1.0
-                        && sc.t[a as usize].dot(sc.t[b as usize]) > -1.0)
-            };
-            let all = sc.members.iter().all(|&a| sc.members.iter().all(|&b| joins(a, b)));
-            if all {
-                let s = evaluate(ctx, fan, &sc.members, n);
-                for &m in &sc.members {
-                    out[m as usize] = [s.x, s.y, s.z, w];
-                }
-            } else {
-                // Rare: frames exactly opposite within one group split it into sub-groups.
-                for &a in &sc.members {
-                    sc.sub.clear();
-                    sc.sub.extend(sc.members.iter().copied().filter(|&b| joins(a, b)));
-                    let s = evaluate(ctx, fan, &sc.sub, n);
-                    out[a as usize] = [s.x, s.y, s.z, w];
-                }
-            }
-        }
-        // Quad halves sharing an output corner combine (adjacent in the fan: halves are
-        // consecutive triangles).
-        for b in 1..fan.len() {
-            let (ea, eb) = (fan[b - 1], fan[b]);
-            let (ta, tb) = (&ctx.tris[(ea / 3) as usize], &ctx.tris[(eb / 3) as usize]);
-            if ta.c[(ea % 3) as usize] != tb.c[(eb % 3) as usize] {
+    /// Floods one group from `seed`; `accept(triangle)` says whether a triangle joins (and, for
+    /// group-with-any triangles, fixes their handedness).
+    fn flood(&mut self, seed: usize, label: u32, mut accept: impl FnMut(usize) -> bool) {
+        self.assigned[seed] = label;
+        self.stack.clear();
+        self.stack.push(self.prev[seed]);
+        self.stack.push(self.next[seed]);
+        while let Some(b) = self.stack.pop() {
+            if b == NONE {
                 continue;
             }
-            let (x, y) = (out[b - 1], out[b]);
-            let z = match (x[3] != 0.0, y[3] != 0.0) {
-                (true, true) => {
-                    let (sx, sy) = (Vec3::new(x[0], x[1], x[2]), Vec3::new(y[0], y[1], y[2]));
-                    let s = if sx == sy { sx } else { nz(sx + sy) };
-                    // The later group's handedness wins, as in the reference.
-                    let w = if assigned[b] >> 1 >= assigned[b - 1] >> 1 { y[3] } else { x[3] };
-                    [s.x, s.y, s.z, w]
-                }
-                (true, false) => x,
-                (false, _) => y,
-            };
-            out[b - 1] = z;
-            out[b] = z;
+            let b = b as usize;
+            if self.assigned[b] != NONE || !accept(self.tri[b] as usize) {
+                continue;
+            }
+            self.assigned[b] = label;
+            self.stack.push(self.prev[b]);
+            self.stack.push(self.next[b]);
         }
     }
 }
@@ -469,6 +331,176 @@ fn same_face(a: u32, b: u32, tris: &[Tri]) -> bool {
     }
     let (lo, hi) = (a.min(b), a.max(b));
     hi == lo + 1 && tris[lo as usize].flags & QUAD_FIRST != 0
+}
+
+/// Everything the per-fan passes read.
+struct Ctx<'a> {
+    mesh: &'a Mesh,
+    tris: &'a [Tri],
+    fans: &'a Fans,
+}
+
+/// Angle-weighted average of the projected first-order tangents of `members` at the fan's
+/// vertex (normal `n`).
+fn evaluate(ctx: &Ctx, fan: &Fan, members: &[u32], n: Vec3, p1: Vec3) -> Vec3 {
+    let mut sum = Vec3::ZERO;
+    for &m in members {
+        let m = m as usize;
+        if fan.flags[m] & GROUP_WITH_ANY != 0 {
+            continue;
+        }
+        let p0 = Vec3::from(ctx.mesh.positions[fan.nx[m] as usize]);
+        let p2 = Vec3::from(ctx.mesh.positions[fan.pv[m] as usize]);
+        let v = [p0 - p1, p2 - p1].map(|v| nz(v - n.dot(v) * n));
+        let cos = v[0].dot(v[1]).clamp(-1.0, 1.0);
+        // f32 acos: the reference uses f64, the weights differ by ~1e-7 relative, far below 0.01 degree.
+        let angle = cos.acos();
+        sum += angle * fan.s[m];
+    }
+    nz(sum)
+}
+
+/// Whether no two members' projected frames are exactly opposite, the only way the reference's
+/// sub-group test (threshold cos = -1) can split a group. Cheap when all point into one
+/// half-space; otherwise the exact pairwise test.
+fn no_subgroups(ctx: &Ctx, fan: &Fan, members: &[u32]) -> bool {
+    let mut ms = Vec3::ZERO;
+    let mut mt = Vec3::ZERO;
+    for &m in members {
+        ms += fan.s[m as usize];
+        mt += fan.t[m as usize];
+    }
+    // Every vector strictly inside one half-space (a margin of ~0.06 degree): no two opposite.
+    // Squared and scale-free, so the bitangents need no normalising here.
+    let inside = |x: Vec3, m: Vec3| {
+        let d = x.dot(m);
+        d > 0.0 && d * d > 1e-6 * x.length_squared() * m.length_squared()
+    };
+    if members.iter().all(|&m| inside(fan.s[m as usize], ms) && inside(fan.t[m as usize], mt)) {
+        return true;
+    }
+    members.iter().all(|&a| members.iter().all(|&b| joins(ctx, fan, a, b)))
+}
+
+fn joins(ctx: &Ctx, fan: &Fan, a: u32, b: u32) -> bool {
+    let (a, b) = (a as usize, b as usize);
+    (fan.flags[a] | fan.flags[b]) & GROUP_WITH_ANY != 0
+        || same_face(fan.tri[a], fan.tri[b], ctx.tris)
+        || (fan.s[a].dot(fan.s[b]) > -1.0 && nz(fan.t[a]).dot(nz(fan.t[b])) > -1.0)
+}
+
+/// Groups (where `group[v]`) and evaluates every fan of vertices `v0..v1`, writing one
+/// `[x, y, z, w]` per fan position into `out` (w = 0: no frame). `assigned` holds the labels the
+/// sequential pass gave the other fans.
+fn process_block(
+    ctx: &Ctx,
+    v0: usize,
+    v1: usize,
+    assigned: &mut [u32],
+    out: &mut [[f32; 4]],
+    group: &[bool],
+    fan: &mut Fan,
+) {
+    let base = ctx.fans.start[v0] as usize;
+    for v in v0..v1 {
+        let (lo, hi) = (ctx.fans.start[v] as usize, ctx.fans.start[v + 1] as usize);
+        if lo == hi {
+            continue;
+        }
+        fan.load(ctx.tris, &ctx.fans.entry[lo..hi]);
+        let k = hi - lo;
+        let (lo, hi) = (lo - base, hi - base);
+        fan.assigned.clear();
+        let mut groups = 0u32;
+        if group[v] {
+            fan.assigned.resize(k, NONE);
+            // Seeds in fan order = the reference's global seed order restricted to this vertex.
+            for a in 0..k {
+                if fan.assigned[a] != NONE || fan.flags[a] & GROUP_WITH_ANY != 0 {
+                    continue;
+                }
+                let o = fan.flags[a] & ORIENT;
+                let label = (groups << 1) | (o != 0) as u32;
+                groups += 1;
+                let tris = ctx.tris;
+                fan.flood(a, label, |t| tris[t].flags & ORIENT == o);
+            }
+        } else {
+            fan.assigned.extend_from_slice(&assigned[lo..hi]);
+            groups = fan.assigned.iter().filter(|&&a| a != NONE).map(|a| (a >> 1) + 1).max().unwrap_or(0);
+        }
+        // The vertex's own position and normal (all fan corners weld to it).
+        let p1 = Vec3::from(ctx.mesh.positions[v]);
+        let n = Vec3::from(ctx.mesh.normals[v]);
+        fan.s.clear();
+        fan.t.clear();
+        for b in 0..k {
+            let tri = &ctx.tris[fan.tri[b] as usize];
+            fan.s.push(nz(tri.s - n.dot(tri.s) * n));
+            fan.t.push(tri.t - n.dot(tri.t) * n);
+        }
+        let out = &mut out[lo..hi];
+        out.fill([0.0; 4]);
+        let mut members = std::mem::take(&mut fan.members);
+        let mut sub = std::mem::take(&mut fan.sub);
+        for g in 0..groups {
+            members.clear();
+            let mut label = 0;
+            if groups == 1 {
+                for (b, &a) in fan.assigned.iter().enumerate() {
+                    if a != NONE {
+                        members.push(b as u32);
+                        label = a;
+                    }
+                }
+            } else {
+                for (b, &a) in fan.assigned.iter().enumerate() {
+                    if a != NONE && a >> 1 == g {
+                        members.push(b as u32);
+                        label = a;
+                    }
+                }
+            }
+            let w = if label & 1 != 0 { 1.0 } else { -1.0 };
+            if no_subgroups(ctx, fan, &members) {
+                let s = evaluate(ctx, fan, &members, n, p1);
+                for &m in &members {
+                    out[m as usize] = [s.x, s.y, s.z, w];
+                }
+            } else {
+                // Rare: frames exactly opposite within one group split it into sub-groups.
+                for &a in &members {
+                    sub.clear();
+                    sub.extend(members.iter().copied().filter(|&b| joins(ctx, fan, a, b)));
+                    let s = evaluate(ctx, fan, &sub, n, p1);
+                    out[a as usize] = [s.x, s.y, s.z, w];
+                }
+            }
+        }
+        fan.members = members;
+        fan.sub = sub;
+        // Quad halves sharing an output corner combine (adjacent in the fan: halves are
+        // consecutive triangles).
+        for b in 1..k {
+            if fan.corner[b - 1] != fan.corner[b] {
+                continue;
+            }
+            let (x, y) = (out[b - 1], out[b]);
+            let z = match (x[3] != 0.0, y[3] != 0.0) {
+                (true, true) => {
+                    let (sx, sy) = (Vec3::new(x[0], x[1], x[2]), Vec3::new(y[0], y[1], y[2]));
+                    let s = if sx == sy { sx } else { nz(sx + sy) };
+                    // The later group's handedness wins, as in the reference.
+                    let w = if fan.assigned[b] >> 1 >= fan.assigned[b - 1] >> 1 { y[3] } else { x[3] };
+                    [s.x, s.y, s.z, w]
+                }
+                (true, false) => x,
+                (false, _) => y,
+            };
+            out[b - 1] = z;
+            out[b] = z;
+        }
+    }
 }
 
 /// Runs MikkTSpace; returns per-corner `[x, y, z, w]` and whether each corner got no frame.
@@ -490,26 +522,7 @@ pub(crate) fn generate(mesh: &Mesh) -> (Vec<[f32; 4]>, Vec<bool>) {
         }
     }
 
-    let mut prev = vec![NONE; total];
-    let mut next = vec![NONE; total];
-    {
-        let blocks = split_blocks(&fans, nv, &mut prev, &mut next);
-        let run = |(v0, v1, p, n): (usize, usize, &mut [u32], &mut [u32])| {
-            let base = fans.start[v0] as usize;
-            for v in v0..v1 {
-                let r = fans.start[v] as usize..fans.start[v + 1] as usize;
-                let (lo, hi) = (r.start - base, r.end - base);
-                fan_neighbours(&tris, &fans.entry[r], &mut p[lo..hi], &mut n[lo..hi]);
-            }
-        };
-        if parallel {
-            blocks.into_par_iter().for_each(run);
-        } else {
-            blocks.into_iter().for_each(run);
-        }
-    }
-
-    let mut assigned = vec![NONE; total];
+    let mut assigned = vec![NONE; if any_gwa { total } else { 0 }];
     if any_gwa {
         // The reference's seed order: good triangles in order, corners in order.
         let mut fanpos = vec![NONE; tris.len() * 3];
@@ -518,7 +531,7 @@ pub(crate) fn generate(mesh: &Mesh) -> (Vec<[f32; 4]>, Vec<bool>) {
         }
         let mut counts = vec![0u32; nv];
         let mut reached = vec![false; tris.len()];
-        let mut stack = Vec::new();
+        let mut fan = Fan::default();
         for t in 0..tris.len() {
             let f = tris[t].flags;
             if f & (DEGENERATE | GROUP_WITH_ANY) != 0 {
@@ -529,18 +542,19 @@ pub(crate) fn generate(mesh: &Mesh) -> (Vec<[f32; 4]>, Vec<bool>) {
                 if group[v] {
                     continue;
                 }
-                let r = fans.start[v] as usize..fans.start[v + 1] as usize;
-                let a = fanpos[t * 3 + j] as usize - r.start;
-                if assigned[r.start + a] != NONE {
+                let (lo, hi) = (fans.start[v] as usize, fans.start[v + 1] as usize);
+                let a = fanpos[t * 3 + j] as usize - lo;
+                if assigned[lo + a] != NONE {
                     continue;
                 }
+                fan.load(&tris, &fans.entry[lo..hi]);
+                fan.assigned.clear();
+                fan.assigned.extend_from_slice(&assigned[lo..hi]);
                 let o = f & ORIENT;
                 let label = (counts[v] << 1) | (o != 0) as u32;
                 counts[v] += 1;
-                reached[t] = true;
-                let fan = &fans.entry[r.clone()];
                 let tris_ref = &mut tris;
-                flood(a, label, fan, &prev[r.clone()], &next[r.clone()], &mut assigned[r], &mut stack, |u| {
+                fan.flood(a, label, |u| {
                     let tu = &mut tris_ref[u];
                     if tu.flags & GROUP_WITH_ANY != 0 && !reached[u] {
                         // The first group to reach it fixes its handedness.
@@ -552,6 +566,7 @@ pub(crate) fn generate(mesh: &Mesh) -> (Vec<[f32; 4]>, Vec<bool>) {
                     }
                     ok
                 });
+                assigned[lo..hi].copy_from_slice(&fan.assigned);
             }
         }
     }
@@ -559,12 +574,11 @@ pub(crate) fn generate(mesh: &Mesh) -> (Vec<[f32; 4]>, Vec<bool>) {
     let mut fan_out = vec![[0.0f32; 4]; total];
     {
         let ctx = Ctx { mesh, tris: &tris, fans: &fans };
-        let blocks = split_blocks2(&fans, nv, &mut assigned, &mut fan_out);
         let run = |(v0, v1, a, o): (usize, usize, &mut [u32], &mut [[f32; 4]])| {
-            let mut sc = Scratch::default();
-            let base = fans.start[v0] as usize;
-            process_block(&ctx, v0, v1, base, &prev, &next, a, o, &group, &mut sc);
+            let mut fan = Fan::default();
+            process_block(&ctx, v0, v1, a, o, &group, &mut fan);
         };
+        let blocks = split_blocks(&fans, nv, &mut assigned, &mut fan_out);
         if parallel {
             blocks.into_par_iter().for_each(run);
         } else {
@@ -601,21 +615,23 @@ pub(crate) fn generate(mesh: &Mesh) -> (Vec<[f32; 4]>, Vec<bool>) {
     (out, missing)
 }
 
-type Block<'a, A, B> = (usize, usize, &'a mut [A], &'a mut [B]);
+type Block<'a> = (usize, usize, &'a mut [u32], &'a mut [[f32; 4]]);
 
-/// Cuts two fan-position arrays into per-block pieces of `BLOCK` vertices each.
-fn split_blocks<'a, A, B>(
+/// Cuts the fan-position arrays into per-block pieces of `BLOCK` vertices each (`a` may be empty:
+/// then every block gets an empty piece).
+fn split_blocks<'a>(
     fans: &Fans,
     nv: usize,
-    mut a: &'a mut [A],
-    mut b: &'a mut [B],
-) -> Vec<Block<'a, A, B>> {
+    mut a: &'a mut [u32],
+    mut b: &'a mut [[f32; 4]],
+) -> Vec<Block<'a>> {
     let mut blocks = Vec::with_capacity(nv / BLOCK + 1);
     let mut v0 = 0;
     while v0 < nv {
         let v1 = (v0 + BLOCK).min(nv);
         let len = (fans.start[v1] - fans.start[v0]) as usize;
-        let (ha, ta) = std::mem::take(&mut a).split_at_mut(len);
+        let la = if a.is_empty() { 0 } else { len };
+        let (ha, ta) = std::mem::take(&mut a).split_at_mut(la);
         let (hb, tb) = std::mem::take(&mut b).split_at_mut(len);
         blocks.push((v0, v1, ha, hb));
         a = ta;
@@ -623,13 +639,4 @@ fn split_blocks<'a, A, B>(
         v0 = v1;
     }
     blocks
-}
-
-fn split_blocks2<'a>(
-    fans: &Fans,
-    nv: usize,
-    a: &'a mut [u32],
-    b: &'a mut [[f32; 4]],
-) -> Vec<Block<'a, u32, [f32; 4]>> {
-    split_blocks(fans, nv, a, b)
 }

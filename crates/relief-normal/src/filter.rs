@@ -1,0 +1,260 @@
+//! Slope filters and the height-to-normal pass.
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+use relief_field::{Edge, HeightField, Surface};
+
+use crate::{NormalMap, SLOPE_MAX};
+
+/// How slopes are estimated from neighbouring texels. Each is separable: a derivative kernel across
+/// the slope's axis times a smoothing kernel along the other, normalised so that the derivative of
+/// a linear ramp is its exact slope and the smoothing sums to 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Filter {
+    /// The lecture's central difference, `d_x = (s / 2) [h(i+1, j) - h(i-1, j)]`: no smoothing.
+    Central,
+    /// Sobel 3x3: derivative `[-1, 0, 1] / 2`, smoothing `[1, 2, 1] / 4`.
+    #[default]
+    Sobel3,
+    /// Sobel 5x5: derivative `[-1, -2, 0, 2, 1] / 8`, smoothing `[1, 4, 6, 4, 1] / 16`.
+    Sobel5,
+    /// Scharr 3x3: derivative `[-1, 0, 1] / 2`, smoothing `[3, 10, 3] / 16` (the most
+    /// rotation-invariant of the 3x3 kernels).
+    Scharr3,
+    /// Prewitt 3x3: derivative `[-1, 0, 1] / 2`, smoothing `[1, 1, 1] / 3`.
+    Prewitt3,
+}
+
+impl Filter {
+    /// Every filter, in the order of the docs.
+    pub const ALL: [Filter; 5] = [Filter::Central, Filter::Sobel3, Filter::Sobel5, Filter::Scharr3, Filter::Prewitt3];
+
+    /// The name the command line uses: `central`, `sobel3`, `sobel5`, `scharr`, `prewitt`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Filter::Central => "central",
+            Filter::Sobel3 => "sobel3",
+            Filter::Sobel5 => "sobel5",
+            Filter::Scharr3 => "scharr",
+            Filter::Prewitt3 => "prewitt",
+        }
+    }
+
+    /// How many texels beyond the centre the kernel reads (1 or 2).
+    #[must_use]
+    pub fn radius(self) -> usize {
+        if self == Filter::Sobel5 { 2 } else { 1 }
+    }
+
+    /// Taps of a radius-1 filter: the derivative weight of `h(i+1) - h(i-1)`, and the smoothing
+    /// weights of the centre and of each side.
+    fn taps1(self) -> Taps<1> {
+        let (centre, side) = match self {
+            Filter::Central => (1.0, 0.0),
+            Filter::Scharr3 => (10.0 / 16.0, 3.0 / 16.0),
+            Filter::Prewitt3 => (1.0 / 3.0, 1.0 / 3.0),
+            _ => (0.5, 0.25),
+        };
+        Taps { deriv: [0.5], centre, side: [side] }
+    }
+}
+
+/// A symmetric separable kernel of radius `R`: the derivative is
+/// `sum_m deriv[m-1] (h(i+m) - h(i-m))` (antisymmetric, so a constant field gives exactly 0), the
+/// smoothing `centre h(i) + sum_m side[m-1] (h(i+m) + h(i-m))`.
+#[derive(Clone, Copy)]
+struct Taps<const R: usize> {
+    deriv: [f32; R],
+    centre: f32,
+    side: [f32; R],
+}
+
+/// Sobel 5x5: derivative `[-1, -2, 0, 2, 1] / 8`, smoothing `[1, 4, 6, 4, 1] / 16`.
+const SOBEL5: Taps<2> = Taps { deriv: [0.25, 0.125], centre: 0.375, side: [0.25, 0.0625] };
+
+impl std::fmt::Display for Filter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Filter {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Filter::ALL
+            .into_iter()
+            .find(|f| f.name().eq_ignore_ascii_case(s))
+            .ok_or_else(|| format!("unknown filter {s:?} (central, sobel3, sobel5, scharr, prewitt)"))
+    }
+}
+
+/// Whether work is spread over rayon's threads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Threads {
+    /// Everything on the calling thread.
+    Single,
+    /// Rows spread over rayon's global pool.
+    #[default]
+    All,
+}
+
+/// Options of [`normal_map`] and [`slopes`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct NormalOptions {
+    /// The slope filter.
+    pub filter: Filter,
+    /// The field holds depths (white = deep): slopes are negated, as if `h` were `1 - h`.
+    pub depth: bool,
+    /// Single thread or all.
+    pub threads: Threads,
+}
+
+/// The normal of every texel of `surface`: slopes by `opts.filter`, with reads past the border
+/// answered by `surface.edge`, scaled by the physical `s = amplitude * width` (and `* height`
+/// along `v`), then [`normal_from_slopes`](crate::normal_from_slopes).
+///
+/// Never fails and never gives NaN: a zero amplitude gives exactly `(0, 0, 1)` everywhere; a huge
+/// one gives unit normals lying almost flat.
+#[must_use]
+pub fn normal_map(surface: &Surface, opts: &NormalOptions) -> NormalMap {
+    let (w, h) = surface.field.size();
+    let normals = run(surface, opts, |x, y| {
+        let inv = 1.0 / (x * x + y * y + 1.0).sqrt();
+        Vec3::new(x * inv, y * inv, inv)
+    });
+    NormalMap { width: w, height: h, normals }
+}
+
+/// The physical slopes `(dz/du, dz/dv)` of every texel, as [`normal_map`] estimates them
+/// (row-major, row 0 at `v = 0`). The normal of a texel is `normalize(-d_x, -d_y, 1)`.
+#[must_use]
+pub fn slopes(surface: &Surface, opts: &NormalOptions) -> Vec<Vec2> {
+    run(surface, opts, |x, y| Vec2::new(-x + 0.0, -y + 0.0))
+}
+
+/// The scale factor, signed for depth and capped so that squared slopes cannot overflow.
+fn scale(surface: &Surface, depth: bool) -> Vec2 {
+    let mut s = surface.scale_factor();
+    let m = s.max_element();
+    // A cap of both axes by the same factor keeps the direction of the slope.
+    if !(m <= SLOPE_MAX) {
+        s = if m.is_finite() {
+            s * (SLOPE_MAX / m)
+        } else {
+            let (w, h) = surface.field.size();
+            Vec2::new(w as f32, h as f32) * (SLOPE_MAX / w.max(h) as f32)
+        };
+    }
+    if depth { -s } else { s }
+}
+
+/// Runs the filter over every row and turns each texel's negated slopes `(-d_x, -d_y)` into a
+/// `T` with `emit`.
+fn run<T: Copy + Default + Send>(surface: &Surface, opts: &NormalOptions, emit: impl Fn(f32, f32) -> T + Sync) -> Vec<T> {
+    let field = &surface.field;
+    let (w, h) = (field.width() as usize, field.height() as usize);
+    let mut out = vec![T::default(); w * h];
+    let s = scale(surface, opts.depth);
+    let edge = surface.edge;
+    let filter = opts.filter;
+    // About 16k texels per task: enough to amortise rayon, small enough to balance.
+    let rows_per_task = (16_384 / w).clamp(1, h);
+    let task = |scratch: &mut Scratch, (t, chunk): (usize, &mut [T])| {
+        for (r, row) in chunk.chunks_exact_mut(w).enumerate() {
+            let j = t * rows_per_task + r;
+            if filter == Filter::Sobel5 {
+                filter_row::<2, T>(field, edge, j, SOBEL5, s, scratch, row, &emit);
+            } else {
+                filter_row::<1, T>(field, edge, j, filter.taps1(), s, scratch, row, &emit);
+            }
+        }
+    };
+    match opts.threads {
+        Threads::Single => {
+            let mut scratch = Scratch::default();
+            out.chunks_mut(w * rows_per_task).enumerate().for_each(|c| task(&mut scratch, c));
+        }
+        Threads::All => {
+            out.par_chunks_mut(w * rows_per_task).enumerate().for_each_init(Scratch::default, task);
+        }
+    }
+    out
+}
+
+/// Per-task buffers for one row: the column-filtered values, padded by the kernel radius.
+#[derive(Default)]
+struct Scratch {
+    smooth: Vec<f32>,
+    deriv: Vec<f32>,
+}
+
+/// Filters row `j` of `field` with a radius-`R` separable kernel into `out` (one `T` per texel).
+///
+/// First the rows `j - R ..= j + R` (resolved by `edge`, so no per-texel branch) are combined per
+/// column; then the padded row is combined across columns. Both loops run over whole rows
+/// without edge tests, so they vectorise; only the `R` pad texels at each end look at `edge`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn filter_row<const R: usize, T>(
+    field: &HeightField,
+    edge: Edge,
+    j: usize,
+    taps: Taps<R>,
+    s: Vec2,
+    scratch: &mut Scratch,
+    out: &mut [T],
+    emit: &impl Fn(f32, f32) -> T,
+) {
+    let w = field.width() as usize;
+    let h = field.height();
+    let row = |o: i64| &field.row(edge.resolve(j as i64 + o, h))[..w];
+    let mid = row(0);
+    let above: [&[f32]; R] = std::array::from_fn(|m| row(m as i64 + 1));
+    let below: [&[f32]; R] = std::array::from_fn(|m| row(-(m as i64) - 1));
+    let padded = w + 2 * R;
+    scratch.smooth.resize(padded, 0.0);
+    scratch.deriv.resize(padded, 0.0);
+    let (smooth, deriv) = (&mut scratch.smooth[..padded], &mut scratch.deriv[..padded]);
+    {
+        let (sc, dc) = (&mut smooth[R..R + w], &mut deriv[R..R + w]);
+        for i in 0..w {
+            let mut a = taps.centre * mid[i];
+            let mut b = 0.0;
+            for m in 0..R {
+                a += taps.side[m] * (above[m][i] + below[m][i]);
+                b += taps.deriv[m] * (above[m][i] - below[m][i]);
+            }
+            sc[i] = a;
+            dc[i] = b;
+        }
+    }
+    for p in 1..=R {
+        let left = R + edge.resolve(-(p as i64), w as u32) as usize;
+        let right = R + edge.resolve((w - 1 + p) as i64, w as u32) as usize;
+        smooth[R - p] = smooth[left];
+        deriv[R - p] = deriv[left];
+        smooth[R + w - 1 + p] = smooth[right];
+        deriv[R + w - 1 + p] = deriv[right];
+    }
+    let (smooth, deriv) = (&smooth[..padded], &deriv[..padded]);
+    let out = &mut out[..w];
+    let (nsx, nsy) = (-s.x, -s.y);
+    for i in 0..w {
+        let c = i + R;
+        let mut gx = 0.0;
+        let mut gy = taps.centre * deriv[c];
+        for m in 0..R {
+            gx += taps.deriv[m] * (smooth[c + m + 1] - smooth[c - m - 1]);
+            gy += taps.side[m] * (deriv[c + m + 1] + deriv[c - m - 1]);
+        }
+        // `+ 0.0` turns the -0.0 of a zero slope into +0.0, so a flat field is exactly (0, 0, 1).
+        out[i] = emit(nsx * gx + 0.0, nsy * gy + 0.0);
+    }
+}
+
+/// [`normal_map`] on the calling thread only.
+#[must_use]
+pub fn normal_map_single(surface: &Surface, filter: Filter) -> NormalMap {
+    normal_map(surface, &NormalOptions { filter, depth: false, threads: Threads::Single })
+}

@@ -1,0 +1,242 @@
+//! `relief bake`'s output: the maps one scene shows, as files engines load, and a JSON manifest
+//! that says what every file holds, so that an engine's shader can use them without reading
+//! relief's code.
+
+use std::path::{Path, PathBuf};
+
+use relief_field::Edge;
+use relief_io::{Encoding, Raster};
+use serde::{Deserialize, Serialize};
+
+use crate::bake::Baked;
+use crate::cache::Map;
+use crate::plan::Plan;
+use crate::{Scene, SceneError};
+
+/// The manifest's file name inside the output folder.
+pub const MANIFEST: &str = "manifest.json";
+
+/// Conventions shared by every file of a bake.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Conventions {
+    /// Where `v = 0` is in the image files.
+    pub rows: String,
+    /// The tangent frame the vectors are in.
+    pub tangent_space: String,
+    /// Whether the normal map's green channel points up (`"Y+"`, OpenGL, glTF) or down (`"Y-"`).
+    pub normal_y: String,
+    /// `"height"` (white = high) or `"depth"` for height-like channels.
+    pub height_or_depth: String,
+    /// Displacement of a height of 1, in UV units (1 = the texture's width).
+    pub amplitude: f32,
+    /// The lecture's scale factor `s = amplitude * width`, the slope gain per texel.
+    pub scale_factor: f32,
+    /// How the texture should be addressed: `"repeat"`, `"clamp-to-edge"` or `"mirrored-repeat"`.
+    pub address_mode: String,
+    /// Whether any value is sRGB-encoded (never: every map is linear data).
+    pub srgb: bool,
+}
+
+/// One file of a bake.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FileEntry {
+    /// The file name, relative to the manifest.
+    pub file: String,
+    /// What it is: `height`, `normal`, `cone`, `relaxed-cone`, `minmax`, `horizon`, `ao`.
+    pub map: String,
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// What each channel holds, in file order (R, G, B, A; gray files have one).
+    pub channels: Vec<String>,
+    /// How values are stored: `png-unorm8`, `png-unorm16` or `exr-f32`.
+    pub encoding: String,
+    /// How to turn a sampled value (in `[0, 1]` for PNG) into the quantity.
+    pub decode: String,
+    /// The range of the decoded quantity, `[min, max]`.
+    pub value_range: [f32; 2],
+    /// For horizon maps: the azimuth, in degrees from `+u` toward `+v`, of each channel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub azimuths_degrees: Option<Vec<f32>>,
+    /// For pyramid levels and multi-file maps: the index of this file within its map.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub level: Option<u32>,
+}
+
+/// What `relief bake` writes next to the maps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// The program and version that wrote it.
+    pub generator: String,
+    /// The technique the maps serve.
+    pub technique: String,
+    /// Conventions of every file.
+    pub conventions: Conventions,
+    /// The files.
+    pub files: Vec<FileEntry>,
+}
+
+impl Manifest {
+    /// Reads a manifest back.
+    ///
+    /// # Errors
+    /// [`SceneError::BadFile`] when it cannot be read or parsed.
+    pub fn read(path: &Path) -> Result<Manifest, SceneError> {
+        let bad = |m: String| SceneError::BadFile { file: path.to_path_buf(), message: m };
+        let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+        serde_json::from_str(&text).map_err(|e| bad(e.to_string()))
+    }
+}
+
+fn address(edge: Edge) -> &'static str {
+    match edge {
+        Edge::Clamp => "clamp-to-edge",
+        Edge::Wrap => "repeat",
+        Edge::Mirror => "mirrored-repeat",
+    }
+}
+
+struct Out<'a> {
+    dir: &'a Path,
+    files: Vec<FileEntry>,
+    written: Vec<PathBuf>,
+}
+
+impl Out<'_> {
+    #[allow(clippy::too_many_arguments)]
+    fn write(
+        &mut self,
+        name: String,
+        map: &str,
+        raster: Raster,
+        encoding: Encoding,
+        channels: &[&str],
+        decode: &str,
+        value_range: [f32; 2],
+        azimuths: Option<Vec<f32>>,
+        level: Option<u32>,
+    ) -> Result<(), SceneError> {
+        let path = self.dir.join(&name);
+        relief_io::write_raster(&path, &raster, encoding)
+            .map_err(|e| SceneError::Write { path: path.clone(), message: e.to_string() })?;
+        self.written.push(path);
+        self.files.push(FileEntry {
+            file: name,
+            map: map.into(),
+            width: raster.width,
+            height: raster.height,
+            channels: channels.iter().map(|c| c.to_string()).collect(),
+            encoding: match encoding {
+                Encoding::U8 => "png-unorm8",
+                Encoding::U16 => "png-unorm16",
+                Encoding::F32 => "exr-f32",
+            }
+            .into(),
+            decode: decode.into(),
+            value_range,
+            azimuths_degrees: azimuths,
+            level,
+        });
+        Ok(())
+    }
+}
+
+fn raster(m: &Map, f: impl Fn(&[f32]) -> Vec<f32>, channels: u8) -> Result<Raster, SceneError> {
+    let data: Vec<f32> = m.data.chunks_exact(m.channels as usize).flat_map(f).collect();
+    Raster::from_data(m.width, m.height, channels, data)
+        .map_err(|e| SceneError::Bake { product: "export".into(), message: e.to_string() })
+}
+
+/// Writes the maps scene `index` of `plan` shows (not the inputs baked only to make them) into
+/// `dir`, with a [`MANIFEST`]. Returns the manifest.
+///
+/// Files: `height.png` (16-bit) for parallax techniques; `normal.png` (8-bit RGB, Y+, or Y- with
+/// `y_down` for DirectX-style engines: green negated);
+/// `cone.exr` / `relaxed-cone.exr` (float ratios); `minmax_<level>.exr` (min, max per level);
+/// `horizon_<i>.png` (16-bit RGBA of `max(sin(alpha), 0)`, four azimuths each); `ao.png` (8-bit).
+/// Mesh tangents are not maps: `relief tangents` writes them into the glTF.
+///
+/// # Errors
+/// [`SceneError::Write`] when a file cannot be written (files already written stay, each whole).
+pub fn export(
+    scene: &Scene,
+    plan: &Plan,
+    index: usize,
+    baked: &Baked,
+    dir: &Path,
+    y_down: bool,
+) -> Result<Manifest, SceneError> {
+    std::fs::create_dir_all(dir).map_err(|e| SceneError::Write { path: dir.to_path_buf(), message: e.to_string() })?;
+    let m = &scene.material;
+    let maps = plan.scenes.get(index).copied().unwrap_or_default();
+    let mut out = Out { dir, files: vec![], written: vec![] };
+    let get = |i: Option<usize>| i.and_then(|i| baked.maps.get(i));
+    let width = get(maps.height.or(maps.normal)).and_then(|v| v.first()).map_or(1, |m| m.width);
+
+    if let Some(h) = get(maps.height).and_then(|v| v.first()) {
+        out.write("height.png".into(), "height", raster(h, |t| vec![t[0]], 1)?, Encoding::U16, &["height"],
+            "h = value (white = high); surface z = amplitude * h", [0.0, 1.0], None, None)?;
+    }
+    if let Some(n) = get(maps.normal).and_then(|v| v.first()) {
+        out.write("normal.png".into(), "normal", raster(n, |t| {
+            let y = if y_down { -t[1] } else { t[1] };
+            vec![t[0] * 0.5 + 0.5, y * 0.5 + 0.5, t[2] * 0.5 + 0.5]
+        }, 3)?, Encoding::U8,
+            if y_down { &["x (+u)", "y (-v)", "z (out)"] } else { &["x (+u)", "y (+v)", "z (out)"] }, "n = normalize(2 * value - 1)", [-1.0, 1.0], None, None)?;
+    }
+    if let Some(c) = get(maps.cone).and_then(|v| v.first()) {
+        let relaxed = c.channels == 1;
+        let (name, map, channels, decode): (&str, &str, &[&str], &str) = if relaxed {
+            ("relaxed-cone.exr", "relaxed-cone", &["cone ratio"], "ratio = value: UV distance per unit of normalised height, one per texel")
+        } else {
+            ("cone.exr", "cone", &["cone ratio", "apex height"],
+             "per cell entry of the bilinear surface (clamp: (w+1)x(h+1), wrap: w x h); ratio = UV distance per unit of normalised height, apex = normalised height")
+        };
+        out.write(name.into(), map, raster(c, |t| t.to_vec(), c.channels as u8)?, Encoding::F32, channels, decode,
+            [0.0, relief_parallax::cone::CONE_CAP], None, None)?;
+    }
+    if let Some(levels) = get(maps.min_max) {
+        for (k, l) in levels.iter().enumerate() {
+            out.write(format!("minmax_{k}.exr"), "minmax", raster(l, |t| t.to_vec(), 2)?, Encoding::F32, &["min height", "max height"],
+                "normalised heights; level 0 has one entry per cell of the bilinear surface, each level halves it", [0.0, 1.0], None, Some(k as u32))?;
+        }
+    }
+    if let Some(hz) = get(maps.horizon) {
+        let d = 4 * hz.len();
+        for (i, t) in hz.iter().enumerate() {
+            let az: Vec<f32> = (0..4).map(|c| 360.0 * (4 * i + c) as f32 / d as f32).collect();
+            let names: Vec<String> = az.iter().map(|a| format!("sin(horizon elevation) at azimuth {a} deg")).collect();
+            let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+            out.write(format!("horizon_{i}.png"), "horizon", raster(t, |p| p.iter().map(|v| v.max(0.0)).collect(), 4)?, Encoding::U16, &refs,
+                "sin(alpha) = value, clamped at 0 (a horizon below the tangent plane stores 0); lit where light.z > sin(alpha), \
+                 interpolating the two stored azimuths nearest the light's",
+                [0.0, 1.0], Some(az), Some(i as u32))?;
+        }
+    }
+    if let Some(a) = get(maps.ambient_occlusion).and_then(|v| v.first()) {
+        out.write("ao.png".into(), "ao", raster(a, |t| vec![t[0]], 1)?, Encoding::U8, &["ambient visibility"],
+            "visibility = value (1 = open sky), cosine-weighted over the horizon", [0.0, 1.0], None, None)?;
+    }
+
+    let manifest = Manifest {
+        generator: format!("relief {}", env!("CARGO_PKG_VERSION")),
+        technique: scene.technique.name().into(),
+        conventions: Conventions {
+            rows: "the first row of each image file is v = 1 (the top); v = 0 is the bottom row (OpenGL style)".into(),
+            tangent_space: "+x = +u, +y = +v, +z out of the surface, right-handed".into(),
+            normal_y: if y_down { "Y-" } else { "Y+" }.into(),
+            height_or_depth: "height".into(),
+            amplitude: m.amplitude,
+            scale_factor: m.amplitude * width as f32,
+            address_mode: address(m.edge).into(),
+            srgb: false,
+        },
+        files: out.files,
+    };
+    let path = dir.join(MANIFEST);
+    let text = serde_json::to_string_pretty(&manifest).map_err(|e| SceneError::Write { path: path.clone(), message: e.to_string() })?;
+    relief_io::write_atomic(&path, |f| std::io::Write::write_all(f, text.as_bytes()))
+        .map_err(|e| SceneError::Write { path, message: e.to_string() })?;
+    Ok(manifest)
+}

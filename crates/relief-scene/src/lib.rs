@@ -1,0 +1,103 @@
+//! Scenes for relief, and the planner that bakes and compiles only what a scene needs.
+//!
+//! A scene file (TOML) says what to show: a mesh (a built-in primitive or a glTF file), a
+//! material (albedo colour or texture; heights from an image or a procedural generator;
+//! amplitude, edge mode, height or depth), a technique with its step counts, self-shadowing,
+//! lights, a camera and an output size. [`Scene::load`] reads and checks it: unknown keys and
+//! wrong types are refused with their line and column, missing files are named, and combinations
+//! that cannot be shown are explained (horizon shadows without a height map, a tangent-space
+//! technique on a mesh without UVs).
+//!
+//! [`Plan`] turns scenes into the fewest bakes and pipeline variants that show them: a normal map
+//! only where lighting uses one and the scene supplies none, a cone map only for cone techniques, a
+//! min-max pyramid only for maximum-mipmap tracing, horizon maps (and AO) only with horizon
+//! shadows and only the directions asked for, tangents only for meshes that lack them. Each bake
+//! has a stable [`hash::Key`] over its inputs and parameters; [`execute`] takes bakes from the
+//! on-disk [`Cache`] when they are there, so a second run bakes nothing and a changed parameter
+//! rebakes only what depends on it. [`export()`] writes one scene's maps as PNG/EXR files with a
+//! JSON [`Manifest`] that states every file's channels, encoding, range and conventions.
+//!
+//! Conventions (UV origin, tangent frame, height vs depth, amplitude) are relief-field's.
+//!
+//! # Scene file
+//!
+//! ```toml
+//! [output]
+//! size = [640, 360]               # pixels
+//!
+//! [camera]
+//! eye = [0.0, 0.35, 1.4]
+//! target = [0.0, 0.0, 0.0]
+//! up = [0.0, 1.0, 0.0]            # default
+//! fov = 50                        # vertical, degrees
+//!
+//! [mesh]
+//! primitive = "plane"             # sphere | plane | cube | torus, or: gltf = "rock.glb"
+//!
+//! [material]
+//! albedo = [0.62, 0.3, 0.22]      # linear RGB, or: albedo_texture = "bricks.png"
+//! amplitude = 0.04                # height of white in UV units
+//! edge = "wrap"                   # wrap | clamp | mirror
+//! # height_map = "bricks_h.png"   # with depth = true for a depth map
+//! # normal_map = "bricks_n.png"   # supplied: no normal map is baked; normal_y = "up" | "down"
+//! # normal_filter = "sobel3"      # central | sobel3 | sobel5 | scharr | prewitt
+//!
+//! [material.procedural]           # instead of height_map
+//! size = 512
+//! bricks = { columns = 4, rows = 8, mortar = 0.12, mortar_depth = 0.7, bevel = 0.15 }
+//! # or noise = {..}, rocks = {..}, bumps = {..}, waves = {..}
+//!
+//! [technique]
+//! name = "pom"    # none normal offset offset-limited steep pom relief secant cone relaxed-cone maxmip
+//! min_steps = 8
+//! max_steps = 32
+//!
+//! [shadows]
+//! kind = "horizon"                # none | parallax | horizon
+//! directions = 8                  # 4 | 8 | 16
+//! softness = 0.05
+//!
+//! [[light]]
+//! kind = "directional"            # or "point" with position = [x, y, z]
+//! direction = [-0.5, -0.7, -0.4]  # the way the light travels
+//! color = [1.0, 1.0, 1.0]
+//! intensity = 1.0
+//! ```
+//!
+//! # Example
+//!
+//! ```
+//! use relief_scene::{Cache, Plan, Product, Scene};
+//!
+//! let text = r#"
+//!     [material.procedural]
+//!     size = 32
+//!     bumps = { columns = 4, rows = 4 }
+//!     [technique]
+//!     name = "normal"
+//! "#;
+//! let scene = Scene::from_toml(text, std::path::Path::new("bumpy.toml")).unwrap();
+//! let cache = Cache::new(std::env::temp_dir().join("relief-scene-doc"));
+//! let plan = Plan::new(&scene, &cache).unwrap();
+//! // Normal mapping needs the heights and a normal map: no horizon, cone or pyramid.
+//! let products: Vec<Product> = plan.bakes.iter().map(|b| b.product).collect();
+//! assert_eq!(products, [Product::Height, Product::NormalMap]);
+//! ```
+#![deny(missing_docs)]
+
+pub mod bake;
+pub mod cache;
+mod error;
+pub mod export;
+pub mod gltf_probe;
+pub mod hash;
+pub mod plan;
+mod scene;
+mod stages;
+
+pub use bake::{Baked, Bakers, Outcome, StageBakers, execute};
+pub use cache::{Cache, Map};
+pub use error::{SceneError, line_column};
+pub use export::{Manifest, export};
+pub use plan::{Bake, Features, Plan, Product, Recipe, SceneMaps};
+pub use scene::*;

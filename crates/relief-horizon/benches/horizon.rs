@@ -1,1 +1,111 @@
-fn main() {}
+//! Bake speed (sweep vs march) and the validation table against ray-traced shadows.
+//!
+//! `main` first prints, from single timed runs in one process: the sweep/march ratio on a
+//! 2048² field with 8 directions, and the accuracy table (per D: mean and p95 horizon error,
+//! lit/shadowed mismatch overall and outside a ±2° band) on flat fields and on a sphere. Then
+//! divan measures both bakers on smaller fields. `RELIEF_BENCH_SIZE` changes the ratio's size.
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use std::time::Instant;
+
+use common::validate::{Stats, validate_flat, validate_sphere};
+use relief_field::{Edge, Surface};
+use relief_horizon::{Directions, HorizonOptions, Method, bake};
+
+fn surface(n: u32) -> Surface {
+    Surface::new(common::waves(n, n, 8, 6, 42), 0.02, Edge::Wrap).unwrap()
+}
+
+fn row(name: &str, d: Directions, s: &Stats) {
+    println!(
+        "| {name:<26} | {:>2} | {:>6.2} | {:>6.2} | {:>7.2} | {:>11.3} | {:>7.3} | {:>7.3} | {:>5.1} |",
+        d.count(),
+        s.mean_err,
+        s.p95_err,
+        100.0 * s.mismatch,
+        100.0 * s.mismatch_outside_band,
+        s.stored_mean_err,
+        s.stored_max_err,
+        s.mean_alpha,
+    );
+}
+
+fn ratio() {
+    let n: u32 = std::env::var("RELIEF_BENCH_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(2048);
+    let s = surface(n);
+    let o = HorizonOptions::new(Directions::Eight);
+    let threads = rayon::current_num_threads();
+    let t = Instant::now();
+    let sweep = bake(&s, &o, Method::Sweep);
+    let t_sweep = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let march = bake(&s, &o, Method::March);
+    let t_march = t.elapsed().as_secs_f64();
+    let diff = sweep
+        .as_slice()
+        .iter()
+        .zip(march.as_slice())
+        .map(|(a, b)| (a.asin() - b.asin()).abs().to_degrees())
+        .fold(0.0f32, f32::max);
+    println!(
+        "horizon bake {n}x{n}, 8 directions, wrap, {threads} threads: sweep {t_sweep:.3} s, march {t_march:.1} s, \
+         march/sweep = {:.0}x, largest difference {diff:.2e} degrees",
+        t_march / t_sweep
+    );
+}
+
+fn table() {
+    println!();
+    println!("Horizon maps vs ray-traced shadows (obvhs mesh, watertight rays); 4000 samples per row,");
+    println!("lights 0..45° elevation, uniform azimuth; 'stored' = error at the stored azimuths only.");
+    println!("| field                      |  D | mean ° |  p95 ° | mism. % | mism. % >2° | stored ° | max ° | mean α° |");
+    println!("|----------------------------|----|--------|--------|---------|-------------|----------|-------|---------|");
+    let fields = [
+        ("smooth 96² wrap", Surface::new(common::waves(96, 96, 6, 3, 11), 0.03, Edge::Wrap).unwrap()),
+        ("rough 96² clamp", Surface::new(common::waves(96, 96, 12, 10, 5), 0.02, Edge::Clamp).unwrap()),
+        ("steep 96² wrap", Surface::new(common::waves(96, 96, 12, 10, 5), 0.06, Edge::Wrap).unwrap()),
+    ];
+    for (name, s) in &fields {
+        for d in [Directions::Four, Directions::Eight, Directions::Sixteen] {
+            let map = bake(s, &HorizonOptions::new(d), Method::Sweep);
+            row(name, d, &validate_flat(s, &map, 4000, 100, 7));
+        }
+    }
+    println!();
+    println!("Sphere (field displaced along the normals, radius 1/pi, two tiles around: one UV unit = one");
+    println!("unit of length at the equator), flat tangent-plane bake vs ray-traced, by latitude band:");
+    println!("| latitude                   |  D | mean ° |  p95 ° | mism. % | mism. % >2° |        |       | mean α° |");
+    let s = Surface::new(common::waves(64, 64, 6, 3, 11), 0.03, Edge::Wrap).unwrap();
+    for d in [Directions::Eight, Directions::Sixteen] {
+        let map = bake(&s, &HorizonOptions::new(d), Method::Sweep);
+        for band in [(0.0, 20.0), (20.0, 45.0), (45.0, 70.0), (70.0, 90.0)] {
+            let st = validate_sphere(&s, &map, band, 3000, 9);
+            row(&format!("sphere |lat| {:.0}..{:.0}°", band.0, band.1), d, &st);
+        }
+    }
+    println!();
+}
+
+fn main() {
+    ratio();
+    table();
+    divan::main();
+}
+
+/// The sweep on growing fields, 8 directions.
+#[divan::bench(args = [256, 512, 1024, 2048], sample_count = 5)]
+fn sweep(bencher: divan::Bencher, n: u32) {
+    let s = surface(n);
+    let o = HorizonOptions::new(Directions::Eight);
+    bencher.bench(|| bake(&s, &o, Method::Sweep));
+}
+
+/// The reference march (quadratic per texel row: kept small here; the 2048² run is timed above).
+#[divan::bench(args = [128, 256, 512], sample_count = 2)]
+fn march(bencher: divan::Bencher, n: u32) {
+    let s = surface(n);
+    let o = HorizonOptions::new(Directions::Eight);
+    bencher.bench(|| bake(&s, &o, Method::March));
+}

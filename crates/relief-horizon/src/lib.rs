@@ -95,7 +95,7 @@
 //! // A wall at column 4 of an 8x8 field; texel (2, 3) looks at it along +u.
 //! let field = HeightField::from_fn(8, 8, |i, _| if i == 4 { 1.0 } else { 0.0 }).unwrap();
 //! let surface = Surface::new(field, 0.25, Edge::Clamp).unwrap();
-//! let map = bake(&surface, &HorizonOptions::new(Directions::Eight), Method::Sweep).unwrap();
+//! let map = bake(&surface, &HorizonOptions::new(Directions::Eight), Method::Sweep);
 //! let s = map.sin_alpha(2, 3);
 //! // The wall is 0.25 UV units high and 2 texels (0.25 UV units) away: 45°.
 //! assert!((s[0] - std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-5);

@@ -41,12 +41,10 @@
 //! let up = 30f32.to_radians();
 //! assert!(scene.occluded(p, Vec3::new(up.cos(), 0.0, up.sin()), f32::INFINITY));
 //! assert!(!scene.occluded(p, Vec3::new(-up.cos(), 0.0, up.sin()), f32::INFINITY));
-//! let hit = scene.first_hit(Vec3::new(0.5, 0.5, 1.0), -Vec3::Z).unwrap();
+//! let hit = scene.first_hit(Vec3::new(0.2, 0.5, 1.0), -Vec3::Z).unwrap();
 //! assert!((hit.t - 1.0).abs() < 1e-5 && hit.normal.z > 0.99);
 //! ```
 #![deny(missing_docs)]
-
-use std::time::Duration;
 
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::aabb::Aabb;
@@ -235,8 +233,9 @@ impl Boundable for Padded {
 
 /// A mesh and its BVH, ready for rays. Rays are traced from `origin` toward `direction` (any
 /// length, normalised inside) and meet triangles at `0 < t`; a caller casting from a point on the
-/// surface lifts the origin off it first (for example by a thousandth of a texel along the
-/// normal), so that the ray does not find the triangles it starts on.
+/// surface lifts the origin off it first (for example by a ten-thousandth of a texel along the
+/// normal, at least a millionth of the mesh's extent), so that the ray does not find the triangles
+/// it starts on.
 pub struct Scene {
     mesh: Mesh,
     bvh: Option<CwBvh>,
@@ -244,6 +243,8 @@ pub struct Scene {
     corners: Vec<[Vec3A; 3]>,
     /// Mesh triangle index of each BVH primitive.
     ids: Vec<u32>,
+    /// Scene units per mesh unit (a power of two).
+    scale: f32,
 }
 
 impl std::fmt::Debug for Scene {
@@ -273,23 +274,34 @@ impl Scene {
             }
         }
         let extent = mesh.positions.iter().fold(0.0f32, |m, p| m.max(p.abs().max_element()));
-        let pad = (extent * 1e-5).max(1e-6);
+        // obvhs's box test ignores everything closer than t = 1e-4 in scene units. Scaling by a
+        // power of two (exact in f32) to an extent near 1024 puts that below the positions' own
+        // precision, so near occluders (a shadow ray grazing its neighbour cell) are not lost.
+        let scale = if extent > 0.0 { (1024.0 / extent).log2().round().clamp(-100.0, 100.0).exp2() } else { 1.0 };
+        let pad = (extent * scale * 1e-5).max(1e-6);
         let prims: Vec<Padded> = mesh
             .triangles
             .iter()
-            .map(|t| Padded(t.map(|v| Vec3A::from(mesh.positions[v as usize])), pad))
+            .map(|t| Padded(t.map(|v| Vec3A::from(mesh.positions[v as usize] * scale)), pad))
             .collect();
         if prims.is_empty() {
-            return Ok(Self { mesh, bvh: None, corners: Vec::new(), ids: Vec::new() });
+            return Ok(Self { mesh, bvh: None, corners: Vec::new(), ids: Vec::new(), scale });
         }
-        let bvh = obvhs::cwbvh::builder::build_cwbvh(
+        // obvhs's `build_cwbvh`, without the self-check it runs in debug builds: that check uses an
+        // absolute tolerance (1e-5) that the scaled coordinates' rounding can exceed.
+        let p = BvhBuildParams::medium_build();
+        let mut bvh2 = obvhs::ploc::PlocBuilder::with_capacity(prims.len()).build(
+            p.ploc_search_distance,
             &prims,
-            BvhBuildParams::medium_build(),
-            &mut Duration::default(),
+            (0..prims.len() as u32).collect(),
+            p.sort_precision,
+            p.search_depth_threshold,
         );
+        obvhs::bvh2::reinsertion::ReinsertionOptimizer::default().run(&mut bvh2, p.reinsertion_batch_ratio, None);
+        let bvh = obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh(&bvh2, p.max_prims_per_leaf.clamp(1, 3), true, false);
         let ids = bvh.primitive_indices.clone();
         let corners = ids.iter().map(|&i| prims[i as usize].0).collect();
-        Ok(Self { mesh, bvh: Some(bvh), corners, ids })
+        Ok(Self { mesh, bvh: Some(bvh), corners, ids, scale })
     }
 
     /// The mesh.
@@ -320,6 +332,7 @@ impl Scene {
         if !t.is_finite() {
             return None;
         }
+        let t = t / self.scale;
         let tri = self.mesh.triangles[self.ids[id] as usize];
         let [a, b, c] = tri.map(|v| self.mesh.positions[v as usize]);
         let [ua, ub, uc] = tri.map(|v| self.mesh.uvs[v as usize]);
@@ -342,8 +355,14 @@ impl Scene {
         if m <= 0.0 {
             return None;
         }
-        let dir = (direction / m).normalize();
-        let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, tmax);
+        // `+ 0.0` turns -0.0 into +0.0: obvhs picks a box's near side from the sign bit's
+        // comparison (`d < 0`) but divides by the zero, so a -0.0 would test the wrong sides.
+        let dir = (direction / m).normalize() + Vec3::ZERO;
+        let origin = origin * self.scale;
+        if !origin.is_finite() {
+            return None;
+        }
+        let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, tmax * self.scale);
         Some((bvh, ray, Watertight::new(origin, dir)))
     }
 }

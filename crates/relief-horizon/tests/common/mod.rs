@@ -3,6 +3,8 @@
 
 use relief_field::HeightField;
 
+pub mod validate;
+
 /// SplitMix64: deterministic numbers without a dependency.
 pub struct Rng(pub u64);
 

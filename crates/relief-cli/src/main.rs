@@ -31,6 +31,10 @@ enum Command {
     Parallax(cmd::parallax::Args),
     /// Bake horizon maps (self-shadowing) from a height map.
     Horizon(cmd::horizon::Args),
+    /// Print what rendering a scene would bake (and what is cached) and which pipeline variants it needs.
+    Plan(cmd::plan::Args),
+    /// Bake exactly the maps a technique needs, as PNG/EXR with a JSON manifest, for engines.
+    Bake(cmd::bake::Args),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +55,8 @@ fn main() -> ExitCode {
         Command::Tangents(args) => cmd::tangents::run(args),
         Command::Parallax(args) => cmd::parallax::run(args),
         Command::Horizon(args) => cmd::horizon::run(args),
+        Command::Plan(args) => cmd::plan::run(args),
+        Command::Bake(args) => cmd::bake::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,7 +1,9 @@
 //! One module per subcommand. Each has an `Args` (clap) and a `run`.
 
+pub mod bake;
 pub mod height;
 pub mod horizon;
 pub mod normal;
 pub mod parallax;
+pub mod plan;
 pub mod tangents;

@@ -19,6 +19,7 @@ fn main() -> ExitCode {
         "bench" => bench(rest),
         "shaders" => shaders::validate_all(&project_root()).map(|n| println!("xtask: {n} shader files valid")),
         "bless" => bless(rest),
+        "trade" => trade(rest),
         "help" | "--help" | "-h" => {
             print_help();
             Ok(())
@@ -40,7 +41,8 @@ fn print_help() {
          test     run every test (unit, doc, integration, image-diff) and validate the shaders\n\
          bench    run the benchmarks in release and print their tables [-- filter]\n\
          shaders  parse and validate every .wgsl under shaders/ with naga\n\
-         bless    rewrite the golden images under tests/golden/ from the current renderer"
+         bless    rewrite the golden images under tests/golden/ from the current renderer\n\
+         trade    the speed/accuracy trade study: target/trade/REPORT.md and charts [--quick]"
     );
 }
 
@@ -86,6 +88,14 @@ fn test(rest: &[String]) -> Result<(), String> {
     run("doc tests", doc)?;
     ran.push("cargo test --workspace --doc".into());
 
+    // The trade study must not rot: its quick form runs here, in the test build's profile.
+    if project_root().join("crates/relief-trade").exists() {
+        let mut quick = cargo();
+        quick.args(["run", "--package", "relief-trade", "--", "--quick"]);
+        run("trade study (--quick)", quick)?;
+        ran.push("cargo run -p relief-trade -- --quick".into());
+    }
+
     println!("xtask: ran:");
     for r in &ran {
         println!("xtask:   {r}");
@@ -97,6 +107,12 @@ fn bench(rest: &[String]) -> Result<(), String> {
     let mut b = cargo();
     b.args(["bench", "--workspace"]).args(rest);
     run("benchmarks (release)", b)
+}
+
+fn trade(rest: &[String]) -> Result<(), String> {
+    let mut t = cargo();
+    t.args(["run", "--release", "--package", "relief-trade", "--"]).args(rest);
+    run("trade study", t)
 }
 
 fn bless(_rest: &[String]) -> Result<(), String> {

@@ -46,7 +46,7 @@ pub struct Chart {
 }
 
 /// The smallest value a log axis shows; values at or below it are drawn at it (exact results).
-pub const LOG_FLOOR: f64 = 1e-4;
+pub const LOG_FLOOR: f64 = 1e-5;
 
 const FONT: &str = "relief-sans";
 
@@ -173,7 +173,8 @@ pub fn draw(chart: &Chart, dir: &Path) -> Result<(), String> {
             .label(*s)
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
         ctx.draw_series(pts.iter().zip(&xy).filter(|(p, _)| !p.label.is_empty()).map(|(p, &(x, y))| {
-            Text::new(p.label.clone(), (x, y), (FONT, 12).into_font().color(&colour))
+            // Offset a few pixels right of and above the dot, so the dot stays visible.
+            EmptyElement::at((x, y)) + Text::new(p.label.clone(), (7, -14), (FONT, 12).into_font().color(&colour))
         }))
         .map_err(|e| e.to_string())?;
     }

@@ -8,7 +8,7 @@ use relief_horizon::{Directions, HorizonMap, HorizonOptions, Method, bake, shado
 use relief_truth::{Scene, height_mesh};
 
 use crate::chart::{Chart, Point};
-use crate::report::{Markdown, median_secs, sig};
+use crate::report::{Markdown, median_per_call, sig};
 use crate::{Config, Rng};
 
 /// Amplitude of the test surface, UV units: tall enough that many texels are shadowed.
@@ -129,7 +129,7 @@ pub fn measure(cfg: &Config) -> HorizonStudy {
         for (name, method) in [("sweep", Method::Sweep), ("march", Method::March)] {
             let opts = HorizonOptions::new(d);
             let map: HorizonMap = bake(&surface, &opts, method);
-            let secs = median_secs(cfg.reps, || {
+            let secs = median_per_call(cfg.reps, cfg.batch_secs, || {
                 std::hint::black_box(bake(&surface, &opts, method));
             });
             let mut errs: Vec<f64> = Vec::with_capacity(samples.len());

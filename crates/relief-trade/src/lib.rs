@@ -45,6 +45,8 @@ pub struct Config {
     pub reps: usize,
     /// Seed of every random choice.
     pub seed: u64,
+    /// Shortest timed batch, seconds (calls are repeated until a batch lasts this long).
+    pub batch_secs: f64,
 }
 
 impl Config {
@@ -62,6 +64,7 @@ impl Config {
             horizon_samples: 4000,
             reps: 5,
             seed: 0x7EAD_E5EE_D,
+            batch_secs: 0.02,
         }
     }
 
@@ -78,6 +81,7 @@ impl Config {
             horizon_size: 48,
             horizon_samples: 400,
             reps: 3,
+            batch_secs: 0.005,
             ..Self::full()
         }
     }
@@ -94,6 +98,7 @@ impl Config {
             horizon_size: 16,
             horizon_samples: 60,
             reps: 1,
+            batch_secs: 0.0,
             ..Self::quick()
         }
     }
@@ -215,7 +220,7 @@ pub fn closing(study: &Study) -> Vec<Target> {
         parallax_target(p, 89.0, "under 1% of fragments more than a texel off", |a| a.skipped < 0.01, mean),
     ];
     for &size in study.normal.iter().map(|r| r.size).collect::<std::collections::BTreeSet<_>>().iter() {
-        for limit in [1.0, 0.1] {
+        for limit in [0.1, 0.01] {
             let target = format!("normals: RMS error under {limit}° on every field at {size}^2");
             let mut best: Option<(relief_normal::Filter, f64, f64)> = None;
             for f in relief_normal::Filter::ALL {
@@ -286,6 +291,10 @@ pub fn report(study: &Study, cfg: &Config, command: &str) -> String {
         cfg.seed,
         cfg.reps
     ));
+    md.para(
+        "Reproduce: `cargo run --release -p relief-trade` (the full study, into `target/trade/`), or add `--quick` for the \
+         reduced one the tests run; `--out DIR` writes elsewhere.",
+    );
     let charts = charts(study);
     md.section("Closing table");
     md.para("The cheapest measured setting that reaches each target (parallax cost: samples per fragment, then time).");

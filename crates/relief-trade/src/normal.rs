@@ -5,7 +5,7 @@ use relief_normal::analytic::Analytic;
 use relief_normal::{Filter, NormalOptions, normal_map};
 
 use crate::chart::{Chart, Point};
-use crate::report::{Markdown, median_secs, sig};
+use crate::report::{Markdown, median_per_call, sig};
 use crate::Config;
 
 /// One filter on one field at one size.
@@ -42,7 +42,7 @@ pub fn measure(cfg: &Config) -> Vec<NormalRow> {
                 // Clamped fields: skip the border, where a wide filter reads extruded texels.
                 let margin = if matches!(field.edge(), relief_field::Edge::Wrap) { 0 } else { filter.radius() as u32 + 1 };
                 let (rms, max) = field.angle_error(&surface, &map, margin);
-                let secs = median_secs(cfg.reps, || {
+                let secs = median_per_call(cfg.reps, cfg.batch_secs, || {
                     std::hint::black_box(normal_map(&surface, &opts));
                 });
                 rows.push(NormalRow {

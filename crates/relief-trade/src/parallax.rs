@@ -2,8 +2,6 @@
 //! procedural surfaces, against the exact intersection; the engines' presets as settings of
 //! relief's own techniques.
 
-use std::time::Instant;
-
 use glam::Vec3;
 use relief_field::procedural::{Bricks, Rocks};
 use relief_field::{Edge, HeightField, Surface};
@@ -189,18 +187,14 @@ pub struct ParallaxStudy {
     pub rows: Vec<ParallaxRow>,
 }
 
-fn time_per_fragment(tracer: &Tracer<'_>, t: Technique, frags: &[Fragment], reps: usize) -> f64 {
-    let mut v: Vec<f64> = (0..reps.max(1))
-        .map(|_| {
-            let s = Instant::now();
-            for f in frags {
-                std::hint::black_box(tracer.trace_or_exact(t, std::hint::black_box(*f)));
-            }
-            s.elapsed().as_secs_f64() * 1e9 / frags.len().max(1) as f64
-        })
-        .collect();
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+fn time_per_fragment(tracer: &Tracer<'_>, t: Technique, frags: &[Fragment], cfg: &Config) -> f64 {
+    // A tenth of the batch time: there are many (setting, angle, surface) cells to time.
+    let secs = crate::report::median_per_call(cfg.reps, cfg.batch_secs / 10.0, || {
+        for f in frags {
+            std::hint::black_box(tracer.trace_or_exact(t, std::hint::black_box(*f)));
+        }
+    });
+    secs * 1e9 / frags.len().max(1) as f64
 }
 
 /// Runs the sweep.
@@ -235,7 +229,7 @@ pub fn measure(cfg: &Config) -> ParallaxStudy {
                     &scaled_tracer
                 };
                 let Ok(score) = score_against(tr, t, &frags, &truth) else { continue };
-                let ns = time_per_fragment(tr, t, &frags, cfg.reps);
+                let ns = time_per_fragment(tr, t, &frags, cfg);
                 rows.push(ParallaxRow { surface: name.into(), setting: k, theta, score, ns_per_fragment: ns });
             }
         }
@@ -305,7 +299,7 @@ fn pareto_chart(study: &ParallaxStudy, theta: f32, time: bool) -> Chart {
             study.size
         ),
         x_label: if time { "ns per fragment, one CPU thread".into() } else { "texture samples per fragment".into() },
-        y_label: "mean UV error vs exact hit (texels)".into(),
+        y_label: "mean UV error vs exact hit (texels; below 1e-5 drawn at 1e-5)".into(),
         log_x: true,
         log_y: true,
         points: study
@@ -338,7 +332,7 @@ fn angle_chart(study: &ParallaxStudy, labels: &[&str]) -> Chart {
         file: "parallax_angle.png".into(),
         title: "Parallax: mean UV error by view angle".into(),
         x_label: "view angle from the normal (degrees)".into(),
-        y_label: "mean UV error vs exact hit (texels)".into(),
+        y_label: "mean UV error vs exact hit (texels; below 1e-5 drawn at 1e-5)".into(),
         log_x: false,
         log_y: true,
         points,

@@ -128,6 +128,22 @@ pub fn median_secs(reps: usize, mut f: impl FnMut()) -> f64 {
     t[t.len() / 2]
 }
 
+/// The median time of one call of `f`, in seconds: `f` is run in batches lasting at least
+/// `batch_secs` (one call first, to size the batch), so that calls far shorter than the
+/// scheduler's time slice are not drowned in noise; the median of `reps` batches, divided by the
+/// batch's length.
+pub fn median_per_call(reps: usize, batch_secs: f64, mut f: impl FnMut()) -> f64 {
+    let s = Instant::now();
+    f();
+    let once = s.elapsed().as_secs_f64().max(1e-9);
+    let n = ((batch_secs / once).ceil() as usize).clamp(1, 100_000);
+    median_secs(reps, || {
+        for _ in 0..n {
+            f();
+        }
+    }) / n as f64
+}
+
 /// A number with `digits` significant digits, without an exponent for everyday magnitudes.
 #[must_use]
 pub fn sig(v: f64, digits: usize) -> String {

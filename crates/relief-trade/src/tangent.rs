@@ -4,7 +4,7 @@ use glam::DVec3;
 use relief_tangent::{Faces, Method, Mesh, generate, shapes};
 
 use crate::chart::{Chart, Point};
-use crate::report::{Markdown, median_secs, sig};
+use crate::report::{Markdown, median_per_call, sig};
 use crate::Config;
 
 struct Peer<'a> {
@@ -105,7 +105,7 @@ pub fn measure(cfg: &Config) -> TangentStudy {
     let per_100k = |secs: f64| secs * 1e3 * 100_000.0 / triangles.max(1) as f64;
     let reference = peer(&mesh).unwrap_or_default();
     let mut rows = Vec::new();
-    let bevy = median_secs(cfg.reps, || {
+    let bevy = median_per_call(cfg.reps, cfg.batch_secs, || {
         std::hint::black_box(peer(&mesh));
     });
     rows.push(TangentRow {
@@ -118,7 +118,7 @@ pub fn measure(cfg: &Config) -> TangentStudy {
     });
     for (name, method) in [("relief MikkTSpace", Method::MikkTSpace), ("relief fast", Method::Fast)] {
         let Ok(t) = generate(&mesh, method) else { continue };
-        let secs = median_secs(cfg.reps, || {
+        let secs = median_per_call(cfg.reps, cfg.batch_secs, || {
             std::hint::black_box(generate(&mesh, method).ok());
         });
         let d: Vec<f64> = t.corners.iter().zip(&reference).map(|(a, b)| angle_deg(*a, *b)).collect();

@@ -21,7 +21,7 @@ pub struct HorizonRow {
     pub directions: u32,
     /// `sweep` or `march`.
     pub method: &'static str,
-    /// Bake time in milliseconds (median of runs, all threads).
+    /// Bake time in milliseconds (median of batches, one thread).
     pub bake_ms: f64,
     /// Mean |map horizon - true horizon| at random azimuths, degrees.
     pub mean_err_deg: f64,
@@ -160,7 +160,7 @@ pub fn chart(study: &HorizonStudy) -> Chart {
     Chart {
         file: "horizon.png".into(),
         title: format!("Horizon maps on rocks {}^2: error vs bake time", study.size),
-        x_label: "bake time (ms, all threads)".into(),
+        x_label: "bake time (ms, one thread)".into(),
         y_label: "mean horizon error vs ray tracing (degrees)".into(),
         log_x: true,
         log_y: false,
@@ -202,5 +202,5 @@ pub fn write(md: &mut Markdown, study: &HorizonStudy) {
             ]
         })
         .collect();
-    md.table(&["D", "baker", "bake (ms)", "mean error (deg)", "p95 error (deg)", "shadow mismatch"], &rows);
+    md.table(&["D", "baker", "bake (ms, one thread)", "mean error (deg)", "p95 error (deg)", "shadow mismatch"], &rows);
 }

@@ -21,7 +21,7 @@ pub struct NormalRow {
     pub rms_deg: f64,
     /// Largest angle, degrees.
     pub max_deg: f64,
-    /// Millions of texels per second, all threads (median of runs).
+    /// Millions of texels per second, one thread (median of batches).
     pub mpix_per_s: f64,
 }
 
@@ -65,7 +65,7 @@ pub fn chart(rows: &[NormalRow]) -> Chart {
     Chart {
         file: "normal_pareto.png".into(),
         title: "Height to normal: RMS angular error vs speed".into(),
-        x_label: "MPixel/s (all threads, higher is cheaper)".into(),
+        x_label: "MPixel/s (one thread, higher is cheaper)".into(),
         y_label: "RMS angle from analytic normal (degrees)".into(),
         log_x: true,
         log_y: true,
@@ -90,7 +90,7 @@ pub fn write(md: &mut Markdown, rows: &[NormalRow]) {
     md.para(&format!(
         "Each filter of relief-normal turns the analytic fields (sampled at texel centres, amplitude {AMPLITUDE} UV) into a \
          normal map; the error is the angle to the exact normal of the formula at every texel centre (clamped fields skip a \
-         border of the filter's radius + 1). Speed is `normal_map` on all threads, the median of repeated runs."
+         border of the filter's radius + 1). Speed is `normal_map` on one thread, the median of repeated batches."
     ));
     md.image("normal Pareto chart", "normal_pareto.png");
     let table: Vec<Vec<String>> = rows

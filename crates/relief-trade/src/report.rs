@@ -132,7 +132,20 @@ pub fn median_secs(reps: usize, mut f: impl FnMut()) -> f64 {
 /// `batch_secs` (one call first, to size the batch), so that calls far shorter than the
 /// scheduler's time slice are not drowned in noise; the median of `reps` batches, divided by the
 /// batch's length.
-pub fn median_per_call(reps: usize, batch_secs: f64, mut f: impl FnMut()) -> f64 {
+///
+/// Runs on a private one-thread rayon pool: on a shared machine a parallel run waits for its
+/// most descheduled worker, which made multi-thread timings swing tenfold; one thread is steady
+/// and is the per-core cost.
+pub fn median_per_call(reps: usize, batch_secs: f64, f: impl FnMut() + Send) -> f64 {
+    static POOL: std::sync::OnceLock<Option<rayon::ThreadPool>> = std::sync::OnceLock::new();
+    let pool = POOL.get_or_init(|| rayon::ThreadPoolBuilder::new().num_threads(1).build().ok());
+    match pool {
+        Some(p) => p.install(|| batched(reps, batch_secs, f)),
+        None => batched(reps, batch_secs, f),
+    }
+}
+
+fn batched(reps: usize, batch_secs: f64, mut f: impl FnMut()) -> f64 {
     let s = Instant::now();
     f();
     let once = s.elapsed().as_secs_f64().max(1e-9);

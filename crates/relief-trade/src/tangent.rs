@@ -180,7 +180,7 @@ pub fn write(md: &mut Markdown, study: &TangentStudy) {
     md.section("Tangents");
     md.para(&format!(
         "A torus with mirrored UVs (relief-tangent's `shapes::torus(.., true)`, {} triangles as quads). Time is the median of \
-         repeated runs, scaled to 100k triangles; relief's generators use all threads, bevy_mikktspace 1 (the peer) one. \
+         repeated runs, scaled to 100k triangles; every generator runs on one thread (bevy_mikktspace 1 is the peer). \
          The angle is per face corner, against bevy_mikktspace's tangent.",
         study.triangles
     ));

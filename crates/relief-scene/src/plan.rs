@@ -285,7 +285,7 @@ impl Builder<'_> {
         self.plan.bakes.len() - 1
     }
 
-    fn from_height(&mut self, scene: &Scene, height: usize, product: Product, reason: String) -> usize {
+    fn derived(&mut self, scene: &Scene, height: usize, product: Product, reason: String) -> usize {
         let m = &scene.material;
         let mut h = KeyHasher::new(product.kind(), product.version());
         h.key("height", self.plan.bakes[height].key).str("edge", edge_name(m.edge));
@@ -373,17 +373,17 @@ impl Plan {
             }
             if let Some(hi) = height {
                 if wants_normal {
-                    maps.normal = Some(b.from_height(scene, hi, Product::NormalMap, format!("`{t}` lights with a normal map")));
+                    maps.normal = Some(b.derived(scene, hi, Product::NormalMap, format!("`{t}` lights with a normal map")));
                 }
                 if t.needs_cone_map() {
                     let p = Product::ConeMap { relaxed: t == Technique::RelaxedCone };
-                    maps.cone = Some(b.from_height(scene, hi, p, format!("`{t}` steps along cones")));
+                    maps.cone = Some(b.derived(scene, hi, p, format!("`{t}` steps along cones")));
                 }
                 if t.needs_min_max() {
-                    maps.min_max = Some(b.from_height(scene, hi, Product::MinMaxPyramid, "maxmip traverses it".into()));
+                    maps.min_max = Some(b.derived(scene, hi, Product::MinMaxPyramid, "maxmip traverses it".into()));
                 }
                 if let Some(directions) = horizon_dirs {
-                    let hz = b.from_height(scene, hi, Product::HorizonMaps { directions }, "horizon shadows".into());
+                    let hz = b.derived(scene, hi, Product::HorizonMaps { directions }, "horizon shadows".into());
                     maps.horizon = Some(hz);
                     let key = KeyHasher::new("ao", Product::AmbientOcclusion.version()).key("horizon", b.plan.bakes[hz].key).finish();
                     maps.ambient_occlusion =
@@ -391,16 +391,17 @@ impl Plan {
                 }
             }
             let tangent_frame = t.is_tangent_space() || scene.shadows != Shadows::None;
-            if let Mesh::Gltf { info, .. } = &scene.mesh {
-                if tangent_frame && !info.all_have_tangents() {
-                    let mut h = KeyHasher::new(Product::Tangents.kind(), Product::Tangents.version());
-                    h.str("method", "mikktspace");
-                    for f in &info.files {
-                        h.file("mesh", f).map_err(|e| SceneError::BadFile { file: f.clone(), message: e.to_string() })?;
-                    }
-                    let recipe = Recipe::Mesh { files: info.files.clone() };
-                    maps.tangents = Some(b.add(Product::Tangents, recipe, h.finish(), "the mesh has no TANGENT".into()));
+            if let Mesh::Gltf { info, .. } = &scene.mesh
+                && tangent_frame
+                && !info.all_have_tangents()
+            {
+                let mut h = KeyHasher::new(Product::Tangents.kind(), Product::Tangents.version());
+                h.str("method", "mikktspace");
+                for f in &info.files {
+                    h.file("mesh", f).map_err(|e| SceneError::BadFile { file: f.clone(), message: e.to_string() })?;
                 }
+                let recipe = Recipe::Mesh { files: info.files.clone() };
+                maps.tangents = Some(b.add(Product::Tangents, recipe, h.finish(), "the mesh has no TANGENT".into()));
             }
             let features = Features {
                 normal_map: t.uses_normal_map(),

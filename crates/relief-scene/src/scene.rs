@@ -960,14 +960,14 @@ impl RawScene {
         }
 
         let mut size = (800, 600);
-        if let Some(o) = &self.output {
-            if let Some(s) = &o.size {
-                let [w, h] = *s.get_ref();
-                if !(1..=16384).contains(&w) || !(1..=16384).contains(&h) {
-                    return Err(src.invalid(&s.span(), format!("output.size must be within 1..=16384 on each side, got {w}x{h}")));
-                }
-                size = (w, h);
+        if let Some(o) = &self.output
+            && let Some(s) = &o.size
+        {
+            let [w, h] = *s.get_ref();
+            if !(1..=16384).contains(&w) || !(1..=16384).contains(&h) {
+                return Err(src.invalid(&s.span(), format!("output.size must be within 1..=16384 on each side, got {w}x{h}")));
             }
+            size = (w, h);
         }
 
         let scene = Scene {

@@ -83,7 +83,7 @@ impl Bakers for Counting {
     }
     fn tangents(&self, _files: &[PathBuf]) -> Result<Vec<Map>, String> {
         self.hit("tangents");
-        Map::new(3, 1, 4, vec![1.0, 0.0, 0.0, 1.0].repeat(3)).map(|m| vec![m]).map_err(|e| e.to_string())
+        Map::new(3, 1, 4, [1.0, 0.0, 0.0, 1.0].repeat(3)).map(|m| vec![m]).map_err(|e| e.to_string())
     }
 }
 

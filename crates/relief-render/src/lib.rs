@@ -1,0 +1,79 @@
+//! A headless wgpu renderer for relief: the lecture's Blinn-Phong sphere, made rough by normal
+//! mapping, parallax mapping and horizon mapping, drawn offscreen and read back as an image.
+//!
+//! The renderer *bakes nothing*. It takes already-baked maps (normal map, height field, cone map,
+//! min-max pyramid, horizon maps) and draws them; producing those maps is the job of the
+//! algorithm crates (`relief-normal`, `relief-parallax`, `relief-horizon`). Every shader function
+//! has a CPU twin in those crates, and this crate's tests hold the two equal pixel by pixel.
+//!
+//! # Quick start
+//!
+//! ```no_run
+//! use relief_render::{Camera, Lights, Material, Mesh, Renderer, RendererOptions, Scene};
+//! use glam::Vec3;
+//!
+//! let renderer = Renderer::new(&RendererOptions::default())?;
+//! println!("rendering on {}", renderer.adapter_info().summary());
+//! let mesh = renderer.upload_mesh(&Mesh::uv_sphere(64, 32))?;
+//! let material = renderer.upload_material(&Material::default())?;
+//! let mut scene = Scene::new(Camera::looking_at(Vec3::new(0.0, 0.0, 3.0), Vec3::ZERO), Lights::default());
+//! scene.add(mesh, material, glam::Mat4::IDENTITY);
+//! let image = renderer.render(&scene, 256, 256)?;
+//! assert_eq!(image.width(), 256);
+//! # Ok::<(), relief_render::RenderError>(())
+//! ```
+//!
+//! # Conventions
+//!
+//! All of relief's conventions are stated once in `relief-field`; this crate follows them:
+//!
+//! * Maps arrive in relief's row convention: row 0 is `v = 0`, the *bottom* of the picture. They
+//!   are uploaded as they are, row 0 as texture row 0, and sampled with the mesh's `v` directly,
+//!   so nothing is flipped on upload: texture row `j` has its centre at `v = (j + 0.5) / height`,
+//!   exactly relief-field's texel centre.
+//! * Rendered images ([`RgbaImage`]) are pictures: their first row is the *top* of the picture, as
+//!   on screen and in image files.
+//! * Tangent space is `+x = +u`, `+y = +v`, `+z` out. The bitangent is `cross(N, T) * w` with the
+//!   tangent's `w = ±1` from MikkTSpace, so mirrored UVs keep their normal maps unflipped.
+//! * Heights are sampled as relief-field's bilinear surface, with the material's
+//!   [`relief_field::Edge`] rule, by the shader itself (four texel loads, not the texture unit), so
+//!   that the GPU and the CPU twin see the very same continuous surface on every adapter.
+//!
+//! # Adapters
+//!
+//! [`Renderer::new`] honours `WGPU_BACKEND` (`vulkan`, `gl`, `metal`, `dx12`, comma separated) and
+//! `WGPU_ADAPTER_NAME` (a case-insensitive substring of the adapter's name). Without a GPU it runs
+//! on Mesa's software rasterisers: lavapipe (Vulkan, Debian package `mesa-vulkan-drivers`) or
+//! llvmpipe through EGL (`WGPU_BACKEND=gl`).
+//!
+//! # Paying only for what a scene uses
+//!
+//! One WGSL module (`shaders/relief.wgsl`) holds every technique behind WGSL `override`
+//! constants. Each draw's pipeline is specialised for its [`FeatureSet`], so a normal-mapped mesh
+//! neither compiles nor runs parallax or horizon code. [`variants`] lists every specialisation,
+//! and [`SHADER_SOURCE`] is the source, so tools can validate all of them offline.
+#![deny(missing_docs)]
+
+mod error;
+mod gpu;
+mod image;
+mod material;
+mod mesh;
+mod pipeline;
+mod render;
+mod scene;
+
+pub use error::RenderError;
+pub use gpu::{AdapterSummary, Renderer, RendererOptions};
+pub use image::{ProbeImage, ProbeTexel, RgbaImage};
+pub use material::{
+    ColorMap, ConeMap, HorizonMaps, Material, MinMaxPyramid, NormalMap, ParallaxParams, RelaxedConeMap,
+    Technique,
+};
+pub use mesh::{Mesh, Vertex};
+pub use pipeline::{FeatureSet, SHADER_SOURCE, Variant, variants};
+pub use render::{GpuMaterial, GpuMesh};
+pub use scene::{Camera, Light, Lights, Scene};
+
+pub use relief_field::Edge;
+pub use wgpu;

@@ -1,0 +1,160 @@
+//! Pipeline variants: which override constants and entry point a draw's features select.
+
+use crate::material::{Material, Technique};
+
+/// The WGSL source of every pipeline (`shaders/relief.wgsl`, embedded through the crate's
+/// `shaders` link so that it survives `cargo package`).
+pub const SHADER_SOURCE: &str = include_str!("../shaders/relief.wgsl");
+
+/// What one draw uses. Each distinct set is one specialised pipeline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct FeatureSet {
+    /// The parallax technique (or plain normal mapping).
+    pub technique: Technique,
+    /// An albedo texture is sampled.
+    pub albedo_map: bool,
+    /// A normal map is sampled.
+    pub normal_map: bool,
+    /// The normal map's mip variance widens the highlight.
+    pub toksvig: bool,
+    /// Parallax self-shadowing.
+    pub self_shadow: bool,
+    /// Horizon-map shadows.
+    pub horizon: bool,
+    /// The hit's depth is written to the depth buffer.
+    pub depth_offset: bool,
+    /// Fragments whose hit leaves the UV square are discarded.
+    pub silhouette: bool,
+}
+
+impl FeatureSet {
+    /// The features a material uses.
+    #[must_use]
+    pub fn of(m: &Material) -> Self {
+        let parallax = m.technique.is_parallax();
+        let normal_map = m.normal_map.is_some();
+        Self {
+            technique: m.technique,
+            albedo_map: m.albedo_map.is_some(),
+            normal_map,
+            toksvig: normal_map && m.toksvig && m.normal_map.as_ref().is_some_and(|n| n.levels().len() > 1),
+            self_shadow: parallax && m.parallax.self_shadow,
+            horizon: m.horizon_maps.is_some(),
+            depth_offset: parallax && m.parallax.depth_offset,
+            silhouette: parallax && m.parallax.silhouette,
+        }
+    }
+
+    /// The override constants of this set, as wgpu's `PipelineCompilationOptions::constants` and
+    /// naga's `process_overrides` take them.
+    #[must_use]
+    pub fn constants(&self) -> Vec<(&'static str, f64)> {
+        let b = |x: bool| if x { 1.0 } else { 0.0 };
+        vec![
+            ("TECHNIQUE", f64::from(self.technique.index())),
+            ("HAS_ALBEDO_MAP", b(self.albedo_map)),
+            ("HAS_NORMAL_MAP", b(self.normal_map)),
+            ("TOKSVIG", b(self.toksvig)),
+            ("SELF_SHADOW", b(self.self_shadow)),
+            ("HORIZON", b(self.horizon)),
+            ("SILHOUETTE", b(self.silhouette)),
+        ]
+    }
+
+    /// A readable name, e.g. `pom+normal+shadow+depth`.
+    #[must_use]
+    pub fn name(&self) -> String {
+        let mut s = self.technique.name().to_string();
+        for (on, tag) in [
+            (self.albedo_map, "albedo"),
+            (self.normal_map, "normalmap"),
+            (self.toksvig, "toksvig"),
+            (self.self_shadow, "shadow"),
+            (self.horizon, "horizon"),
+            (self.depth_offset, "depth"),
+            (self.silhouette, "silhouette"),
+        ] {
+            if on {
+                s.push('+');
+                s.push_str(tag);
+            }
+        }
+        s
+    }
+
+    /// The fragment entry point for a colour pass.
+    #[must_use]
+    pub fn fragment_entry(&self) -> &'static str {
+        if self.depth_offset { "fs_depth" } else { "fs_main" }
+    }
+}
+
+/// What a pass renders into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) enum Pass {
+    /// The shaded colour image.
+    Color,
+    /// The CPU-twin probe targets.
+    Probe,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) struct PipelineKey {
+    pub features: FeatureSet,
+    pub pass: Pass,
+}
+
+/// One pipeline variant: a name, the fragment entry point and the override constants.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variant {
+    /// A readable name.
+    pub name: String,
+    /// The vertex entry point (`vs_main`).
+    pub vertex_entry: &'static str,
+    /// The fragment entry point (`fs_main`, `fs_depth` or `fs_probe`).
+    pub fragment_entry: &'static str,
+    /// The override constants.
+    pub constants: Vec<(&'static str, f64)>,
+}
+
+/// Every pipeline variant the renderer can create, for offline validation of [`SHADER_SOURCE`]
+/// (e.g. with `naga::back::pipeline_constants::process_overrides`): every technique with every
+/// combination of the switches that apply to it, for the colour pass and the probe pass.
+#[must_use]
+pub fn variants() -> Vec<Variant> {
+    let mut out = Vec::new();
+    for technique in Technique::ALL {
+        let parallax = technique.is_parallax();
+        for bits in 0u32..128 {
+            let bit = |k: u32| bits & (1 << k) != 0;
+            let f = FeatureSet {
+                technique,
+                albedo_map: bit(0),
+                normal_map: bit(1),
+                toksvig: bit(2),
+                horizon: bit(3),
+                self_shadow: bit(4),
+                depth_offset: bit(5),
+                silhouette: bit(6),
+            };
+            if (f.toksvig && !f.normal_map) || (!parallax && (f.self_shadow || f.depth_offset || f.silhouette)) {
+                continue;
+            }
+            out.push(Variant {
+                name: f.name(),
+                vertex_entry: "vs_main",
+                fragment_entry: f.fragment_entry(),
+                constants: f.constants(),
+            });
+            if !f.depth_offset {
+                out.push(Variant {
+                    name: format!("{}+probe", f.name()),
+                    vertex_entry: "vs_main",
+                    fragment_entry: "fs_probe",
+                    constants: f.constants(),
+                });
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,167 @@
+//! Shared helpers of relief-render's tests: an adapter or a clear skip, FLIP image comparison
+//! against golden references, and small scenes.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use relief_render::{Renderer, RendererOptions, RgbaImage};
+
+pub mod scenes;
+pub mod twin;
+
+/// The renderer on the adapter the environment selects, or `None` (with a clear message) when
+/// the machine has none: those tests are then skipped, not failed. CI installs lavapipe, so they
+/// do run there.
+pub fn renderer(test: &str) -> Option<Renderer> {
+    match Renderer::new(&RendererOptions::default()) {
+        Ok(r) => {
+            eprintln!("{test}: rendering on {}", r.adapter_info().summary());
+            Some(r)
+        }
+        Err(e @ relief_render::RenderError::NoAdapter { .. }) => {
+            eprintln!("SKIPPED {test}: no graphics adapter ({e})");
+            None
+        }
+        Err(e) => panic!("{test}: renderer creation failed: {e}"),
+    }
+}
+
+/// The workspace root (the crate lives at `crates/relief-render`).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Where failing comparisons put their images.
+pub fn diff_dir() -> PathBuf {
+    let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| workspace_root().join("target"), PathBuf::from);
+    target.join("golden-diff")
+}
+
+/// One acceptance rule of a FLIP comparison (the pattern of wgpu's own image tests).
+#[derive(Debug, Clone, Copy)]
+pub enum Check {
+    /// The mean FLIP error must not exceed this.
+    Mean(f32),
+    /// The given percentile (0..1) of the FLIP errors must not exceed `threshold`.
+    Percentile { percentile: f32, threshold: f32 },
+}
+
+/// FLIP statistics of one comparison.
+#[derive(Debug, Clone, Copy)]
+pub struct FlipStats {
+    pub mean: f32,
+    pub p95: f32,
+    pub p99: f32,
+    pub max: f32,
+}
+
+fn rgb(img: &RgbaImage) -> Vec<u8> {
+    img.as_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
+}
+
+/// FLIP of `test` against `reference` (same size), with the error map as an RGBA picture.
+pub fn flip(reference: &RgbaImage, test: &RgbaImage) -> (FlipStats, Vec<u8>) {
+    assert_eq!((reference.width(), reference.height()), (test.width(), test.height()), "image sizes differ");
+    let (w, h) = (reference.width(), reference.height());
+    let err = nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference)),
+        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test)),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    let mut pool = nv_flip::FlipPool::from_image(&err);
+    let stats = FlipStats {
+        mean: pool.mean(),
+        p95: pool.get_percentile(0.95, false),
+        p99: pool.get_percentile(0.99, false),
+        max: pool.max_value(),
+    };
+    let lut = err.apply_color_lut(&nv_flip::magma_lut()).to_vec();
+    let rgba = lut.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+    (stats, rgba)
+}
+
+/// Evaluates the checks; `Err` lists the ones that failed.
+pub fn evaluate(stats: &FlipStats, reference: &RgbaImage, test: &RgbaImage, checks: &[Check]) -> Result<(), String> {
+    assert!(!checks.is_empty(), "a comparison with no checks proves nothing");
+    let err = nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(reference.width(), reference.height(), &rgb(reference)),
+        nv_flip::FlipImageRgb8::with_data(test.width(), test.height(), &rgb(test)),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    let mut pool = nv_flip::FlipPool::from_image(&err);
+    let mut failed = Vec::new();
+    for c in checks {
+        match *c {
+            Check::Mean(t) => {
+                if stats.mean > t {
+                    failed.push(format!("mean {:.5} > {t}", stats.mean));
+                }
+            }
+            Check::Percentile { percentile, threshold } => {
+                let v = pool.get_percentile(percentile, false);
+                if v > threshold {
+                    failed.push(format!("p{} {v:.5} > {threshold}", percentile * 100.0));
+                }
+            }
+        }
+    }
+    if failed.is_empty() { Ok(()) } else { Err(failed.join(", ")) }
+}
+
+fn read_png(path: &Path) -> Result<RgbaImage, String> {
+    let r = relief_io::read_raster(path, &relief_io::Limits::default()).map_err(|e| e.to_string())?;
+    if r.channels != 4 {
+        return Err(format!("{} has {} channels, expected RGBA", path.display(), r.channels));
+    }
+    // relief-io keeps row 0 at the bottom; pictures are top row first.
+    let row = r.width as usize * 4;
+    let mut bytes = Vec::with_capacity(r.data.len());
+    for chunk in r.data.chunks_exact(row).rev() {
+        bytes.extend(chunk.iter().map(|v| (v * 255.0).round() as u8));
+    }
+    RgbaImage::new(r.width, r.height, bytes).map_err(|e| e.to_string())
+}
+
+/// Compares `actual` with `tests/golden/<name>.png` under `checks`.
+///
+/// * `RELIEF_BLESS=1` rewrites the reference (`cargo xtask bless`).
+/// * A missing reference fails when `CI` is set; elsewhere it is written, loudly.
+/// * On failure the actual image and the FLIP difference image are written under
+///   `target/golden-diff/` and named in the panic message.
+pub fn assert_golden(name: &str, tag: &str, actual: &RgbaImage, checks: &[Check]) {
+    let golden = workspace_root().join("tests/golden").join(format!("{name}.png"));
+    if std::env::var_os("RELIEF_BLESS").is_some_and(|v| v == "1") {
+        actual.write_png(&golden).expect("write golden image");
+        eprintln!("{name}: blessed {}", golden.display());
+        return;
+    }
+    if !golden.exists() {
+        if std::env::var_os("CI").is_some() {
+            panic!("{name}: reference {} is missing; run `cargo xtask bless` and commit it", golden.display());
+        }
+        actual.write_png(&golden).expect("write golden image");
+        eprintln!("{name}: NOTE: no reference existed; wrote {} (commit it)", golden.display());
+        return;
+    }
+    let reference = read_png(&golden).unwrap_or_else(|e| panic!("{name}: cannot read the reference: {e}"));
+    let same_size = (reference.width(), reference.height()) == (actual.width(), actual.height());
+    let (stats, diff) = if same_size { flip(&reference, actual) } else { (FlipStats { mean: 1.0, p95: 1.0, p99: 1.0, max: 1.0 }, Vec::new()) };
+    eprintln!(
+        "{name} [{tag}]: FLIP mean {:.5} p95 {:.5} p99 {:.5} max {:.5}",
+        stats.mean, stats.p95, stats.p99, stats.max
+    );
+    let verdict = if same_size { evaluate(&stats, &reference, actual, checks) } else { Err("size differs".into()) };
+    if let Err(why) = verdict {
+        let dir = diff_dir();
+        std::fs::create_dir_all(&dir).expect("create the diff folder");
+        let a = dir.join(format!("{name}-{tag}-actual.png"));
+        actual.write_png(&a).expect("write actual");
+        let mut msg = format!("{name}: {why}; actual image: {}", a.display());
+        if same_size {
+            let d = dir.join(format!("{name}-{tag}-difference.png"));
+            RgbaImage::new(actual.width(), actual.height(), diff).unwrap().write_png(&d).expect("write difference");
+            msg += &format!(", FLIP difference: {}", d.display());
+        }
+        panic!("{msg}");
+    }
+}

@@ -1,0 +1,194 @@
+//! Every parallax and horizon shader function held to its CPU twin: a flat quad is rendered at
+//! several view angles, the CPU twin is evaluated for every pixel with the entry UV and view
+//! vector the shader saw, and the hit UVs (and light visibilities) are compared; then the shaded
+//! image is compared by FLIP with a CPU shading of the CPU hits.
+
+mod common;
+
+use common::twin;
+use glam::{Mat4, Vec3};
+use relief_field::{Edge, Surface};
+use relief_parallax::Fragment;
+use relief_render::{Camera, Light, Lights, Material, Mesh, Renderer, RgbaImage, Scene, Technique};
+
+const SIZE: u32 = 48;
+
+/// Eyes around the plane: straight down, 45° and 70° from the normal, at different azimuths.
+fn eyes() -> [Vec3; 3] {
+    let at = |theta: f32, phi: f32| {
+        let (t, p) = (theta.to_radians(), phi.to_radians());
+        Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()) * 2.6
+    };
+    [at(0.0, 0.0), at(45.0, 30.0), at(70.0, 200.0)]
+}
+
+fn scene(r: &Renderer, material: &Material, eye: Vec3, light: Vec3) -> Scene {
+    let mut s = Scene::new(
+        Camera { up: if eye.x.abs() + eye.y.abs() < 1e-3 { Vec3::Y } else { Vec3::Z }, ..Camera::looking_at(eye, Vec3::ZERO) },
+        Lights { ambient: Vec3::splat(0.1), lights: vec![Light::Directional { towards: light, color: Vec3::ONE }] },
+    );
+    s.add(r.upload_mesh(&Mesh::plane()).unwrap(), r.upload_material(material).unwrap(), Mat4::IDENTITY);
+    s
+}
+
+/// Per-pixel agreement of one render with the CPU twin.
+struct Agreement {
+    pixels: usize,
+    /// Pixels whose hit differs by more than `tol` texels.
+    off: usize,
+    worst: f32,
+    /// Pixels whose light visibility differs from the CPU twin's by more than 0.02.
+    vis_off: usize,
+    /// Largest difference between the shader's and the camera's view of entry UV and view vector.
+    plumbing: f32,
+}
+
+/// Compares hit UVs (in texels of the field) and builds the CPU-shaded twin image.
+fn compare(
+    r: &Renderer,
+    s: &Scene,
+    m: &Material,
+    surface: &Surface,
+    tech: Technique,
+    light: Vec3,
+    tol: f32,
+) -> (Agreement, RgbaImage) {
+    let tracer = twin::tracer(surface);
+    let cpu = twin::cpu_technique(tech, &m.parallax).expect("a parallax technique");
+    let probe = r.render_probe(s, SIZE, SIZE).unwrap();
+    let mut a = Agreement { pixels: 0, off: 0, worst: 0.0, vis_off: 0, plumbing: 0.0 };
+    let mut cpu_image = vec![0u8; (SIZE * SIZE * 4) as usize];
+    let bg = s.background;
+    let w = surface.field.width() as f32;
+    for (k, p) in probe.texels.iter().enumerate() {
+        let (x, y) = (k as u32 % SIZE, k as u32 / SIZE);
+        let px = &mut cpu_image[k * 4..k * 4 + 4];
+        if !p.covered {
+            px.copy_from_slice(&[twin::srgb(bg.x), twin::srgb(bg.y), twin::srgb(bg.z), 255]);
+            continue;
+        }
+        // Plumbing: the camera's own ray through this pixel meets the plane z = 0 at uv, and
+        // sees it from -dir.
+        let (o, d) = s.camera.pixel_ray(x, y, SIZE, SIZE);
+        let hit = o + d * (-o.z / d.z);
+        let uv = glam::Vec2::new(hit.x + 1.0, hit.y + 1.0) * 0.5;
+        a.plumbing = a.plumbing.max((uv - p.entry_uv).abs().max_element()).max((-d - p.view).abs().max_element());
+        let h = tracer.trace(cpu, Fragment::new(p.entry_uv, p.view)).unwrap();
+        let err = (h.uv - p.hit_uv).length() * w;
+        a.pixels += 1;
+        a.worst = a.worst.max(err);
+        if err > tol {
+            a.off += 1;
+        }
+        let mut visibility = 1.0;
+        if m.parallax.self_shadow {
+            let params = relief_parallax::ShadowParams {
+                min_layers: m.parallax.shadow_min_steps,
+                max_layers: m.parallax.shadow_max_steps,
+                hardness: m.parallax.shadow_hardness,
+            };
+            visibility = tracer.shadow(&h, light.normalize(), params).visibility;
+            if (visibility - p.visibility).abs() > 0.02 {
+                a.vis_off += 1;
+            }
+        }
+        let albedo = m.albedo_map.as_ref().map_or(m.albedo, |c| m.albedo * twin::sample_color(c, h.uv, surface.edge));
+        let shade = twin::blinn_phong(m, albedo, Vec3::splat(0.1), Vec3::Z, light, p.view, Vec3::ONE, visibility);
+        px.copy_from_slice(&shade);
+    }
+    (a, RgbaImage::new(SIZE, SIZE, cpu_image).unwrap())
+}
+
+#[test]
+fn every_parallax_technique_matches_its_cpu_twin() {
+    let Some(r) = common::renderer("parallax twin") else { return };
+    let tag = r.adapter_info().file_tag();
+    for (name, field, edge) in [
+        ("waves", relief_parallax::test_surfaces::waves(32), Edge::Wrap),
+        ("bricks", relief_parallax::test_surfaces::bricks(32), Edge::Clamp),
+    ] {
+        let surface = Surface::new(field, 0.06, edge).unwrap();
+        let tracer = twin::tracer(&surface);
+        for tech in Technique::ALL.into_iter().filter(|t| t.is_parallax()) {
+            let base = Material {
+                height: Some(surface.clone()),
+                albedo: Vec3::ONE,
+                albedo_map: Some(twin::height_colors(&surface.field)),
+                technique: tech,
+                parallax: relief_render::ParallaxParams { self_shadow: true, ..Default::default() },
+                ..Material::default()
+            };
+            let material = twin::with_maps(base, &tracer);
+            let light = Vec3::new(0.3, 0.5, 0.8);
+            for eye in eyes() {
+                let s = scene(&r, &material, eye, light);
+                let (a, cpu_image) = compare(&r, &s, &material, &surface, tech, light, 0.05);
+                let gpu_image = r.render(&s, SIZE, SIZE).unwrap();
+                let (flip, _) = common::flip(&cpu_image, &gpu_image);
+                eprintln!(
+                    "twin {name} {:<15} eye {eye:.2}: {} px, {} off by > 0.05 texel, worst {:.4} texel, {} shadow off, plumbing {:.2e}, FLIP mean {:.4} p99 {:.4}",
+                    tech.name(),
+                    a.pixels,
+                    a.off,
+                    a.worst,
+                    a.vis_off,
+                    a.plumbing,
+                    flip.mean,
+                    flip.p99
+                );
+                assert!(a.vis_off * 100 <= a.pixels, "[{tag}] {name} {}: {} pixels' self-shadowing differs from the twin", tech.name(), a.vis_off);
+                assert!(flip.mean < 0.02 && flip.p99 < 0.2, "[{tag}] {name} {} eye {eye}: shaded image FLIP mean {} p99 {}", tech.name(), flip.mean, flip.p99);
+                assert!(a.pixels > 300, "{name} {}: the plane covers {} pixels", tech.name(), a.pixels);
+                assert!(a.plumbing < 2e-3, "{name} {}: the shader's entry UV / view differ from the camera's by {}", tech.name(), a.plumbing);
+                // Float rounding can flip a layer test where the ray grazes a layer point exactly;
+                // allow one pixel in a hundred to land elsewhere, none elsewhere by more than that.
+                assert!(a.off * 100 <= a.pixels, "[{tag}] {name} {} eye {eye}: {} of {} pixels off (worst {} texels)", tech.name(), a.off, a.pixels, a.worst);
+            }
+        }
+    }
+}
+
+#[test]
+fn horizon_shadows_match_their_cpu_twin() {
+    let Some(r) = common::renderer("horizon twin") else { return };
+    let tag = r.adapter_info().file_tag();
+    let field = relief_parallax::test_surfaces::bricks(32);
+    let surface = Surface::new(field, 0.05, Edge::Wrap).unwrap();
+    let map = relief_horizon::bake_sweep(&surface, &relief_horizon::HorizonOptions::new(relief_horizon::Directions::Eight));
+    let softness = 0.05;
+    let material = Material {
+        horizon_maps: Some(twin::horizon_maps(&map)),
+        horizon_softness: softness,
+        height: None,
+        edge: Edge::Wrap,
+        ..Material::default()
+    };
+    // Three light elevations (high, low, grazing) from different azimuths.
+    let mut any_shadow = 0;
+    for light in [Vec3::new(0.3, 0.2, 0.9), Vec3::new(-0.8, 0.4, 0.35), Vec3::new(0.2, -0.9, 0.12)] {
+        for eye in eyes() {
+            let s = scene(&r, &material, eye, light);
+            let probe = r.render_probe(&s, SIZE, SIZE).unwrap();
+            let (mut n, mut off, mut worst, mut shadowed) = (0usize, 0usize, 0f32, 0usize);
+            let mut values = [0f32; 8];
+            for p in probe.texels.iter().filter(|p| p.covered) {
+                map.sample_bilinear(p.entry_uv, Edge::Wrap, &mut values);
+                let cpu = relief_horizon::shadow(&values, light.normalize(), softness);
+                let d = (cpu - p.visibility).abs();
+                n += 1;
+                worst = worst.max(d);
+                if d > 0.02 {
+                    off += 1;
+                }
+                if cpu < 0.5 {
+                    shadowed += 1;
+                }
+            }
+            eprintln!("horizon twin light {light:.2} eye {eye:.2}: {n} px, {shadowed} shadowed, {off} off by > 0.02, worst {worst:.4}");
+            assert!(n > 300);
+            assert!(off * 100 <= n, "[{tag}] light {light}: {off} of {n} pixels differ from relief-horizon's shadow (worst {worst})");
+            any_shadow += shadowed;
+        }
+    }
+    assert!(any_shadow > 100, "the low lights must actually cast horizon shadows ({any_shadow} pixels)");
+}

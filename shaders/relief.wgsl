@@ -1,0 +1,859 @@
+// relief.wgsl: Blinn-Phong with normal, parallax and horizon mapping, one module for every
+// variant. The pipeline-overridable constants below select what a draw uses; every branch on them
+// is constant after specialisation, so a normal-mapped draw carries no parallax or horizon code.
+//
+// Conventions (relief-field's): UV with v up; texture row j holds v = (j + 0.5) / height, so maps
+// are sampled with the mesh's UV directly. Tangent space +x = +u, +y = +v, +z out. Heights in
+// [0, 1], the physical surface at z = amplitude * h in UV units; the polygon lies at the top of
+// the relief (z = amplitude) and view rays go down into it.
+
+// 0 normal mapping, 1 offset, 2 offset limiting, 3 steep, 4 occlusion, 5 relief, 6 secant,
+// 7 cone, 8 relaxed cone, 9 maximum mipmap (the order of relief_render::Technique::ALL).
+override TECHNIQUE: u32 = 0u;
+override HAS_ALBEDO_MAP: bool = false;
+override HAS_NORMAL_MAP: bool = false;
+override TOKSVIG: bool = false;
+override SELF_SHADOW: bool = false;
+override HORIZON: bool = false;
+override SILHOUETTE: bool = false;
+
+struct Light {
+    // xyz: direction towards the light (w = 0) or position (w = 1).
+    pos_dir: vec4f,
+    color: vec4f,
+}
+
+struct Uniforms {
+    view_proj: mat4x4f,
+    model: mat4x4f,
+    normal_matrix: mat4x4f,
+    camera_pos: vec4f,
+    ambient: vec4f,
+    albedo: vec4f,
+    // rgb colour, w shininess.
+    specular: vec4f,
+    // x amplitude (UV units), y horizon softness, z handedness of the model matrix (±1),
+    // w self-shadow hardness.
+    relief: vec4f,
+    // min layers, max layers, refine steps (bisection / secant), iteration budget (cone, max-mip).
+    steps: vec4u,
+    // shadow min layers, shadow max layers.
+    shadow: vec4u,
+    // light count, edge rule (0 clamp, 1 wrap, 2 mirror), pyramid levels, horizon directions.
+    info: vec4u,
+    // First atlas row of each min-max pyramid level.
+    pyramid_rows: array<vec4u, 4>,
+    lights: array<Light, 8>,
+}
+
+@group(0) @binding(0) var<uniform> U: Uniforms;
+@group(0) @binding(1) var albedo_tex: texture_2d<f32>;
+@group(0) @binding(2) var normal_tex: texture_2d<f32>;
+@group(0) @binding(3) var height_tex: texture_2d<f32>;
+@group(0) @binding(4) var cone_tex: texture_2d<f32>;
+@group(0) @binding(5) var pyramid_tex: texture_2d<f32>;
+@group(0) @binding(6) var horizon_tex: texture_2d_array<f32>;
+@group(0) @binding(7) var map_sampler: sampler;
+
+struct VsIn {
+    @location(0) position: vec3f,
+    @location(1) normal: vec3f,
+    @location(2) tangent: vec4f,
+    @location(3) uv: vec2f,
+}
+
+struct VsOut {
+    @builtin(position) clip: vec4f,
+    @location(0) world: vec3f,
+    @location(1) normal: vec3f,
+    @location(2) tangent: vec3f,
+    @location(3) bitangent: vec3f,
+    @location(4) uv: vec2f,
+}
+
+fn safe_normalize(v: vec3f, fallback: vec3f) -> vec3f {
+    let l = length(v);
+    return select(fallback, v / l, l > 1e-20);
+}
+
+@vertex
+fn vs_main(v: VsIn) -> VsOut {
+    var out: VsOut;
+    let world = U.model * vec4f(v.position, 1.0);
+    out.world = world.xyz;
+    out.clip = U.view_proj * world;
+    let n = safe_normalize((U.normal_matrix * vec4f(v.normal, 0.0)).xyz, vec3f(0.0, 0.0, 1.0));
+    let t = safe_normalize((U.model * vec4f(v.tangent.xyz, 0.0)).xyz, vec3f(1.0, 0.0, 0.0));
+    out.normal = n;
+    out.tangent = t;
+    // The bitangent of MikkTSpace: cross(N, T) * w, times the model's own handedness.
+    out.bitangent = cross(n, t) * v.tangent.w * U.relief.z;
+    out.uv = v.uv;
+    return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The height surface, read exactly as relief-field's HeightField::sample_bilinear with an Edge.
+
+fn resolve(i: i32, n: i32) -> i32 {
+    switch U.info.y {
+        case 1u: {
+            return ((i % n) + n) % n;
+        }
+        case 2u: {
+            let m = ((i % (2 * n)) + 2 * n) % (2 * n);
+            return select(m, 2 * n - 1 - m, m >= n);
+        }
+        default: {
+            return clamp(i, 0, n - 1);
+        }
+    }
+}
+
+fn height_texel(i: i32, j: i32, size: vec2i) -> f32 {
+    return textureLoad(height_tex, vec2i(resolve(i, size.x), resolve(j, size.y)), 0).r;
+}
+
+fn bilinear_coords(uv: vec2f, size: vec2i) -> vec4f {
+    // Clamp far-off coordinates so the integer conversion stays exact and cannot overflow.
+    let p = clamp(uv * vec2f(size) - 0.5, vec2f(-1e6), vec2f(1e6));
+    let p0 = floor(p);
+    return vec4f(p0, p - p0);
+}
+
+// The unit height h(uv) in [0, 1].
+fn height_at(uv: vec2f) -> f32 {
+    let size = vec2i(textureDimensions(height_tex, 0));
+    let c = bilinear_coords(uv, size);
+    let i = i32(c.x);
+    let j = i32(c.y);
+    let h00 = height_texel(i, j, size);
+    let h10 = height_texel(i + 1, j, size);
+    let h01 = height_texel(i, j + 1, size);
+    let h11 = height_texel(i + 1, j + 1, size);
+    let a = h00 + (h10 - h00) * c.z;
+    let b = h01 + (h11 - h01) * c.z;
+    return a + (b - a) * c.w;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Parallax: where the view ray meets the relief. A line-by-line port of relief-parallax (its
+// crate docs state every loop); the names follow it. The polygon is the top of the relief.
+
+const MIN_VIEW_Z: f32 = 1e-3;
+const MAX_LAYERS: u32 = 4096u;
+// relief-parallax's stand-in for an infinite cell bound is 2^40; i32 holds 2^30, as far from any
+// cell a ray can reach in the budgets used.
+const FAR: i32 = 1073741824;
+const F32_MAX: f32 = 3.4028235e38;
+
+struct Ray {
+    origin: vec2f,
+    eye: vec3f,
+    start: vec2f,
+    delta: vec2f,
+    amplitude: f32,
+}
+
+struct Hit {
+    uv: vec2f,
+    // Height of the hit in [0, 1] (1 = at the polygon).
+    height: f32,
+    // Distance from the polygon point to the hit along the view ray, UV units.
+    travel: f32,
+}
+
+fn ray_setup(uv: vec2f, e_in: vec3f) -> Ray {
+    var r: Ray;
+    let len = length(e_in);
+    var e = vec3f(0.0, 0.0, 1.0);
+    if len > 0.0 && len <= F32_MAX {
+        e = e_in / len;
+    }
+    let ez = max(e.z, MIN_VIEW_Z);
+    r.eye = vec3f(e.x, e.y, ez);
+    r.amplitude = max(U.relief.x, 0.0);
+    r.origin = uv;
+    r.delta = e.xy * (r.amplitude / ez);
+    r.start = uv;
+    return r;
+}
+
+fn ray_at(r: Ray, t: f32) -> vec2f {
+    return r.start - r.delta * t;
+}
+
+fn layer_count(min_layers: u32, max_layers: u32, view_z: f32) -> u32 {
+    let lo = clamp(min(min_layers, max_layers), 1u, MAX_LAYERS);
+    let hi = clamp(max(min_layers, max_layers), 1u, MAX_LAYERS);
+    let ez = clamp(view_z, 0.0, 1.0);
+    let n = floor(f32(hi) + (f32(lo) - f32(hi)) * ez + 0.5);
+    return clamp(u32(n), lo, hi);
+}
+
+// Estimate::at_t: a hit at ray parameter t.
+fn at_t(r: Ray, t_in: f32) -> Hit {
+    let t = clamp(t_in, 0.0, 1.0);
+    var h: Hit;
+    h.uv = ray_at(r, t);
+    h.height = 1.0 - t;
+    return h;
+}
+
+struct Linear {
+    i: u32,
+    t_prev: f32,
+    g_prev: f32,
+    t: f32,
+    g: f32,
+}
+
+fn linear_search(r: Ray, n_in: u32) -> Linear {
+    let n = max(n_in, 1u);
+    var t = 0.0;
+    var g = 1.0 - height_at(r.start);
+    var out = Linear(0u, 0.0, g, t, g);
+    if g <= 0.0 {
+        return out;
+    }
+    let nf = f32(n);
+    for (var i = 1u; i <= n; i = i + 1u) {
+        let tp = t;
+        let gp = g;
+        t = f32(i) / nf;
+        g = (1.0 - t) - height_at(ray_at(r, t));
+        out = Linear(i, tp, gp, t, g);
+        if g <= 0.0 {
+            break;
+        }
+    }
+    return out;
+}
+
+fn trace_offset(r: Ray) -> Hit {
+    let h0 = height_at(r.origin);
+    var h: Hit;
+    h.uv = r.start - r.delta * (1.0 - h0);
+    h.height = h0;
+    return h;
+}
+
+fn trace_offset_limited(r: Ray) -> Hit {
+    let h0 = height_at(r.origin);
+    var h: Hit;
+    h.uv = r.origin - r.eye.xy * r.amplitude * (1.0 - h0);
+    h.height = h0;
+    return h;
+}
+
+fn trace_steep(r: Ray) -> Hit {
+    let lin = linear_search(r, clamp(U.steps.y, 1u, MAX_LAYERS));
+    return at_t(r, lin.t);
+}
+
+fn trace_occlusion(r: Ray) -> Hit {
+    let lin = linear_search(r, layer_count(U.steps.x, U.steps.y, r.eye.z));
+    if lin.i == 0u {
+        return at_t(r, 0.0);
+    }
+    return at_t(r, lin.t_prev + (lin.t - lin.t_prev) * (lin.g_prev / (lin.g_prev - lin.g)));
+}
+
+fn bisect(r: Ray, lo_in: f32, hi_in: f32, steps: u32) -> f32 {
+    var lo = lo_in;
+    var hi = hi_in;
+    for (var k = 0u; k < min(steps, 64u); k = k + 1u) {
+        let m = 0.5 * (lo + hi);
+        if (1.0 - m) - height_at(ray_at(r, m)) <= 0.0 {
+            hi = m;
+        } else {
+            lo = m;
+        }
+    }
+    return 0.5 * (lo + hi);
+}
+
+fn trace_relief(r: Ray) -> Hit {
+    let lin = linear_search(r, layer_count(U.steps.x, U.steps.y, r.eye.z));
+    if lin.i == 0u {
+        return at_t(r, 0.0);
+    }
+    return at_t(r, bisect(r, lin.t_prev, lin.t, U.steps.z));
+}
+
+fn trace_secant(r: Ray) -> Hit {
+    let lin = linear_search(r, layer_count(U.steps.x, U.steps.y, r.eye.z));
+    if lin.i == 0u {
+        return at_t(r, 0.0);
+    }
+    var t0 = lin.t_prev;
+    var g0 = lin.g_prev;
+    var t1 = lin.t;
+    var g1 = lin.g;
+    for (var k = 0u; k < min(U.steps.z, 64u); k = k + 1u) {
+        let m = t0 + (t1 - t0) * (g0 / (g0 - g1));
+        let gm = (1.0 - m) - height_at(ray_at(r, m));
+        if gm > 0.0 {
+            t0 = m;
+            g0 = gm;
+        } else {
+            t1 = m;
+            g1 = gm;
+        }
+    }
+    return at_t(r, t0 + (t1 - t0) * (g0 / (g0 - g1)));
+}
+
+fn relaxed_ratio(uv: vec2f) -> f32 {
+    let size = vec2i(textureDimensions(cone_tex, 0));
+    let f = clamp(floor(uv * vec2f(size)), vec2f(-1e9), vec2f(1e9));
+    return textureLoad(cone_tex, vec2i(resolve(i32(f.x), size.x), resolve(i32(f.y), size.y)), 0).r;
+}
+
+fn trace_relaxed_cone(r: Ray) -> Hit {
+    let rl = length(r.delta);
+    var t_above = 0.0;
+    var t = 0.0;
+    var under = false;
+    for (var k = 0u; k < U.steps.y; k = k + 1u) {
+        let uv = ray_at(r, t);
+        let h = height_at(uv);
+        let c = relaxed_ratio(uv);
+        let g = (1.0 - t) - h;
+        if g <= 0.0 {
+            under = true;
+            break;
+        }
+        t_above = t;
+        if rl + c > 0.0 {
+            t = min(t + c * g / (rl + c), 1.0);
+        } else {
+            t = min(t + g, 1.0);
+        }
+    }
+    if !under {
+        return at_t(r, t_above);
+    }
+    if t == 0.0 {
+        return at_t(r, 0.0);
+    }
+    return at_t(r, bisect(r, t_above, t, U.steps.z));
+}
+
+// --- The cell layout of relief-parallax (cells.rs): cell i is [i, i + 1) in x = u * width - 0.5.
+
+fn rem_e(a: i32, p: i32) -> i32 {
+    let r = a % p;
+    return select(r, r + p, r < 0);
+}
+
+fn ax_period(n: i32) -> i32 {
+    switch U.info.y {
+        case 1u: { return n; }
+        case 2u: { return 2 * n; }
+        default: { return 0; }
+    }
+}
+
+fn ax_entries(n: i32) -> i32 {
+    switch U.info.y {
+        case 1u: { return n; }
+        case 2u: { return 2 * n; }
+        default: { return n + 1; }
+    }
+}
+
+fn ax_canonical(i: i32, n: i32) -> i32 {
+    return select(i, clamp(i, -1, n - 1), U.info.y == 0u);
+}
+
+fn ax_entry(i: i32, n: i32) -> i32 {
+    let p = ax_period(n);
+    if p == 0 {
+        return clamp(i, -1, n - 1) + 1;
+    }
+    return rem_e(i, p);
+}
+
+fn ax_entries_at(n: i32, k: u32) -> i32 {
+    let m = ax_entries(n);
+    return (m + (1 << k) - 1) >> k;
+}
+
+fn ax_node_range(i: i32, n: i32, k: u32) -> vec2i {
+    let size = 1 << k;
+    let p = ax_period(n);
+    if p == 0 {
+        let node = ax_entry(i, n) >> k;
+        let last = ax_entries_at(n, k) - 1;
+        let lo = select(node * size - 1, -FAR, node == 0);
+        let hi = select((node + 1) * size - 1, FAR, node >= last);
+        return vec2i(lo, hi);
+    }
+    let local = rem_e(i, p);
+    let tile_start = i - local;
+    let node = local >> k;
+    return vec2i(tile_start + node * size, tile_start + min((node + 1) * size, p));
+}
+
+fn cell_index(x: f32, dx: f32) -> i32 {
+    let c = select(floor(x), ceil(x) - 1.0, dx < 0.0);
+    return i32(clamp(c, -f32(FAR), f32(FAR)));
+}
+
+fn exit_t(sx: f32, dx: f32, lo: i32, hi: i32) -> f32 {
+    if dx > 0.0 {
+        return (f32(hi) - sx) / dx;
+    } else if dx < 0.0 {
+        return (f32(lo) - sx) / dx;
+    }
+    return F32_MAX;
+}
+
+struct CellRay {
+    s: vec2f,
+    d: vec2f,
+}
+
+fn cell_ray(r: Ray, size: vec2i) -> CellRay {
+    let w = vec2f(size);
+    return CellRay(r.start * w - 0.5, -r.delta * w);
+}
+
+fn cell_at(cr: CellRay, t: f32) -> vec2i {
+    return vec2i(cell_index(cr.s.x + t * cr.d.x, cr.d.x), cell_index(cr.s.y + t * cr.d.y, cr.d.y));
+}
+
+fn clamp_into(c: i32, lo: i32, hi: i32) -> i32 {
+    return clamp(c, lo, max(hi - 1, lo));
+}
+
+fn step_cell(cr: CellRay, t: f32, across_x: bool, xr: vec2i, yr: vec2i) -> vec2i {
+    let c = cell_at(cr, t);
+    if across_x {
+        let ix = select(xr.x - 1, xr.y, cr.d.x > 0.0);
+        return vec2i(clamp(ix, -FAR, FAR), clamp_into(c.y, yr.x, yr.y));
+    }
+    let iy = select(yr.x - 1, yr.y, cr.d.y > 0.0);
+    return vec2i(clamp_into(c.x, xr.x, xr.y), clamp(iy, -FAR, FAR));
+}
+
+// The smallest t in [t0, t1] where the ray is at or under the cell's bilinear patch, or -1.
+fn solve_cell(cr: CellRay, cell: vec2i, size: vec2i, t0: f32, t1: f32) -> f32 {
+    let h00 = height_texel(cell.x, cell.y, size);
+    let h10 = height_texel(cell.x + 1, cell.y, size);
+    let h01 = height_texel(cell.x, cell.y + 1, size);
+    let h11 = height_texel(cell.x + 1, cell.y + 1, size);
+    let e1 = h10 - h00;
+    let e2 = h01 - h00;
+    let k = h00 - h10 - h01 + h11;
+    let px = (cr.s.x + t0 * cr.d.x) - f32(cell.x);
+    let py = (cr.s.y + t0 * cr.d.y) - f32(cell.y);
+    let qx = cr.d.x;
+    let qy = cr.d.y;
+    let a = h00 + e1 * px + e2 * py + k * px * py - (1.0 - t0);
+    if a >= 0.0 {
+        return t0;
+    }
+    let s1 = max(t1 - t0, 0.0);
+    let b = e1 * qx + e2 * qy + k * (px * qy + py * qx) + 1.0;
+    let c = k * qx * qy;
+    var best = F32_MAX;
+    if c == 0.0 {
+        if b > 0.0 {
+            best = -a / b;
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            let sq = sqrt(disc);
+            let q = -0.5 * (b + select(-sq, sq, b >= 0.0));
+            let r0 = q / c;
+            if r0 >= 0.0 && r0 < best && r0 <= F32_MAX {
+                best = r0;
+            }
+            if q != 0.0 {
+                let r1 = a / q;
+                if r1 >= 0.0 && r1 < best && r1 <= F32_MAX {
+                    best = r1;
+                }
+            }
+        }
+    }
+    if best <= s1 {
+        return t0 + best;
+    }
+    if a + s1 * (b + s1 * c) >= 0.0 {
+        return t0 + s1;
+    }
+    return -1.0;
+}
+
+fn pyramid_max(k: u32, ix: i32, iy: i32, n: vec2i) -> f32 {
+    let lw = ax_entries_at(n.x, k);
+    let lh = ax_entries_at(n.y, k);
+    let nx = min(ax_entry(ix, n.x) >> k, lw - 1);
+    let ny = min(ax_entry(iy, n.y) >> k, lh - 1);
+    let row = i32(U.pyramid_rows[k / 4u][k % 4u]);
+    return textureLoad(pyramid_tex, vec2i(nx, row + ny), 0).g;
+}
+
+fn trace_max_mip(r: Ray) -> Hit {
+    let n = vec2i(textureDimensions(height_tex, 0));
+    let cr = cell_ray(r, n);
+    let top = max(U.info.z, 1u) - 1u;
+    var level = top;
+    var t = 0.0;
+    let c0 = cell_at(cr, 0.0);
+    var ix = ax_canonical(c0.x, n.x);
+    var iy = ax_canonical(c0.y, n.y);
+    for (var iter = 0u; iter < U.steps.w; iter = iter + 1u) {
+        let xr = ax_node_range(ix, n.x, level);
+        let yr = ax_node_range(iy, n.y, level);
+        let tx = exit_t(cr.s.x, cr.d.x, xr.x, xr.y);
+        let ty = exit_t(cr.s.y, cr.d.y, yr.x, yr.y);
+        let t_exit = min(tx, ty);
+        let hmax = pyramid_max(level, ix, iy, n);
+        let z = 1.0 - t;
+        var below = false;
+        if z > hmax {
+            let t_plane = 1.0 - hmax;
+            if t_plane < t_exit {
+                t = max(t_plane, t);
+                let c = cell_at(cr, t);
+                ix = ax_canonical(clamp_into(c.x, xr.x, xr.y), n.x);
+                iy = ax_canonical(clamp_into(c.y, yr.x, yr.y), n.y);
+                level = select(0u, level - 1u, level > 0u);
+                continue;
+            }
+        } else if level > 0u {
+            level = level - 1u;
+            continue;
+        } else {
+            below = true;
+        }
+        if below {
+            let th = solve_cell(cr, vec2i(ix, iy), n, t, min(t_exit, 1.0));
+            if th >= 0.0 {
+                return at_t(r, th);
+            }
+        }
+        if t_exit >= 1.0 {
+            return at_t(r, 1.0);
+        }
+        t = max(t_exit, t);
+        let c = step_cell(cr, t, tx <= ty, xr, yr);
+        ix = ax_canonical(c.x, n.x);
+        iy = ax_canonical(c.y, n.y);
+        level = min(level + 1u, top);
+    }
+    return at_t(r, t);
+}
+
+fn trace_cone(r: Ray) -> Hit {
+    let n = vec2i(textureDimensions(height_tex, 0));
+    let cr = cell_ray(r, n);
+    let rl = length(r.delta);
+    var t = 0.0;
+    let c0 = cell_at(cr, 0.0);
+    var ix = ax_canonical(c0.x, n.x);
+    var iy = ax_canonical(c0.y, n.y);
+    for (var iter = 0u; iter < U.steps.w; iter = iter + 1u) {
+        let xr = ax_node_range(ix, n.x, 0u);
+        let yr = ax_node_range(iy, n.y, 0u);
+        let tx = exit_t(cr.s.x, cr.d.x, xr.x, xr.y);
+        let ty = exit_t(cr.s.y, cr.d.y, yr.x, yr.y);
+        let t_exit = min(tx, ty);
+        let cone = textureLoad(cone_tex, vec2i(ax_entry(ix, n.x), ax_entry(iy, n.y)), 0);
+        let c = cone.r;
+        let top = cone.g;
+        let z = 1.0 - t;
+        if z > top {
+            let ta = select(t, t + c * (z - top) / (rl + c), rl + c > 0.0);
+            let tb = min(t + (z - top), t_exit);
+            let tn = min(max(ta, tb), 1.0);
+            if tn < t_exit {
+                t = max(tn, t);
+                let cc = cell_at(cr, t);
+                ix = ax_canonical(clamp_into(cc.x, xr.x, xr.y), n.x);
+                iy = ax_canonical(clamp_into(cc.y, yr.x, yr.y), n.y);
+            } else if ta <= t_exit {
+                t = max(t_exit, t);
+                let cc = step_cell(cr, t, tx <= ty, xr, yr);
+                ix = ax_canonical(cc.x, n.x);
+                iy = ax_canonical(cc.y, n.y);
+            } else {
+                t = max(min(ta, 1.0), t);
+                let cc = cell_at(cr, t);
+                ix = ax_canonical(cc.x, n.x);
+                iy = ax_canonical(cc.y, n.y);
+            }
+            continue;
+        }
+        let th = solve_cell(cr, vec2i(ix, iy), n, t, min(t_exit, 1.0));
+        if th >= 0.0 {
+            return at_t(r, th);
+        }
+        if t_exit >= 1.0 {
+            return at_t(r, 1.0);
+        }
+        t = max(t_exit, t);
+        let cc = step_cell(cr, t, tx <= ty, xr, yr);
+        ix = ax_canonical(cc.x, n.x);
+        iy = ax_canonical(cc.y, n.y);
+    }
+    return at_t(r, t);
+}
+
+fn trace(uv0: vec2f, v: vec3f) -> Hit {
+    let r = ray_setup(uv0, v);
+    var hit: Hit;
+    switch TECHNIQUE {
+        case 1u: { hit = trace_offset(r); }
+        case 2u: { hit = trace_offset_limited(r); }
+        case 3u: { hit = trace_steep(r); }
+        case 4u: { hit = trace_occlusion(r); }
+        case 5u: { hit = trace_relief(r); }
+        case 6u: { hit = trace_secant(r); }
+        case 7u: { hit = trace_cone(r); }
+        case 8u: { hit = trace_relaxed_cone(r); }
+        case 9u: { hit = trace_max_mip(r); }
+        default: { hit = at_t(r, 0.0); }
+    }
+    // Tracer::finish: depth below the polygon, and the distance along the ray to it.
+    hit.height = clamp(hit.height, 0.0, 1.0);
+    hit.travel = r.amplitude * (1.0 - hit.height) / r.eye.z;
+    return hit;
+}
+
+// Parallax self-shadowing (relief-parallax's shadow.rs): 1 = lit, 0 = shadowed.
+fn parallax_shadow(hit: Hit, light: vec3f) -> f32 {
+    let len = length(light);
+    var l = vec3f(0.0, 0.0, 1.0);
+    if len > 0.0 && len <= F32_MAX {
+        l = light / len;
+    }
+    if l.z <= 0.0 {
+        return 0.0;
+    }
+    let h0 = clamp(hit.height, 0.0, 1.0);
+    if h0 >= 1.0 {
+        return 1.0;
+    }
+    let amplitude = max(U.relief.x, 0.0);
+    let lz = max(l.z, MIN_VIEW_Z);
+    let n = layer_count(U.shadow.x, U.shadow.y, lz);
+    let nf = f32(n);
+    let dz = (1.0 - h0) / nf;
+    let duv = l.xy * (amplitude / lz * dz);
+    var worst = 0.0;
+    for (var i = 1u; i <= n; i = i + 1u) {
+        let fi = f32(i);
+        let z = h0 + dz * fi;
+        let h = height_at(hit.uv + duv * fi);
+        worst = max(worst, (h - z) * (1.0 - fi / nf));
+    }
+    let hardness = max(U.relief.w, 0.0);
+    return 1.0 - clamp(hardness * worst, 0.0, 1.0);
+}
+
+// --- Horizon mapping (relief-horizon's eval.rs `shadow`, after its bilinear `sample_bilinear`).
+
+fn horizon_texel(i: i32, j: i32, size: vec2i, layer: u32) -> vec4f {
+    return textureLoad(horizon_tex, vec2i(resolve(i, size.x), resolve(j, size.y)), layer, 0);
+}
+
+fn horizon_value(uv: vec2f, k: u32) -> f32 {
+    let size = vec2i(textureDimensions(horizon_tex, 0));
+    let c = bilinear_coords(uv, size);
+    let i = i32(c.x);
+    let j = i32(c.y);
+    let layer = k / 4u;
+    let ch = k % 4u;
+    let a = horizon_texel(i, j, size, layer)[ch];
+    let b = horizon_texel(i + 1, j, size, layer)[ch];
+    let cc = horizon_texel(i, j + 1, size, layer)[ch];
+    let e = horizon_texel(i + 1, j + 1, size, layer)[ch];
+    let lo = a + (b - a) * c.z;
+    let hi = cc + (e - cc) * c.z;
+    return lo + (hi - lo) * c.w;
+}
+
+fn horizon_shadow(uv: vec2f, light: vec3f) -> f32 {
+    let d = U.info.w;
+    if d == 0u {
+        return 1.0;
+    }
+    let m = max(max(abs(light.x), abs(light.y)), abs(light.z));
+    if !(m > 0.0 && m <= F32_MAX) {
+        return 1.0;
+    }
+    let l = light / m;
+    let lz = l.z / length(l);
+    var s = 0.0;
+    if !(l.x == 0.0 && l.y == 0.0) {
+        s = atan2(l.y, l.x) * (f32(d) / 6.2831853);
+    }
+    let f0 = floor(s);
+    let f = s - f0;
+    let k0 = u32(rem_e(i32(f0), i32(d)));
+    let k1 = (k0 + 1u) % d;
+    let h0 = horizon_value(uv, k0);
+    let h1 = horizon_value(uv, k1);
+    let hs = h0 + (h1 - h0) * f;
+    let k = max(U.relief.y, 0.0);
+    if k > 0.0 {
+        return smoothstep(hs - k, hs + k, lz);
+    }
+    return select(0.0, 1.0, lz >= hs);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Blinn-Phong.
+
+struct Shaded {
+    color: vec4f,
+    hit: Hit,
+    view_t: vec3f,
+    world_hit: vec3f,
+    visibility: f32,
+    outside: bool,
+}
+
+fn shade(in: VsOut) -> Shaded {
+    // Derivatives first, in uniform control flow; every later sample uses them explicitly.
+    let duv_dx = dpdx(in.uv);
+    let duv_dy = dpdy(in.uv);
+    let dp_dx = dpdx(in.world);
+    let dp_dy = dpdy(in.world);
+
+    let n_geo = safe_normalize(in.normal, vec3f(0.0, 0.0, 1.0));
+    let t_geo = safe_normalize(in.tangent - n_geo * dot(n_geo, in.tangent), vec3f(1.0, 0.0, 0.0));
+    let b_geo = safe_normalize(in.bitangent, cross(n_geo, t_geo));
+
+    let v_world = safe_normalize(U.camera_pos.xyz - in.world, n_geo);
+    let v_t = vec3f(dot(v_world, t_geo), dot(v_world, b_geo), dot(v_world, n_geo));
+
+    var hit: Hit;
+    hit.uv = in.uv;
+    hit.height = 1.0;
+    hit.travel = 0.0;
+    if TECHNIQUE != 0u {
+        hit = trace(in.uv, v_t);
+    }
+
+    // UV units to world units, for the world position of the hit.
+    let world_per_uv = sqrt(length(cross(dp_dx, dp_dy)) /
+        max(abs(duv_dx.x * duv_dy.y - duv_dx.y * duv_dy.x), 1e-30));
+    let world_hit = in.world - v_world * hit.travel * min(world_per_uv, 1e6);
+
+    var n_t = vec3f(0.0, 0.0, 1.0);
+    var shininess = max(U.specular.w, 0.0);
+    var spec_scale = 1.0;
+    if HAS_NORMAL_MAP {
+        let raw = textureSampleGrad(normal_tex, map_sampler, hit.uv, duv_dx, duv_dy).xyz;
+        let len = length(raw);
+        n_t = select(vec3f(0.0, 0.0, 1.0), raw / len, len > 1e-6);
+        if TOKSVIG {
+            // Toksvig: a shortened average normal means spread normals; widen the lobe to match
+            // and keep its energy.
+            let l = clamp(len, 1e-4, 1.0);
+            let ft = l / (l + shininess * (1.0 - l));
+            spec_scale = (1.0 + ft * shininess) / (1.0 + shininess);
+            shininess = ft * shininess;
+        }
+    }
+
+    var albedo = U.albedo.rgb;
+    if HAS_ALBEDO_MAP {
+        albedo = albedo * textureSampleGrad(albedo_tex, map_sampler, hit.uv, duv_dx, duv_dy).rgb;
+    }
+
+    var color = albedo * U.ambient.rgb;
+    var first_visibility = 1.0;
+    let count = min(U.info.x, 8u);
+    for (var k = 0u; k < count; k = k + 1u) {
+        let light = U.lights[k];
+        var l_world: vec3f;
+        var falloff = 1.0;
+        if light.pos_dir.w > 0.5 {
+            let d = light.pos_dir.xyz - world_hit;
+            falloff = 1.0 / max(dot(d, d), 1e-8);
+            l_world = safe_normalize(d, n_geo);
+        } else {
+            l_world = safe_normalize(light.pos_dir.xyz, n_geo);
+        }
+        let l_t = vec3f(dot(l_world, t_geo), dot(l_world, b_geo), dot(l_world, n_geo));
+        // The polygon itself hides a light below its plane; a narrow band keeps the terminator soft.
+        let facing = clamp(l_t.z * 10.0, 0.0, 1.0);
+        var visibility = 1.0;
+        if SELF_SHADOW {
+            visibility = visibility * parallax_shadow(hit, l_t);
+        }
+        if HORIZON {
+            visibility = visibility * horizon_shadow(hit.uv, l_t);
+        }
+        if k == 0u {
+            first_visibility = visibility;
+        }
+        let diffuse = max(dot(n_t, l_t), 0.0);
+        let h = safe_normalize(l_t + v_t, n_t);
+        let spec = select(0.0, pow(max(dot(n_t, h), 1e-8), shininess) * spec_scale, diffuse > 0.0);
+        let radiance = light.color.rgb * falloff * facing * visibility;
+        color = color + (albedo * diffuse + U.specular.rgb * spec) * radiance;
+    }
+
+    var s: Shaded;
+    s.color = vec4f(clamp(color, vec3f(0.0), vec3f(1.0)), 1.0);
+    s.hit = hit;
+    s.view_t = v_t;
+    s.world_hit = world_hit;
+    s.visibility = first_visibility;
+    s.outside = any(hit.uv < vec2f(0.0)) || any(hit.uv > vec2f(1.0));
+    return s;
+}
+
+@fragment
+fn fs_main(in: VsOut) -> @location(0) vec4f {
+    let s = shade(in);
+    if SILHOUETTE && s.outside {
+        discard;
+    }
+    return s.color;
+}
+
+struct DepthOut {
+    @location(0) color: vec4f,
+    @builtin(frag_depth) depth: f32,
+}
+
+// As fs_main, and the hit's own depth goes to the depth buffer (depth offset).
+@fragment
+fn fs_depth(in: VsOut) -> DepthOut {
+    let s = shade(in);
+    if SILHOUETTE && s.outside {
+        discard;
+    }
+    var out: DepthOut;
+    out.color = s.color;
+    let clip = U.view_proj * vec4f(s.world_hit, 1.0);
+    out.depth = clamp(clip.z / max(clip.w, 1e-20), 0.0, 1.0);
+    return out;
+}
+
+struct ProbeOut {
+    // hit uv, entry uv.
+    @location(0) uv: vec4f,
+    // tangent-space view vector, visibility of the first light.
+    @location(1) view: vec4f,
+}
+
+// What the CPU twins need per pixel: the entry UV and view vector the shader saw, and its answer.
+@fragment
+fn fs_probe(in: VsOut) -> ProbeOut {
+    let s = shade(in);
+    var out: ProbeOut;
+    out.uv = vec4f(s.hit.uv, in.uv);
+    out.view = vec4f(s.view_t, s.visibility);
+    return out;
+}

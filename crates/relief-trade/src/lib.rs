@@ -81,7 +81,7 @@ impl Config {
             horizon_size: 48,
             horizon_samples: 400,
             reps: 3,
-            batch_secs: 0.005,
+            batch_secs: 0.002,
             ..Self::full()
         }
     }
@@ -308,10 +308,12 @@ pub fn report(study: &Study, cfg: &Config, command: &str) -> String {
     horizon::write(&mut md, &study.horizon);
     md.section("Rendered images");
     md.para(
-        "Not measured in this version of the study: scoring GPU images of relief-render against CPU ray-traced ground truth \
-         (FLIP mean and 95th percentile, frame time) needs the renderer's API, which was still being finished when the study \
-         was written. The CPU-side accuracy of every technique the renderer draws is measured above (each shader has a CPU \
-         twin in the algorithm crates, held equal by relief-render's tests).",
+        "Left out of this version of the study, honestly: scoring relief-render's GPU images against a CPU ray-traced \
+         ground truth (FLIP mean and 95th percentile, next to frame time) needs the renderer, which was still being finished \
+         (not yet committed) when the study was written, and there was no time left to build the image comparison after it. \
+         What the renderer draws is measured above on the CPU: every shader has a CPU twin in the algorithm crates (relief-render's \
+         docs say its tests hold the two equal), so the parallax and horizon errors above should be the renderer's errors \
+         before shading; this study did not check that on a GPU.",
     );
     md.as_str().to_string()
 }

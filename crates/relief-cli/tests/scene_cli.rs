@@ -106,3 +106,27 @@ fn bad_input_gets_one_line_and_the_right_status() {
     assert!(err.contains("h.png"), "{err}");
     assert!(!d.join("out").join("manifest.json").exists());
 }
+
+#[test]
+fn bake_of_a_gltf_scene_without_tangents_writes_the_maps_and_points_to_relief_tangents() {
+    let d = dir("gltf");
+    std::fs::write(
+        d.join("quad.gltf"),
+        br#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2}}]}]}"#,
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("scene.toml"),
+        "[mesh]\ngltf = \"quad.gltf\"\n[material.procedural]\nsize = 16\nwaves = {}\n[technique]\nname = \"pom\"\n",
+    )
+    .unwrap();
+    let o = relief(&["plan", s(&d.join("scene.toml")), "--cache", s(&d.join("c"))]);
+    assert!(text(&o).0.contains("mesh tangents"), "{}", text(&o).0);
+    let o = relief(&["bake", s(&d.join("scene.toml")), "-o", s(&d.join("out")), "--cache", s(&d.join("c"))]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("relief tangents"), "{err}");
+    let m = relief_scene::Manifest::read(&d.join("out/manifest.json")).unwrap();
+    let names: Vec<&str> = m.files.iter().map(|f| f.file.as_str()).collect();
+    assert_eq!(names, ["height.png", "normal.png"], "{out}");
+}

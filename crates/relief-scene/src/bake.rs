@@ -62,6 +62,8 @@ pub enum Outcome {
     Baked,
     /// Read from the cache.
     Cached,
+    /// Left out by the caller (see [`execute_except`]); its maps are empty.
+    Skipped,
 }
 
 /// The maps of a run, one entry per bake of the plan (same indices).
@@ -92,7 +94,7 @@ fn stage_error(bake: &Bake, message: String) -> SceneError {
 }
 
 fn height_of(maps: &[Map]) -> Result<HeightField, String> {
-    let m = maps.first().ok_or("the height bake holds no map")?;
+    let m = maps.first().ok_or("its height field was skipped")?;
     HeightField::new(m.width, m.height, m.data.clone()).map_err(|e| e.to_string())
 }
 
@@ -107,10 +109,32 @@ pub fn execute(
     bakers: &dyn Bakers,
     progress: &mut dyn FnMut(&Bake, Outcome),
 ) -> Result<Baked, SceneError> {
+    execute_except(plan, cache, bakers, &|_| false, progress)
+}
+
+/// [`execute`], leaving out the bakes `skip` names (for example mesh tangents when only maps are
+/// exported). A skipped bake gets no maps and [`Outcome::Skipped`]; a bake that reads a skipped
+/// one fails.
+///
+/// # Errors
+/// As [`execute`].
+pub fn execute_except(
+    plan: &Plan,
+    cache: &Cache,
+    bakers: &dyn Bakers,
+    skip: &dyn Fn(&Bake) -> bool,
+    progress: &mut dyn FnMut(&Bake, Outcome),
+) -> Result<Baked, SceneError> {
     let mut maps: Vec<Vec<Map>> = Vec::with_capacity(plan.bakes.len());
     let mut outcomes = Vec::with_capacity(plan.bakes.len());
     for bake in &plan.bakes {
         let kind = bake.product.kind();
+        if skip(bake) {
+            maps.push(Vec::new());
+            outcomes.push(Outcome::Skipped);
+            progress(bake, Outcome::Skipped);
+            continue;
+        }
         if let Some(m) = cache.load(kind, bake.key) {
             maps.push(m);
             outcomes.push(Outcome::Cached);
@@ -133,7 +157,9 @@ pub fn execute(
 }
 
 fn run_one(bake: &Bake, done: &[Vec<Map>], bakers: &dyn Bakers) -> Result<Vec<Map>, String> {
-    let input = |i: usize| done.get(i).ok_or_else(|| "an input was planned after its user".to_string());
+    let input = |i: usize| {
+        done.get(i).filter(|m| !m.is_empty()).ok_or_else(|| "an input was skipped or planned after its user".to_string())
+    };
     match &bake.recipe {
         Recipe::HeightFile { path, depth } => {
             let f = bakers.height_file(path, *depth)?;

@@ -95,7 +95,7 @@ pub mod plan;
 mod scene;
 mod stages;
 
-pub use bake::{Baked, Bakers, Outcome, StageBakers, execute};
+pub use bake::{Baked, Bakers, Outcome, StageBakers, execute, execute_except};
 pub use cache::{Cache, Map};
 pub use error::{SceneError, line_column};
 pub use export::{Manifest, export};

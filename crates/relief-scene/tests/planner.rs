@@ -162,6 +162,15 @@ fn tangents_only_for_meshes_without_them_under_tangent_space_lighting() {
     assert!(with("bare.gltf", "normal").contains(&Product::Tangents));
     assert!(!with("full.gltf", "normal").contains(&Product::Tangents));
     assert!(!with("bare.gltf", "none").contains(&Product::Tangents));
+
+    // Exporting maps leaves the tangents out and still bakes every map.
+    let s = scene(&d, "[mesh]\ngltf = \"bare.gltf\"\n[material.procedural]\nsize = 8\nwaves = {}\n[technique]\nname = \"pom\"\n");
+    let plan = Plan::new(&s, &cache).unwrap();
+    let bakers = Counting::default();
+    let run = relief_scene::execute_except(&plan, &cache, &bakers, &|b| b.product == Product::Tangents, &mut |_, _| {}).unwrap();
+    assert_eq!(run.outcomes, vec![Outcome::Baked, Outcome::Baked, Outcome::Skipped]);
+    assert_eq!((bakers.count("tangents"), bakers.count("normal")), (0, 1));
+    assert!(run.maps[2].is_empty());
 }
 
 #[test]

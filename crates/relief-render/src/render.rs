@@ -145,7 +145,9 @@ impl Resources {
         let white = [255u8; 4];
         let zero = [0u8; 16];
         let view = |t: wgpu::Texture, dim| t.create_view(&wgpu::TextureViewDescriptor { dimension: Some(dim), ..Default::default() });
-        let one = |bytes: &[u8]| [Level { width: 1, height: 1, bytes }];
+        fn one(bytes: &[u8]) -> [Level<'_>; 1] {
+            [Level { width: 1, height: 1, bytes }]
+        }
         Self {
             dummy_filterable: view(create_texture(device, queue, "dummy", wgpu::TextureFormat::Rgba8Unorm, 1, &one(&white)), D2),
             dummy_float: view(create_texture(device, queue, "dummy", wgpu::TextureFormat::Rgba32Float, 1, &one(&zero)), D2),

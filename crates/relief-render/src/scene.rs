@@ -34,7 +34,16 @@ impl Camera {
     pub fn view(&self) -> Mat4 {
         let dir = (self.target - self.eye).try_normalize().unwrap_or(Vec3::NEG_Z);
         let up = if self.up.cross(dir).length_squared() < 1e-12 { dir.any_orthonormal_vector() } else { self.up };
-        Mat4::look_to_rh(self.eye, dir, up)
+        // Right-handed look-to (glam 0.34 moved its camera helpers into modules; this is the
+        // classic matrix).
+        let s = dir.cross(up).normalize();
+        let u = s.cross(dir);
+        Mat4::from_cols(
+            glam::Vec4::new(s.x, u.x, -dir.x, 0.0),
+            glam::Vec4::new(s.y, u.y, -dir.y, 0.0),
+            glam::Vec4::new(s.z, u.z, -dir.z, 0.0),
+            glam::Vec4::new(-self.eye.dot(s), -self.eye.dot(u), self.eye.dot(dir), 1.0),
+        )
     }
 
     /// The projection for an image of `width x height` pixels.
@@ -44,7 +53,15 @@ impl Camera {
         let fov = if self.fov_y.is_finite() { self.fov_y.clamp(1e-3, 3.1) } else { 0.8 };
         let near = if self.near.is_finite() && self.near > 0.0 { self.near } else { 0.01 };
         let far = if self.far.is_finite() && self.far > near { self.far } else { near * 1e4 };
-        Mat4::perspective_rh(fov, aspect, near, far)
+        // Right-handed, y up, depth 0..1 (wgpu's clip space).
+        let f = 1.0 / (0.5 * fov).tan();
+        let r = far / (near - far);
+        Mat4::from_cols(
+            glam::Vec4::new(f / aspect, 0.0, 0.0, 0.0),
+            glam::Vec4::new(0.0, f, 0.0, 0.0),
+            glam::Vec4::new(0.0, 0.0, r, -1.0),
+            glam::Vec4::new(0.0, 0.0, r * near, 0.0),
+        )
     }
 
     /// `projection * view`.

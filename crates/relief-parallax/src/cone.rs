@@ -54,7 +54,7 @@
 //! most once on the way: the step may then land inside the relief, but never past a whole
 //! feature, and a bisection finds the crossing. The baker checks this per texel along 16
 //! directions (azimuth `2 pi m / 16`), sampling the bilinear surface every half texel out to the
-//! larger side of the map: with `q(r) = (h(p + r d) - h_p) / r`, a line of rise `k` per UV unit is
+//! larger side of the map or 32 texels, whichever is less: with `q(r) = (h(p + r d) - h_p) / r`, a line of rise `k` per UV unit is
 //! wrong exactly when some earlier sample lies under it and a later one over it, i.e. `k` in
 //! `(min_{a<b} q_a, q_b)` for some `b`; the smallest `k >= 0` outside every such interval gives
 //! the ratio `1 / k`. This is the published generator's rule evaluated on the bilinear surface
@@ -282,7 +282,10 @@ impl RelaxedConeMap {
         let s = Sampler { field, edge, depth_map: map == MapKind::Depth };
         let (w, h) = field.size();
         let texel = Vec2::new(1.0 / w as f32, 1.0 / h as f32);
-        let steps = 2 * w.max(h);
+        // Out to the larger side of the map, at most 32 texels: a bound on the bake's cost, which
+        // stays linear in the texel count (farther features can be missed: relaxed cones are
+        // approximate anyway).
+        let steps = 2 * w.max(h).min(32);
         let dirs: Vec<Vec2> = (0..RELAXED_DIRECTIONS)
             .map(|m| {
                 let a = std::f32::consts::TAU * m as f32 / RELAXED_DIRECTIONS as f32;

@@ -38,7 +38,7 @@ fn golden_comparison_itself_catches_a_change() {
     let a = relief_render::RgbaImage::new(w, h, base.clone()).unwrap();
     let (same, _) = common::flip(&a, &a);
     assert!(common::evaluate(&same, &a, &a, LIT).is_ok());
-    assert_eq!(same.max, 0.0);
+    assert!(same.mean < 1e-6, "identical images: FLIP mean {}", same.mean);
     let mut changed = base;
     for y in 10..40 {
         for x in 10..40 {

@@ -1,12 +1,229 @@
-//! `relief normal`. (Being built: see the issue for this stage.)
+//! `relief normal`: a height (or depth) map to a normal map.
+
+use std::path::{Path, PathBuf};
+
+use relief_field::{Edge, Surface};
+use relief_io::{Encoding, HeightChannel, HeightRange, HeightReadOptions, Raster};
+use relief_normal::{Filter, NormalEncoding, NormalMap, NormalOptions, Threads, YConvention};
 
 use crate::error::{CliError, CliResult};
 
 /// Arguments of `relief normal`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The height map (PNG 8/16-bit, JPEG or OpenEXR; white = high unless --depth).
+    pub input: PathBuf,
+    /// Where to write the normal map (.png or .exr).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Slope filter.
+    #[arg(long, value_enum, default_value_t = FilterArg::Sobel3)]
+    pub filter: FilterArg,
+    /// How texels beyond the border are read (wrap for tiling textures).
+    #[arg(long, value_enum, default_value_t = EdgeArg::Clamp)]
+    pub edge: EdgeArg,
+    /// Height of white in UV units (1.0 = as tall as the texture is wide); the slope gain per
+    /// texel, the lecture's s, is amplitude * width.
+    #[arg(long, default_value_t = 0.02)]
+    pub amplitude: f32,
+    /// Write DirectX-style normals (green points down the picture); the default is OpenGL/glTF.
+    #[arg(long)]
+    pub y_down: bool,
+    /// The input is a depth map (white = deep).
+    #[arg(long)]
+    pub depth: bool,
+    /// Output encoding; by default png8 for .png and exr for .exr.
+    #[arg(long, value_enum)]
+    pub format: Option<FormatArg>,
+    /// Which image channel holds the heights.
+    #[arg(long, value_enum, default_value_t = ChannelArg::Luminance)]
+    pub channel: ChannelArg,
+    /// What to do with float heights outside [0, 1].
+    #[arg(long, value_enum, default_value_t = RangeArg::Reject)]
+    pub range: RangeArg,
+    /// Also write the mip chain (levels 1.. and their Toksvig lengths) into this folder.
+    #[arg(long)]
+    pub mips: Option<PathBuf>,
+    /// Run on one thread.
+    #[arg(long)]
+    pub single_thread: bool,
+}
+
+/// `--filter`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum FilterArg {
+    /// The lecture's central difference.
+    Central,
+    /// Sobel 3x3.
+    Sobel3,
+    /// Sobel 5x5.
+    Sobel5,
+    /// Scharr 3x3.
+    Scharr,
+    /// Prewitt 3x3.
+    Prewitt,
+}
+
+/// `--edge`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum EdgeArg {
+    /// Repeat the border texel.
+    Clamp,
+    /// Tile.
+    Wrap,
+    /// Tile, mirroring every other copy.
+    Mirror,
+}
+
+impl From<EdgeArg> for Edge {
+    fn from(e: EdgeArg) -> Self {
+        match e {
+            EdgeArg::Clamp => Edge::Clamp,
+            EdgeArg::Wrap => Edge::Wrap,
+            EdgeArg::Mirror => Edge::Mirror,
+        }
+    }
+}
+
+/// `--format`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormatArg {
+    /// RGB, 8 bits per channel (.png).
+    Png8,
+    /// RGB, 16 bits per channel (.png).
+    Png16,
+    /// RGBA, 32-bit float, signed components (.exr).
+    Exr,
+    /// x and y in red and green, 8 bits, blue 0 (.png); z is rebuilt by the reader.
+    Rg8,
+    /// x and y in red and green, 16 bits, blue 0 (.png).
+    Rg16,
+}
+
+/// `--channel`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum ChannelArg {
+    /// Rec. 709 luminance of the linear values.
+    Luminance,
+    /// Red.
+    Red,
+    /// Green.
+    Green,
+    /// Blue.
+    Blue,
+    /// Alpha.
+    Alpha,
+}
+
+/// `--range`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum RangeArg {
+    /// Refuse the file.
+    Reject,
+    /// Clamp into [0, 1].
+    Clamp,
+    /// Map the lowest value to 0 and the highest to 1.
+    Normalize,
+}
+
+/// The file extension, lower-cased.
+pub(crate) fn extension(path: &Path) -> String {
+    path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default()
+}
+
+/// The format `--format` or the extension implies, refusing a mismatch (a usage error).
+fn output_format(path: &Path, format: Option<FormatArg>) -> Result<FormatArg, CliError> {
+    let ext = extension(path);
+    match (ext.as_str(), format) {
+        ("png", None) => Ok(FormatArg::Png8),
+        ("exr", None) => Ok(FormatArg::Exr),
+        ("png", Some(f @ (FormatArg::Png8 | FormatArg::Png16 | FormatArg::Rg8 | FormatArg::Rg16)))
+        | ("exr", Some(f @ FormatArg::Exr)) => Ok(f),
+        ("png" | "exr", Some(f)) => Err(CliError::usage(format!(
+            "{}: --format {} does not fit a .{ext} file",
+            path.display(),
+            clap::ValueEnum::to_possible_value(&f).map(|v| v.get_name().to_string()).unwrap_or_default()
+        ))),
+        _ => Err(CliError::usage(format!("{}: the output must end in .png or .exr", path.display()))),
+    }
+}
+
+/// Encodes a normal map as a raster `relief-io` writes, with its file encoding.
+fn to_raster(map: &NormalMap, format: FormatArg, y: YConvention) -> Result<(Raster, Encoding), CliError> {
+    let (enc, file_enc) = match format {
+        FormatArg::Png8 => (NormalEncoding::Rgb8, Encoding::U8),
+        FormatArg::Png16 => (NormalEncoding::Rgb16, Encoding::U16),
+        FormatArg::Exr => (NormalEncoding::Rgba32F, Encoding::F32),
+        FormatArg::Rg8 => (NormalEncoding::Rg8, Encoding::U8),
+        FormatArg::Rg16 => (NormalEncoding::Rg16, Encoding::U16),
+    };
+    let encoded = map.encode(enc, y);
+    let mut values = encoded.to_f32();
+    let mut channels = encoded.channels();
+    if channels == 2 {
+        // A two-channel PNG would be gray + alpha; RG maps go out as RGB with blue 0.
+        values = values.chunks_exact(2).flat_map(|t| [t[0], t[1], 0.0]).collect();
+        channels = 3;
+    }
+    let raster = Raster::from_data(map.width(), map.height(), channels, values).map_err(CliError::failed)?;
+    Ok((raster, file_enc))
+}
 
 /// Runs `relief normal`.
-pub fn run(_args: Args) -> CliResult {
-    Err(CliError::failed("relief normal is not built yet"))
+pub fn run(args: Args) -> CliResult {
+    let format = output_format(&args.output, args.format)?;
+    if !(args.amplitude.is_finite() && args.amplitude >= 0.0) {
+        return Err(CliError::usage(format!("--amplitude must be finite and >= 0, got {}", args.amplitude)));
+    }
+    relief_io::ensure_not_input(&args.output, &[&args.input]).map_err(CliError::failed)?;
+    let opts = HeightReadOptions {
+        channel: match args.channel {
+            ChannelArg::Luminance => HeightChannel::Luminance,
+            ChannelArg::Red => HeightChannel::Red,
+            ChannelArg::Green => HeightChannel::Green,
+            ChannelArg::Blue => HeightChannel::Blue,
+            ChannelArg::Alpha => HeightChannel::Alpha,
+        },
+        depth: false,
+        range: match args.range {
+            RangeArg::Reject => HeightRange::Reject,
+            RangeArg::Clamp => HeightRange::Clamp,
+            RangeArg::Normalize => HeightRange::Normalize,
+        },
+        ..Default::default()
+    };
+    let field = relief_io::read_height(&args.input, &opts).map_err(CliError::failed)?;
+    let surface = Surface::new(field, args.amplitude, args.edge.into()).map_err(|e| CliError::usage(e))?;
+    let filter = match args.filter {
+        FilterArg::Central => Filter::Central,
+        FilterArg::Sobel3 => Filter::Sobel3,
+        FilterArg::Sobel5 => Filter::Sobel5,
+        FilterArg::Scharr => Filter::Scharr3,
+        FilterArg::Prewitt => Filter::Prewitt3,
+    };
+    let threads = if args.single_thread { Threads::Single } else { Threads::All };
+    let map = relief_normal::normal_map(&surface, &NormalOptions { filter, depth: args.depth, threads });
+    let y = if args.y_down { YConvention::Down } else { YConvention::Up };
+
+    if let Some(dir) = &args.mips {
+        std::fs::create_dir_all(dir).map_err(|e| CliError::file(dir, e))?;
+        let ext = extension(&args.output);
+        let stem = args.output.file_stem().and_then(|s| s.to_str()).unwrap_or("normal").to_string();
+        for (k, level) in map.mip_chain().iter().enumerate().skip(1) {
+            let normal_path = dir.join(format!("{stem}-mip{k}.{ext}"));
+            let length_path = dir.join(format!("{stem}-mip{k}-length.{ext}"));
+            relief_io::ensure_not_input(&normal_path, &[&args.input]).map_err(CliError::failed)?;
+            relief_io::ensure_not_input(&length_path, &[&args.input]).map_err(CliError::failed)?;
+            let (raster, enc) = to_raster(&level.normals, format, y)?;
+            relief_io::write_raster(&normal_path, &raster, enc).map_err(CliError::failed)?;
+            let lengths =
+                Raster::from_data(level.normals.width(), level.normals.height(), 1, level.length.clone())
+                    .map_err(CliError::failed)?;
+            let len_enc = if ext == "exr" { Encoding::F32 } else { Encoding::U16 };
+            relief_io::write_raster(&length_path, &lengths, len_enc).map_err(CliError::failed)?;
+        }
+    }
+    let (raster, enc) = to_raster(&map, format, y)?;
+    relief_io::write_raster(&args.output, &raster, enc).map_err(CliError::failed)?;
+    Ok(())
 }

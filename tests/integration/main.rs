@@ -2,3 +2,9 @@
 
 // The layering invariants of ARCHITECTURE.md, checked from `cargo metadata`.
 mod architecture;
+
+// The parallax stage: its bench, tests and place in the program.
+mod parallax;
+
+// The bad-input corpus: typed one-line errors, nothing written.
+mod bad_input;

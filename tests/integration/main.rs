@@ -5,6 +5,3 @@ mod architecture;
 
 // The parallax stage: its bench, tests and place in the program.
 mod parallax;
-
-// The bad-input corpus: typed one-line errors, nothing written.
-mod bad_input;

@@ -75,10 +75,12 @@
 //!   once: linear in the texels. For the axis directions and the diagonals of a square field the
 //!   lines run through texel centres and the result is the march's, exactly (to rounding). For
 //!   other azimuths each texel is assigned to the nearest line (at most half a texel off, across
-//!   the direction); its own height is used, and the occluders are those of that line ("resampled
-//!   along lines"). A distance limit is handled exactly, by cutting each line into blocks of the
-//!   limit's length and combining a suffix hull within the texel's block with a prefix hull of the
-//!   next block.
+//!   the direction): its first 8 samples are taken on its own ray, exactly as the march takes
+//!   them, and the occluders beyond are the samples of that line ("resampled along lines"), found
+//!   by a binary search on the hull from the texel's own height. Measured against the march on
+//!   smooth fields: below 0.03° on average, below 1° at the worst texel. A distance limit is
+//!   handled exactly, by cutting each line into blocks of the limit's length and combining a
+//!   suffix hull within the texel's block with a prefix hull of the next block.
 //!
 //! # Evaluation
 //!

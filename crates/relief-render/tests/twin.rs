@@ -102,6 +102,9 @@ fn compare(
 #[test]
 fn every_parallax_technique_matches_its_cpu_twin() {
     let Some(r) = common::renderer("parallax twin") else { return };
+    if !common::probe_supported(&r) {
+        return;
+    }
     let tag = r.adapter_info().file_tag();
     for (name, field, edge) in [
         ("waves", relief_parallax::test_surfaces::waves(32), Edge::Wrap),
@@ -159,6 +162,9 @@ fn every_parallax_technique_matches_its_cpu_twin() {
 #[test]
 fn horizon_shadows_match_their_cpu_twin() {
     let Some(r) = common::renderer("horizon twin") else { return };
+    if !common::probe_supported(&r) {
+        return;
+    }
     let tag = r.adapter_info().file_tag();
     let field = relief_parallax::test_surfaces::bricks(32);
     let surface = Surface::new(field, 0.05, Edge::Wrap).unwrap();

@@ -165,3 +165,18 @@ pub fn assert_golden(name: &str, tag: &str, actual: &RgbaImage, checks: &[Check]
         panic!("{msg}");
     }
 }
+
+/// Whether the adapter can render the 32-bit float probe targets the CPU-twin tests read; GL
+/// adapters without renderable float formats cannot (the renderer says so with a typed error).
+pub fn probe_supported(r: &Renderer) -> bool {
+    let m = relief_render::Material::default();
+    let s = scenes::plane_scene(r, &m, glam::Vec3::new(0.0, 0.0, 2.0), relief_render::Lights::default());
+    match r.render_probe(&s, 4, 4) {
+        Ok(_) => true,
+        Err(e @ relief_render::RenderError::Pipeline { .. }) if e.to_string().contains("not renderable") => {
+            eprintln!("SKIPPED: {} cannot render Rgba32Float probe targets ({e})", r.adapter_info().summary());
+            false
+        }
+        Err(e) => panic!("probe render failed: {e}"),
+    }
+}

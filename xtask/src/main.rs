@@ -77,10 +77,23 @@ fn test(rest: &[String]) -> Result<(), String> {
     // first pass takes the default adapter (lavapipe where Vulkan is installed), this one GL.
     if project_root().join("crates/relief-render").exists() {
         let mut gl = cargo();
-        gl.env("WGPU_BACKEND", "gl")
-            .args(["test", "--package", "relief-render", "--package", "relief-tests", "--lib", "--tests"]);
+        gl.env("WGPU_BACKEND", "gl").args(["test", "--package", "relief-render", "--lib", "--tests"]);
         run("renderer tests on GL (llvmpipe through EGL)", gl)?;
-        ran.push("WGPU_BACKEND=gl cargo test -p relief-render -p relief-tests".into());
+        ran.push("WGPU_BACKEND=gl cargo test -p relief-render".into());
+
+        // The renderer embeds shaders/ through a symlink; a published crate must still carry it.
+        let out = cargo()
+            .args(["package", "--package", "relief-render", "--list", "--allow-dirty", "--offline"])
+            .output()
+            .map_err(|e| format!("cargo package: {e}"))?;
+        let list = String::from_utf8_lossy(&out.stdout);
+        if !out.status.success() || !list.lines().any(|l| l.trim() == "shaders/relief.wgsl") {
+            return Err(format!(
+                "`cargo package -p relief-render --list` does not carry shaders/relief.wgsl:\n{list}{}",
+                String::from_utf8_lossy(&out.stderr)
+            ));
+        }
+        ran.push("cargo package -p relief-render --list carries shaders/relief.wgsl".into());
     }
 
     let mut doc = cargo();
@@ -117,6 +130,6 @@ fn trade(rest: &[String]) -> Result<(), String> {
 
 fn bless(_rest: &[String]) -> Result<(), String> {
     let mut t = cargo();
-    t.env("RELIEF_BLESS", "1").args(["test", "--package", "relief-tests", "--test", "integration", "golden"]);
+    t.env("RELIEF_BLESS", "1").args(["test", "--package", "relief-render", "--test", "golden", "golden"]);
     run("rewrite golden images", t)
 }

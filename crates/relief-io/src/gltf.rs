@@ -31,6 +31,10 @@ use relief_tangent::{Faces, Method, Mesh, TangentError};
 
 use crate::{IoError, write_atomic};
 
+/// The most bytes one accessor may decode to (4 GiB); a larger claim is refused as malformed
+/// before anything is allocated.
+const MAX_ACCESSOR_BYTES: usize = 1 << 32;
+
 /// Why a glTF file could not be read, converted or written.
 #[derive(Debug, thiserror::Error)]
 pub enum GltfError {
@@ -200,7 +204,13 @@ impl GltfFile {
         let (comp, n) = (*comp, ty.multiplicity());
         let size = comp.size() * n;
         let count = a.count.0 as usize;
-        let mut bytes = vec![0u8; count.checked_mul(size).ok_or_else(|| bad("accessor too large".into()))?];
+        // A file's claimed count must not decide how much memory is taken: cap accessors with no
+        // buffer view (all zeros), and check views against their real length before copying.
+        let total = count
+            .checked_mul(size)
+            .filter(|&t| t <= MAX_ACCESSOR_BYTES)
+            .ok_or_else(|| bad(format!("accessor {} claims {count} elements, too many", acc.value())))?;
+        let mut bytes;
         let view_slice = |view: json::Index<json::buffer::View>, offset: u64, elem: usize, count: usize| -> Result<(Vec<u8>, usize), GltfError> {
             let v = self.root.buffer_views.get(view.value()).ok_or_else(|| bad(format!("no buffer view {}", view.value())))?;
             let buf = self.buffers.get(v.buffer.value()).ok_or_else(|| bad(format!("no buffer {}", v.buffer.value())))?;
@@ -208,6 +218,17 @@ impl GltfFile {
             let len = v.byte_length.0 as usize;
             let data = buf.get(start..start.saturating_add(len)).ok_or_else(|| bad(format!("buffer view {} lies outside its buffer", view.value())))?;
             let stride = v.byte_stride.map_or(elem, |s| s.0);
+            let past = || bad(format!("accessor {} reads past its buffer view", acc.value()));
+            if count > 0 {
+                let end = (count - 1)
+                    .checked_mul(stride)
+                    .and_then(|x| x.checked_add(usize::try_from(offset).ok()?))
+                    .and_then(|x| x.checked_add(elem))
+                    .ok_or_else(past)?;
+                if end > data.len() {
+                    return Err(past());
+                }
+            }
             let mut out = vec![0u8; count * elem];
             for i in 0..count {
                 let o = offset as usize + i * stride;
@@ -218,6 +239,8 @@ impl GltfFile {
         };
         if let Some(view) = a.buffer_view {
             bytes = view_slice(view, a.byte_offset.map_or(0, |o| o.0), size, count)?.0;
+        } else {
+            bytes = vec![0u8; total];
         }
         if let Some(sparse) = &a.sparse {
             let k = sparse.count.0 as usize;
@@ -778,6 +801,30 @@ fn base64(data: &[u8]) -> String {
 mod tests {
     use super::*;
     use relief_tangent::shapes;
+
+    /// A file whose accessor claims far more elements than its buffer holds, with and without a
+    /// buffer view: refused as malformed, and nothing the size of the claim is allocated.
+    #[test]
+    fn lying_accessor_counts_are_refused_before_allocating() {
+        for view in [r#""bufferView":0,"#, ""] {
+            let doc = format!(
+                r#"{{"asset":{{"version":"2.0"}},
+                "buffers":[{{"byteLength":36,"uri":"data:application/octet-stream;base64,{zeros}"}}],
+                "bufferViews":[{{"buffer":0,"byteLength":36}}],
+                "accessors":[{{{view}"componentType":5126,"count":1000000000000000,"type":"VEC3","min":[0,0,0],"max":[0,0,0]}}],
+                "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}]}}"#,
+                zeros = "A".repeat(48)
+            );
+            match GltfFile::from_slice(doc.as_bytes(), None) {
+                Ok(file) => {
+                    let err = file.primitive_mesh(0, 0).unwrap_err().to_string();
+                    assert!(err.contains("accessor 0"), "{err}");
+                }
+                // The gltf crate itself demands a buffer view here: refused at parse, also fine.
+                Err(e) => assert!(view.is_empty(), "the file with a view must parse: {e}"),
+            }
+        }
+    }
 
     fn reparse(f: &GltfFile, glb: bool) -> GltfFile {
         let bytes = f.to_bytes(glb).unwrap();

@@ -1,7 +1,8 @@
 //! Bake speed (sweep vs march) and the validation table against ray-traced shadows.
 //!
 //! `main` first prints, from single timed runs in one process: the sweep/march ratio on a
-//! 2048² field with 8 directions, and the accuracy table (per D: mean and p95 horizon error,
+//! 512² field with 8 directions (the full-range march is quadratic per line: at 2048² it runs for
+//! many minutes on 2 cores, so that size is opt-in with `RELIEF_BENCH_SIZE=2048`), and the accuracy table (per D: mean and p95 horizon error,
 //! lit/shadowed mismatch overall and outside a ±2° band) on flat fields and on a sphere. Then
 //! divan measures both bakers on smaller fields. `RELIEF_BENCH_SIZE` changes the ratio's size.
 
@@ -33,7 +34,7 @@ fn row(name: &str, d: Directions, s: &Stats) {
 }
 
 fn ratio() {
-    let n: u32 = std::env::var("RELIEF_BENCH_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(2048);
+    let n: u32 = std::env::var("RELIEF_BENCH_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(512);
     let s = surface(n);
     let o = HorizonOptions::new(Directions::Eight);
     let threads = rayon::current_num_threads();

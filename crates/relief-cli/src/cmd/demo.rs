@@ -1,0 +1,214 @@
+//! `relief demo [-o DIR]`: the lecture's story with no input files. The smooth Blinn-Phong sphere,
+//! the same sphere normal-mapped, a brick plane at a grazing angle with no parallax, offset
+//! limiting, parallax occlusion, relief and maximum-mipmap tracing, then horizon-mapped
+//! self-shadowing under a low light. Writes every tile, a labelled contact sheet and the plan.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use relief_render::RgbaImage;
+use relief_scene::{Plan, Scene};
+
+use crate::cmd::plan::cache_arg;
+use crate::cmd::render::{bake, bake_summary, renderer};
+use crate::error::{CliError, CliResult};
+use crate::font;
+
+/// Arguments of `relief demo`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Output folder, created if needed [default: relief-demo/ in the current directory].
+    #[arg(short = 'o', long = "output", value_name = "DIR", default_value = "relief-demo")]
+    pub output: PathBuf,
+    /// Side of each square tile in pixels.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(16..=2048))]
+    pub tile: u32,
+    /// The bake cache [default: $RELIEF_CACHE, else the user's cache folder /relief].
+    #[arg(long, value_name = "DIR")]
+    pub cache: Option<PathBuf>,
+}
+
+/// One tile of the story: its file stem, its label and its scene.
+pub struct Tile {
+    /// File name without `.png`, e.g. `03-bricks-none`.
+    pub file: &'static str,
+    /// The label drawn on the contact sheet.
+    pub label: &'static str,
+    /// The scene text (TOML).
+    pub toml: String,
+}
+
+const SPHERE: &str = r#"
+[camera]
+eye = [0.0, 0.0, 3.2]
+target = [0.0, 0.0, 0.0]
+fov = 40
+[mesh]
+primitive = "sphere"
+[material]
+albedo = [0.75, 0.2, 0.15]
+amplitude = 0.008
+specular = 0.6
+shininess = 48
+[material.procedural]
+size = 256
+bumps = { columns = 16, rows = 8, radius = 0.42 }
+[[light]]
+kind = "directional"
+direction = [-0.6, -0.5, -0.6]
+"#;
+
+// A plane seen about 17 degrees above its surface: parallax shows most at grazing angles.
+const BRICKS: &str = r#"
+[camera]
+eye = [0.0, 0.3, 1.0]
+target = [0.0, 0.0, 0.05]
+fov = 50
+[mesh]
+primitive = "plane"
+[material]
+albedo = [0.62, 0.3, 0.22]
+amplitude = 0.05
+edge = "wrap"
+uv_scale = 2.0
+[material.procedural]
+size = 256
+bricks = { columns = 4, rows = 8, mortar = 0.12, mortar_depth = 0.7, bevel = 0.15, jitter = 0.15, seed = 1 }
+"#;
+
+const OVERHEAD_LIGHT: &str = r#"
+[[light]]
+kind = "directional"
+direction = [-0.5, -0.7, -0.4]
+"#;
+
+// About 14 degrees above the surface, from the side: long self-shadows.
+const LOW_LIGHT: &str = r#"
+[[light]]
+kind = "directional"
+direction = [-0.95, -0.25, -0.2]
+intensity = 1.4
+"#;
+
+/// The tiles of the demo, in the lecture's order.
+#[must_use]
+pub fn tiles() -> Vec<Tile> {
+    let technique = |name: &str, extra: &str| format!("[technique]\nname = \"{name}\"\n{extra}");
+    let bricks = |name: &str, extra: &str| format!("{BRICKS}{}{OVERHEAD_LIGHT}", technique(name, extra));
+    let pom = "min_steps = 8\nmax_steps = 32\n";
+    let relief = "min_steps = 8\nmax_steps = 32\nrefine_steps = 6\n";
+    vec![
+        Tile { file: "01-sphere-smooth", label: "Blinn-Phong", toml: format!("{SPHERE}{}", technique("none", "")) },
+        Tile { file: "02-sphere-normal", label: "normal map", toml: format!("{SPHERE}{}", technique("normal", "")) },
+        Tile { file: "03-bricks-none", label: "no parallax", toml: bricks("normal", "") },
+        Tile { file: "04-bricks-offset-limited", label: "offset limit", toml: bricks("offset-limited", "") },
+        Tile { file: "05-bricks-pom", label: "POM", toml: bricks("pom", pom) },
+        Tile { file: "06-bricks-relief", label: "relief", toml: bricks("relief", relief) },
+        Tile { file: "07-bricks-maxmip", label: "max mipmap", toml: bricks("maxmip", "steps = 96\n") },
+        Tile {
+            file: "08-bricks-horizon",
+            label: "horizon shadow",
+            toml: format!(
+                "{BRICKS}{}[shadows]\nkind = \"horizon\"\ndirections = 8\nsoftness = 0.04\n{LOW_LIGHT}",
+                technique("relief", relief)
+            ),
+        },
+    ]
+}
+
+/// The name of the contact sheet in the output folder.
+pub const SHEET: &str = "contact-sheet.png";
+/// The name of the plan in the output folder.
+pub const PLAN: &str = "plan.txt";
+
+const COLUMNS: u32 = 4;
+const GAP: u32 = 4;
+
+/// Lays tiles out `COLUMNS` across with a gap and draws each label on a dark band at its foot.
+fn contact_sheet(images: &[(&str, RgbaImage)], tile: u32) -> Result<RgbaImage, CliError> {
+    let rows = (images.len() as u32).div_ceil(COLUMNS).max(1);
+    let (w, h) = (COLUMNS * tile + (COLUMNS + 1) * GAP, rows * tile + (rows + 1) * GAP);
+    let mut px = vec![0u8; (w * h * 4) as usize];
+    for p in px.chunks_exact_mut(4) {
+        p.copy_from_slice(&[24, 24, 24, 255]);
+    }
+    let scale = (tile / 128).max(1);
+    let band = font::GLYPH_H * scale + 4 * scale;
+    for (k, (label, img)) in images.iter().enumerate() {
+        let (cx, cy) = (k as u32 % COLUMNS, k as u32 / COLUMNS);
+        let (x0, y0) = (GAP + cx * (tile + GAP), GAP + cy * (tile + GAP));
+        for y in 0..img.height().min(tile) {
+            for x in 0..img.width().min(tile) {
+                let mut c = img.pixel(x, y);
+                // Darken the label band so white text reads on any tile.
+                if y >= tile.saturating_sub(band) {
+                    c = [c[0] / 3, c[1] / 3, c[2] / 3, 255];
+                }
+                let i = (((y0 + y) * w + x0 + x) * 4) as usize;
+                px[i..i + 4].copy_from_slice(&c);
+            }
+        }
+        let text_w = font::text_width(label, scale);
+        let tx = i64::from(x0) + (i64::from(tile) - i64::from(text_w)) / 2;
+        let ty = i64::from(y0 + tile - band + 2 * scale);
+        font::draw_text(&mut px, w, tx, ty, &label.to_uppercase(), scale, [240, 240, 240, 255]);
+    }
+    RgbaImage::new(w, h, px).map_err(CliError::failed)
+}
+
+fn write_png(img: &RgbaImage, path: &Path) -> Result<(), CliError> {
+    img.write_png(path).map_err(CliError::failed)
+}
+
+/// Runs `relief demo`.
+pub fn run(args: Args) -> CliResult {
+    let start = Instant::now();
+    let tiles = tiles();
+    let scenes: Vec<Scene> = tiles
+        .iter()
+        .map(|t| Scene::from_toml(&t.toml, Path::new(&format!("(demo {})", t.file))))
+        .collect::<Result<_, _>>()
+        .map_err(CliError::failed)?;
+    let renderer = renderer()?;
+    let adapter = renderer.adapter_info().summary();
+    println!("relief demo: rendering on {adapter}");
+    let cache = cache_arg(args.cache);
+    // One plan for the whole story, so the brick tiles share their height field and maps.
+    let plan = Plan::for_scenes(&scenes, &cache).map_err(CliError::failed)?;
+    let run = bake(&plan, &cache)?;
+
+    let mut images = Vec::with_capacity(tiles.len());
+    for (k, (tile, scene)) in tiles.iter().zip(&scenes).enumerate() {
+        let prepared = relief_scene::render::prepare(scene, &plan, k, &run).map_err(CliError::failed)?;
+        let image = prepared.render(&renderer, args.tile, args.tile).map_err(CliError::failed)?;
+        images.push((tile.label, image));
+    }
+    let sheet = contact_sheet(&images, args.tile)?;
+
+    // Everything is rendered before the first file is written.
+    std::fs::create_dir_all(&args.output).map_err(|e| CliError::file(&args.output, e))?;
+    for (tile, (_, image)) in tiles.iter().zip(&images) {
+        write_png(image, &args.output.join(format!("{}.png", tile.file)))?;
+    }
+    let mut text = format!("relief demo on {adapter}, tiles {0}x{0}\ncache {}\n", args.tile, cache.dir().display());
+    for (k, (tile, maps)) in tiles.iter().zip(&plan.scenes).enumerate() {
+        let scene = &scenes[k];
+        text += &format!("scene {}: `{}` {} (variant [{}])\n", tile.file, scene.technique, tile.label, maps.variant);
+    }
+    text += &plan.to_string();
+    text += &format!("this run: {}\n", bake_summary(&plan, &run));
+    let plan_path = args.output.join(PLAN);
+    relief_io::write_atomic(&plan_path, |f| std::io::Write::write_all(f, text.as_bytes()))
+        .map_err(CliError::failed)?;
+    write_png(&sheet, &args.output.join(SHEET))?;
+    println!(
+        "relief demo: {} tiles, {} and {} in {} ({:.2} s; {})",
+        tiles.len(),
+        SHEET,
+        PLAN,
+        args.output.display(),
+        start.elapsed().as_secs_f64(),
+        bake_summary(&plan, &run)
+    );
+    Ok(())
+}

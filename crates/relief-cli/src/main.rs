@@ -6,6 +6,7 @@
 
 mod cmd;
 mod error;
+mod font;
 
 use std::process::ExitCode;
 
@@ -35,6 +36,10 @@ enum Command {
     Plan(cmd::plan::Args),
     /// Bake exactly the maps a technique needs, as PNG/EXR with a JSON manifest, for engines.
     Bake(cmd::bake::Args),
+    /// Render a scene to a PNG: plan it, bake what the cache lacks, draw it on the GPU.
+    Render(cmd::render::Args),
+    /// Render the lecture's story with no input files, plus a labelled contact sheet (into relief-demo/ by default).
+    Demo(cmd::demo::Args),
 }
 
 fn main() -> ExitCode {
@@ -57,6 +62,8 @@ fn main() -> ExitCode {
         Command::Horizon(args) => cmd::horizon::run(args),
         Command::Plan(args) => cmd::plan::run(args),
         Command::Bake(args) => cmd::bake::run(args),
+        Command::Render(args) => cmd::render::run(args),
+        Command::Demo(args) => cmd::demo::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -92,6 +92,7 @@ pub mod export;
 pub mod gltf_probe;
 pub mod hash;
 pub mod plan;
+pub mod render;
 mod scene;
 mod stages;
 

@@ -190,7 +190,7 @@ pub fn run(args: Args) -> CliResult {
     for (tile, (_, image)) in tiles.iter().zip(&images) {
         write_png(image, &args.output.join(format!("{}.png", tile.file)))?;
     }
-    let mut text = format!("relief demo on {adapter}, tiles {0}x{0}\ncache {}\n", args.tile, cache.dir().display());
+    let mut text = format!("relief demo on {adapter}, tiles {0}x{0}\ncache {1}\n", args.tile, cache.dir().display());
     for (k, (tile, maps)) in tiles.iter().zip(&plan.scenes).enumerate() {
         let scene = &scenes[k];
         text += &format!("scene {}: `{}` {} (variant [{}])\n", tile.file, scene.technique, tile.label, maps.variant);

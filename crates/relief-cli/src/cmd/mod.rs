@@ -1,9 +1,11 @@
 //! One module per subcommand. Each has an `Args` (clap) and a `run`.
 
 pub mod bake;
+pub mod demo;
 pub mod height;
 pub mod horizon;
 pub mod normal;
 pub mod parallax;
 pub mod plan;
+pub mod render;
 pub mod tangents;

@@ -1,0 +1,70 @@
+//! Every example scene in scenes/ plans, bakes and renders (small), and the pictures show
+//! something: the mesh covers pixels and is lit. Skipped, with a message, without an adapter.
+
+use std::path::{Path, PathBuf};
+
+use relief_render::{RenderError, Renderer, RendererOptions};
+use relief_scene::render::{prepare, skip_for_render};
+use relief_scene::{Cache, Plan, Scene, StageBakers, execute_except};
+
+fn scenes_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
+}
+
+fn renderer(test: &str) -> Option<Renderer> {
+    match Renderer::new(&RendererOptions::default()) {
+        Ok(r) => Some(r),
+        Err(e @ RenderError::NoAdapter { .. }) => {
+            eprintln!("SKIPPED {test}: no graphics adapter ({e})");
+            None
+        }
+        Err(e) => panic!("{test}: renderer creation failed: {e}"),
+    }
+}
+
+fn temp_cache(name: &str) -> Cache {
+    let dir = std::env::temp_dir().join(format!("relief-scene-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    Cache::new(dir)
+}
+
+#[test]
+fn every_scene_renders() {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(scenes_dir())
+        .expect("scenes/ exists")
+        .map(|e| e.expect("dir entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 3, "scenes/ holds {} scene files", files.len());
+    let Some(renderer) = renderer("every_scene_renders") else { return };
+    eprintln!("rendering on {}", renderer.adapter_info().summary());
+    let cache = temp_cache("render-scenes");
+    for file in &files {
+        let scene = Scene::load(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        let plan = Plan::new(&scene, &cache).unwrap();
+        let run = execute_except(&plan, &cache, &StageBakers, &skip_for_render, &mut |_, _| {}).unwrap();
+        let prepared = prepare(&scene, &plan, 0, &run).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        let image = prepared.render(&renderer, 64, 64).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        assert_eq!((image.width(), image.height()), (64, 64));
+        // The background is a flat dark grey; the lit mesh must cover a good part of the frame and
+        // show more than one shade.
+        let bg = image.pixel(0, 0);
+        let px: Vec<[u8; 4]> = (0..64 * 64).map(|k| image.pixel(k % 64, k / 64)).collect();
+        let covered = px.iter().filter(|p| **p != bg).count();
+        let brightest = px.iter().map(|p| p[0].max(p[1]).max(p[2])).max().unwrap_or(0);
+        eprintln!("{}: {covered} of 4096 pixels covered, brightest {brightest}", file.display());
+        assert!(covered > 400, "{}: only {covered} pixels differ from the background", file.display());
+        assert!(brightest > 60, "{}: the picture is dark (brightest {brightest})", file.display());
+    }
+    let _ = std::fs::remove_dir_all(cache.dir());
+}
+
+#[test]
+fn technique_mapping_covers_every_technique() {
+    // Every scene technique maps to a renderer technique of the same family.
+    for t in relief_scene::Technique::ALL {
+        let r = relief_scene::render::technique(t);
+        assert_eq!(r.is_parallax(), t.is_parallax(), "{t} -> {}", r.name());
+    }
+}

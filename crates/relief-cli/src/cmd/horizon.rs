@@ -54,7 +54,8 @@ pub struct Args {
     #[arg(long, default_value_t = 8)]
     pub directions: u32,
     /// Height of a white texel in UV units (1 = as tall as the texture is wide).
-    #[arg(long, default_value_t = 0.05)]
+    // A negative value must reach the check below (one line, exit 2), not clap's usage dump.
+    #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
     pub amplitude: f32,
     /// Reads past the border.
     #[arg(long, value_enum, default_value_t = EdgeArg::Wrap)]

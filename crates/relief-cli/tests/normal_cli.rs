@@ -76,8 +76,12 @@ fn bump_upper_side_is_green_under_y_up_and_dark_under_y_down() {
         let mid = 128.0 / 255.0;
         assert_eq!(upper > mid + 0.05, upper_bright, "{flag:?}: upper green {upper}");
         assert_eq!(lower < mid - 0.05, upper_bright, "{flag:?}: lower green {lower}");
-        // The corner is flat: exactly (128, 128, 255).
-        assert_eq!(map.texel(0, 0).unwrap(), &[128.0 / 255.0, 128.0 / 255.0, 1.0]);
+        // The corner lies in the bump's far tail: flat to within one code of (128, 128, 255)
+        // (exact flatness at amplitude 0 is relief-normal's own test).
+        let corner = map.texel(0, 0).unwrap();
+        for (got, want) in corner.iter().zip([128.0 / 255.0, 128.0 / 255.0, 1.0]) {
+            assert!((got - want).abs() <= 1.01 / 255.0, "{flag:?}: corner {corner:?}");
+        }
     }
 }
 

@@ -90,7 +90,10 @@ fn errors_are_one_line_and_write_nothing() {
     let o = relief(&[os("tangents"), input.as_os_str(), os("-o"), out.as_os_str()]);
     let (_, stderr) = text(&o);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr.contains("non-finite position"), "{stderr}");
+    // Refused either by relief's own check or, first, by the glTF parser (POSITION's max bound is
+    // infinite): one line naming the file and the cause either way.
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("in.glb") && (stderr.contains("non-finite position") || stderr.contains("POSITION")), "{stderr}");
     assert!(!out.exists());
 
     // Output = input is refused; the input is untouched.

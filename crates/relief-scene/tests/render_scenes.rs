@@ -55,7 +55,12 @@ fn every_scene_renders() {
         let brightest = px.iter().map(|p| p[0].max(p[1]).max(p[2])).max().unwrap_or(0);
         eprintln!("{}: {covered} of 4096 pixels covered, brightest {brightest}", file.display());
         assert!(covered > 400, "{}: only {covered} pixels differ from the background", file.display());
-        assert!(brightest > 60, "{}: the picture is dark (brightest {brightest})", file.display());
+        let bg_level = bg[0].max(bg[1]).max(bg[2]);
+        assert!(
+            brightest > bg_level.saturating_add(20),
+            "{}: the picture is dark (brightest {brightest}, background {bg_level})",
+            file.display()
+        );
     }
     let _ = std::fs::remove_dir_all(cache.dir());
 }

@@ -24,7 +24,8 @@ pub struct Args {
     pub edge: EdgeArg,
     /// Height of white in UV units (1.0 = as tall as the texture is wide); the slope gain per
     /// texel, the lecture's s, is amplitude * width.
-    #[arg(long, default_value_t = 0.02)]
+    // allow_hyphen_values: a negative value must reach the one-line check, not clap's usage dump.
+    #[arg(long, default_value_t = 0.02, allow_hyphen_values = true)]
     pub amplitude: f32,
     /// Write DirectX-style normals (green points down the picture); the default is OpenGL/glTF.
     #[arg(long)]

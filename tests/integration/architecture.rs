@@ -1,9 +1,8 @@
 //! ARCHITECTURE.md's invariants, checked against the real manifests.
 
 use std::collections::BTreeSet;
-use std::process::Command;
 
-use relief_tests::project_root;
+use relief_tests::metadata;
 
 /// (package, normal dependencies it may have). An engine team must be able to vendor each
 /// algorithm crate with nothing but glam and the field crate (rayon and thiserror are allowed: they
@@ -18,17 +17,6 @@ const ALGORITHM_CRATES: &[(&str, &[&str])] = &[
 
 /// Crates that must never appear as a normal dependency of an algorithm crate.
 const HEAVY: &[&str] = &["wgpu", "image", "gltf", "exr", "obvhs", "naga"];
-
-fn metadata() -> serde_json::Value {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let out = Command::new(cargo)
-        .current_dir(project_root())
-        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
-        .output()
-        .expect("cargo metadata runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
-}
 
 fn normal_deps(meta: &serde_json::Value, package: &str) -> Option<BTreeSet<String>> {
     let pkg = meta["packages"].as_array()?.iter().find(|p| p["name"] == package)?;

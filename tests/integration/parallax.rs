@@ -6,20 +6,7 @@
 //! (The numeric cross-crate checks live in `crates/relief-parallax/tests/`, because this test
 //! crate does not depend on relief-parallax.)
 
-use std::process::Command;
-
-use relief_tests::project_root;
-
-fn metadata() -> serde_json::Value {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let out = Command::new(cargo)
-        .current_dir(project_root())
-        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
-        .output()
-        .expect("cargo metadata runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
-}
+use relief_tests::{metadata, project_root};
 
 fn package<'a>(meta: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
     meta["packages"]

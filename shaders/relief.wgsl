@@ -520,11 +520,17 @@ fn trace_max_mip(r: Ray) -> Hit {
             let t_plane = 1.0 - hmax;
             if t_plane < t_exit {
                 t = max(t_plane, t);
-                let c = cell_at(cr, t);
-                ix = ax_canonical(clamp_into(c.x, xr.x, xr.y), n.x);
-                iy = ax_canonical(clamp_into(c.y, yr.x, yr.y), n.y);
-                level = select(0u, level - 1u, level > 0u);
-                continue;
+                if level == 0u {
+                    // At the cell's top inside the cell: solve now. Going round again would
+                    // creep, since 1 - (1 - hmax) need not round back to hmax.
+                    below = true;
+                } else {
+                    let c = cell_at(cr, t);
+                    ix = ax_canonical(clamp_into(c.x, xr.x, xr.y), n.x);
+                    iy = ax_canonical(clamp_into(c.y, yr.x, yr.y), n.y);
+                    level = level - 1u;
+                    continue;
+                }
             }
         } else if level > 0u {
             level = level - 1u;
@@ -572,23 +578,23 @@ fn trace_cone(r: Ray) -> Hit {
             let ta = select(t, t + c * (z - top) / (rl + c), rl + c > 0.0);
             let tb = min(t + (z - top), t_exit);
             let tn = min(max(ta, tb), 1.0);
-            if tn < t_exit {
-                t = max(tn, t);
-                let cc = cell_at(cr, t);
-                ix = ax_canonical(clamp_into(cc.x, xr.x, xr.y), n.x);
-                iy = ax_canonical(clamp_into(cc.y, yr.x, yr.y), n.y);
-            } else if ta <= t_exit {
-                t = max(t_exit, t);
-                let cc = step_cell(cr, t, tx <= ty, xr, yr);
-                ix = ax_canonical(cc.x, n.x);
-                iy = ax_canonical(cc.y, n.y);
-            } else {
-                t = max(min(ta, 1.0), t);
-                let cc = cell_at(cr, t);
-                ix = ax_canonical(cc.x, n.x);
-                iy = ax_canonical(cc.y, n.y);
+            if tn >= t_exit {
+                if ta <= t_exit {
+                    t = max(t_exit, t);
+                    let cc = step_cell(cr, t, tx <= ty, xr, yr);
+                    ix = ax_canonical(cc.x, n.x);
+                    iy = ax_canonical(cc.y, n.y);
+                } else {
+                    t = max(min(ta, 1.0), t);
+                    let cc = cell_at(cr, t);
+                    ix = ax_canonical(cc.x, n.x);
+                    iy = ax_canonical(cc.y, n.y);
+                }
+                continue;
             }
-            continue;
+            // The ray reaches the cell's top inside the cell: solve it right away, as the CPU
+            // twin does (going round again could creep towards the top in rounding).
+            t = max(tn, t);
         }
         let th = solve_cell(cr, vec2i(ix, iy), n, t, min(t_exit, 1.0));
         if th >= 0.0 {

@@ -145,14 +145,6 @@ fn every_parallax_technique_matches_its_cpu_twin() {
                 assert!(a.plumbing < 2e-3, "{name} {}: the shader's entry UV / view differ from the camera's by {}", tech.name(), a.plumbing);
                 // Float rounding can flip a layer test where the ray grazes a layer point exactly;
                 // allow one pixel in a hundred to land elsewhere.
-                // FIXME: the cell walk shared by cone stepping and maximum mipmaps (cells.rs port)
-                // disagrees with relief-parallax on some of the
-                // pixels (up to 6.3%, worst 2.0 texels at 70° on lavapipe); until that is found, hold it to the
-                // current bound so it cannot get worse unnoticed.
-                if matches!(tech, Technique::Cone | Technique::MaximumMipmap) {
-                    assert!(a.off * 100 <= a.pixels * 10 && a.worst < 4.0, "[{tag}] {name} {} eye {eye}: {} of {} off, worst {}", tech.name(), a.off, a.pixels, a.worst);
-                    continue;
-                }
                 assert!(a.off * 100 <= a.pixels, "[{tag}] {name} {} eye {eye}: {} of {} pixels off (worst {} texels)", tech.name(), a.off, a.pixels, a.worst);
             }
         }

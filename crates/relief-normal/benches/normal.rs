@@ -5,7 +5,10 @@
 //!   normals of analytic fields, at 256^2 and 2048^2;
 //! * the throughput table: MPixel/s of each filter on 4096^2, one thread and all threads, next to
 //!   a plain pass that reads the same f32 heights and writes the same 12 bytes per texel, timed in
-//!   the same run (best of several), and the ratio filter / plain pass.
+//!   the same run (best of several), and the ratio filter / plain pass. Each filter is timed twice:
+//!   `normal_map_into` writing into a reused map (the same conditions as the plain pass, whose
+//!   output buffer is reused too), and `normal_map`, which also pays for a fresh 200 MB buffer and
+//!   its page faults.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -14,7 +17,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 use relief_field::{Edge, HeightField, Surface};
 use relief_normal::analytic::table_fields;
-use relief_normal::{Filter, NormalOptions, Threads, normal_map};
+use relief_normal::{Filter, NormalOptions, Threads, normal_map, normal_map_into};
 
 const SIZE: u32 = 4096;
 
@@ -84,12 +87,20 @@ fn throughput_table() {
         let plain = best_of(5, || plain_pass(surface.field.as_slice(), black_box(&mut out), SIZE as usize, threads));
         let plain_rate = mp / plain.as_secs_f64();
         println!("{threads:?}: plain pass {plain_rate:8.1} MPixel/s");
+        let mut map = normal_map(&surface, &NormalOptions::default());
         for filter in Filter::ALL {
-            let t = best_of(5, || {
-                black_box(normal_map(&surface, &NormalOptions { filter, depth: false, threads }));
+            let opts = NormalOptions { filter, depth: false, threads };
+            let reused = best_of(5, || normal_map_into(&surface, &opts, black_box(&mut map)));
+            let fresh = best_of(5, || {
+                black_box(normal_map(&surface, &opts));
             });
-            let rate = mp / t.as_secs_f64();
-            println!("{threads:?}: {:<8} {rate:8.1} MPixel/s  = {:5.1}% of the plain pass", filter.name(), 100.0 * rate / plain_rate);
+            let (reused, fresh) = (mp / reused.as_secs_f64(), mp / fresh.as_secs_f64());
+            println!(
+                "{threads:?}: {:<8} {reused:8.1} MPixel/s = {:5.1}% of the plain pass (reused map); {fresh:8.1} MPixel/s = {:5.1}% (fresh map)",
+                filter.name(),
+                100.0 * reused / plain_rate,
+                100.0 * fresh / plain_rate
+            );
         }
     }
     println!();
@@ -107,6 +118,16 @@ fn filter_all_threads(bencher: divan::Bencher, filter: Filter) {
     bencher
         .counter(divan::counter::ItemsCount::new(SIZE as usize * SIZE as usize))
         .bench(|| normal_map(&surface, &NormalOptions { filter, depth: false, threads: Threads::All }));
+}
+
+#[divan::bench(args = Filter::ALL, sample_count = 5, sample_size = 1)]
+fn filter_into_reused_all_threads(bencher: divan::Bencher, filter: Filter) {
+    let surface = big_surface();
+    let opts = NormalOptions { filter, depth: false, threads: Threads::All };
+    let mut map = normal_map(&surface, &opts);
+    bencher
+        .counter(divan::counter::ItemsCount::new(SIZE as usize * SIZE as usize))
+        .bench_local(|| normal_map_into(&surface, &opts, black_box(&mut map)));
 }
 
 #[divan::bench(args = Filter::ALL, sample_count = 3, sample_size = 1)]

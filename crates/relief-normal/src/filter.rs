@@ -118,19 +118,43 @@ pub struct NormalOptions {
 /// one gives unit normals lying almost flat.
 #[must_use]
 pub fn normal_map(surface: &Surface, opts: &NormalOptions) -> NormalMap {
+    let mut map = NormalMap { width: 0, height: 0, normals: Vec::new() };
+    normal_map_into(surface, opts, &mut map);
+    map
+}
+
+/// [`normal_map`] written into `map`, reusing its buffer: no allocation (and none of the page
+/// faults a fresh 4096^2 buffer costs) when `map` already holds as many texels, as it does when an
+/// editor or a baker recomputes the normals of one field after each change of amplitude or
+/// filter. `map` takes `surface`'s size whatever it held before.
+pub fn normal_map_into(surface: &Surface, opts: &NormalOptions, map: &mut NormalMap) {
     let (w, h) = surface.field.size();
-    let normals = run(surface, opts, |x, y| {
-        let inv = 1.0 / (x * x + y * y + 1.0).sqrt();
-        Vec3::new(x * inv, y * inv, inv)
+    map.width = w;
+    map.height = h;
+    map.normals.resize(w as usize * h as usize, Vec3::Z);
+    run(surface, opts, &mut map.normals, |gx, gy, inv, out| {
+        // The square roots and divisions in a pass of their own, which vectorises; then the
+        // interleaved stores.
+        for ((t, &x), &y) in inv.iter_mut().zip(gx).zip(gy) {
+            *t = 1.0 / (x * x + y * y + 1.0).sqrt();
+        }
+        for (((o, &x), &y), &t) in out.iter_mut().zip(gx).zip(gy).zip(inv.iter()) {
+            *o = Vec3::new(x * t, y * t, t);
+        }
     });
-    NormalMap { width: w, height: h, normals }
 }
 
 /// The physical slopes `(dz/du, dz/dv)` of every texel, as [`normal_map`] estimates them
 /// (row-major, row 0 at `v = 0`). The normal of a texel is `normalize(-d_x, -d_y, 1)`.
 #[must_use]
 pub fn slopes(surface: &Surface, opts: &NormalOptions) -> Vec<Vec2> {
-    run(surface, opts, |x, y| Vec2::new(-x + 0.0, -y + 0.0))
+    let mut out = vec![Vec2::ZERO; surface.field.as_slice().len()];
+    run(surface, opts, &mut out, |gx, gy, _, out| {
+        for ((o, &x), &y) in out.iter_mut().zip(gx).zip(gy) {
+            *o = Vec2::new(-x + 0.0, -y + 0.0);
+        }
+    });
+    out
 }
 
 /// The scale factor, signed for depth and capped so that squared slopes cannot overflow.
@@ -149,12 +173,15 @@ fn scale(surface: &Surface, depth: bool) -> Vec2 {
     if depth { -s } else { s }
 }
 
-/// Runs the filter over every row and turns each texel's negated slopes `(-d_x, -d_y)` into a
-/// `T` with `emit`.
-fn run<T: Copy + Default + Send>(surface: &Surface, opts: &NormalOptions, emit: impl Fn(f32, f32) -> T + Sync) -> Vec<T> {
+
+/// Runs the filter over every row and turns each row's negated slopes into `T`s with
+/// `emit(gx, gy, spare, out)` (`gx[i], gy[i] = (-d_x, -d_y)` of texel `i`, a scratch row, the row
+/// of `out`),
+/// written over `out` (one `T` per texel, row-major).
+fn run<T: Copy + Send>(surface: &Surface, opts: &NormalOptions, out: &mut [T], emit: impl Fn(&[f32], &[f32], &mut [f32], &mut [T]) + Sync) {
     let field = &surface.field;
     let (w, h) = (field.width() as usize, field.height() as usize);
-    let mut out = vec![T::default(); w * h];
+    debug_assert_eq!(out.len(), w * h);
     let s = scale(surface, opts.depth);
     let edge = surface.edge;
     let filter = opts.filter;
@@ -179,21 +206,26 @@ fn run<T: Copy + Default + Send>(surface: &Surface, opts: &NormalOptions, emit: 
             out.par_chunks_mut(w * rows_per_task).enumerate().for_each_init(Scratch::default, task);
         }
     }
-    out
 }
 
-/// Per-task buffers for one row: the column-filtered values, padded by the kernel radius.
+/// Per-task buffers for one row: the column-filtered values, padded by the kernel radius, and the
+/// row's two slopes before `emit`.
 #[derive(Default)]
 struct Scratch {
     smooth: Vec<f32>,
     deriv: Vec<f32>,
+    gx: Vec<f32>,
+    gy: Vec<f32>,
+    spare: Vec<f32>,
 }
 
 /// Filters row `j` of `field` with a radius-`R` separable kernel into `out` (one `T` per texel).
 ///
 /// First the rows `j - R ..= j + R` (resolved by `edge`, so no per-texel branch) are combined per
-/// column; then the padded row is combined across columns. Both loops run over whole rows
-/// without edge tests, so they vectorise; only the `R` pad texels at each end look at `edge`.
+/// column; then the padded row is combined across columns; then `emit` turns the slopes into
+/// texels. Every loop runs over slices of exactly `w` elements, indexed by the loop counter alone,
+/// so the bounds checks fold away and the loops vectorise; only the `R` pad texels at each end
+/// look at `edge`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn filter_row<const R: usize, T>(
@@ -204,7 +236,7 @@ fn filter_row<const R: usize, T>(
     s: Vec2,
     scratch: &mut Scratch,
     out: &mut [T],
-    emit: &impl Fn(f32, f32) -> T,
+    emit: &impl Fn(&[f32], &[f32], &mut [f32], &mut [T]),
 ) {
     let w = field.width() as usize;
     let h = field.height();
@@ -215,18 +247,23 @@ fn filter_row<const R: usize, T>(
     let padded = w + 2 * R;
     scratch.smooth.resize(padded, 0.0);
     scratch.deriv.resize(padded, 0.0);
-    let (smooth, deriv) = (&mut scratch.smooth[..padded], &mut scratch.deriv[..padded]);
+    scratch.gx.resize(w, 0.0);
+    scratch.gy.resize(w, 0.0);
+    scratch.spare.resize(w, 0.0);
+    let Scratch { smooth, deriv, gx, gy, spare } = scratch;
+    let (smooth, deriv) = (&mut smooth[..padded], &mut deriv[..padded]);
     {
         let (sc, dc) = (&mut smooth[R..R + w], &mut deriv[R..R + w]);
-        for i in 0..w {
-            let mut a = taps.centre * mid[i];
-            let mut b = 0.0;
-            for m in 0..R {
-                a += taps.side[m] * (above[m][i] + below[m][i]);
-                b += taps.deriv[m] * (above[m][i] - below[m][i]);
+        if R == 1 {
+            // The 3x3 filters in one fused pass (the common case, and the one the bandwidth
+            // goal is set for).
+            let (centre, side, d) = (taps.centre, taps.side[0], taps.deriv[0]);
+            for ((((a, b), &c), &up), &down) in sc.iter_mut().zip(dc.iter_mut()).zip(mid).zip(above[0]).zip(below[0]) {
+                *a = centre * c + side * (up + down);
+                *b = 0.0 + d * (up - down);
             }
-            sc[i] = a;
-            dc[i] = b;
+        } else {
+            column_taps(taps, mid, &above, &below, sc, dc);
         }
     }
     for p in 1..=R {
@@ -237,21 +274,78 @@ fn filter_row<const R: usize, T>(
         smooth[R + w - 1 + p] = smooth[right];
         deriv[R + w - 1 + p] = deriv[right];
     }
+    // The padded rows seen through windows of exactly `w`: `*_left[m][i]` is texel `i - m - 1`.
     let (smooth, deriv) = (&smooth[..padded], &deriv[..padded]);
-    let out = &mut out[..w];
+    let smooth_left: [&[f32]; R] = std::array::from_fn(|m| &smooth[R - m - 1..][..w]);
+    let smooth_right: [&[f32]; R] = std::array::from_fn(|m| &smooth[R + m + 1..][..w]);
+    let deriv_left: [&[f32]; R] = std::array::from_fn(|m| &deriv[R - m - 1..][..w]);
+    let deriv_right: [&[f32]; R] = std::array::from_fn(|m| &deriv[R + m + 1..][..w]);
+    let deriv_mid = &deriv[R..][..w];
+    let (gx, gy) = (&mut gx[..w], &mut gy[..w]);
     let (nsx, nsy) = (-s.x, -s.y);
-    for i in 0..w {
-        let c = i + R;
-        let mut gx = 0.0;
-        let mut gy = taps.centre * deriv[c];
-        for m in 0..R {
-            gx += taps.deriv[m] * (smooth[c + m + 1] - smooth[c - m - 1]);
-            gy += taps.side[m] * (deriv[c + m + 1] + deriv[c - m - 1]);
+    if R == 1 {
+        let (centre, side, d) = (taps.centre, taps.side[0], taps.deriv[0]);
+        let (sl, sr, dl, dr) = (smooth_left[0], smooth_right[0], deriv_left[0], deriv_right[0]);
+        for ((((((x, y), &sl), &sr), &dl), &dr), &dm) in gx.iter_mut().zip(gy.iter_mut()).zip(sl).zip(sr).zip(dl).zip(dr).zip(deriv_mid) {
+            // `+ 0.0` turns the -0.0 of a zero slope into +0.0, so a flat field is exactly
+            // (0, 0, 1).
+            *x = nsx * (0.0 + d * (sr - sl)) + 0.0;
+            *y = nsy * (centre * dm + side * (dr + dl)) + 0.0;
         }
-        // `+ 0.0` turns the -0.0 of a zero slope into +0.0, so a flat field is exactly (0, 0, 1).
-        out[i] = emit(nsx * gx + 0.0, nsy * gy + 0.0);
+    } else {
+        row_taps(taps, deriv_mid, &smooth_left, &smooth_right, &deriv_left, &deriv_right, gx, gy);
+        for (x, y) in gx.iter_mut().zip(gy.iter_mut()) {
+            *x = nsx * *x + 0.0;
+            *y = nsy * *y + 0.0;
+        }
+    }
+    emit(gx, gy, &mut spare[..w], &mut out[..w]);
+}
+
+/// The column pass of a radius-`R` kernel, one pass per tap over whole rows (zipped slices, no
+/// indexing, so each vectorises); the sums keep the order `centre + side[0] + side[1]` of a
+/// per-texel loop.
+fn column_taps<const R: usize>(taps: Taps<R>, mid: &[f32], above: &[&[f32]; R], below: &[&[f32]; R], sc: &mut [f32], dc: &mut [f32]) {
+    for (a, &c) in sc.iter_mut().zip(mid) {
+        *a = taps.centre * c;
+    }
+    dc.fill(0.0);
+    for m in 0..R {
+        let (side, d) = (taps.side[m], taps.deriv[m]);
+        for (((a, b), &up), &down) in sc.iter_mut().zip(dc.iter_mut()).zip(above[m]).zip(below[m]) {
+            *a += side * (up + down);
+            *b += d * (up - down);
+        }
     }
 }
+
+/// The row pass of a radius-`R` kernel over the padded column sums, one pass per tap.
+#[allow(clippy::too_many_arguments)]
+fn row_taps<const R: usize>(
+    taps: Taps<R>,
+    deriv_mid: &[f32],
+    smooth_left: &[&[f32]; R],
+    smooth_right: &[&[f32]; R],
+    deriv_left: &[&[f32]; R],
+    deriv_right: &[&[f32]; R],
+    gx: &mut [f32],
+    gy: &mut [f32],
+) {
+    gx.fill(0.0);
+    for (y, &d) in gy.iter_mut().zip(deriv_mid) {
+        *y = taps.centre * d;
+    }
+    for m in 0..R {
+        let (d, side) = (taps.deriv[m], taps.side[m]);
+        for ((x, &r), &l) in gx.iter_mut().zip(smooth_right[m]).zip(smooth_left[m]) {
+            *x += d * (r - l);
+        }
+        for ((y, &r), &l) in gy.iter_mut().zip(deriv_right[m]).zip(deriv_left[m]) {
+            *y += side * (r + l);
+        }
+    }
+}
+
 
 /// [`normal_map`] on the calling thread only.
 #[must_use]

@@ -346,3 +346,25 @@ fn accuracy_on_analytic_fields_at_256() {
         }
     }
 }
+
+#[test]
+fn normal_map_into_equals_normal_map_whatever_the_map_held() {
+    // One map reused across sizes (larger, smaller, 1x1) and every filter and edge: the result is
+    // bit for bit what a fresh `normal_map` gives, so reuse can never leak an older field.
+    let mut map = NormalMap::flat(40, 33).unwrap();
+    for (k, (w, h)) in [(37u32, 29u32), (64, 1), (5, 7), (1, 1), (40, 33)].into_iter().enumerate() {
+        for filter in Filter::ALL {
+            for edge in EDGES {
+                let surface = Surface::new(noise(w, h, k as u32), 0.3, edge).unwrap();
+                for threads in [Threads::Single, Threads::All] {
+                    let o = NormalOptions { filter, depth: k % 2 == 1, threads };
+                    normal_map_into(&surface, &o, &mut map);
+                    let fresh = normal_map(&surface, &o);
+                    assert_eq!((map.width(), map.height()), (w, h));
+                    let same = map.as_slice().iter().zip(fresh.as_slice()).all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits));
+                    assert!(same && map.as_slice().len() == fresh.as_slice().len(), "{filter} {edge:?} {w}x{h}");
+                }
+            }
+        }
+    }
+}

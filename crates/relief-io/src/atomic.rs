@@ -1,4 +1,9 @@
 //! Atomic writes: a temporary file in the target folder, synced, then renamed over the target.
+//!
+//! A process killed outright (SIGKILL, power loss) runs no destructor, so its temporary file
+//! stays. Each temporary file is therefore named after its owner, `.<name>.relief-<pid>-<start>-<n>.tmp`
+//! (`<start>` is the process's start time, so a reused pid is not mistaken for the owner), and
+//! every write removes the temporary files in its folder whose owner is gone.
 
 use std::fs::{self, File, OpenOptions};
 use std::path::{Path, PathBuf};
@@ -54,10 +59,11 @@ pub fn write_atomic(
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
+    remove_stale_temps(&folder);
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
     let mut temp_name = std::ffi::OsString::from(".");
     temp_name.push(name);
-    temp_name.push(format!(".{}-{n}.tmp", std::process::id()));
+    temp_name.push(format!(".relief-{}-{}-{n}.tmp", std::process::id(), own_start_time().unwrap_or(0)));
     let temp = folder.join(temp_name);
 
     let mut file = OpenOptions::new().write(true).create_new(true).open(&temp).map_err(io)?;
@@ -74,6 +80,47 @@ pub fn write_atomic(
         let _ = dir.sync_all();
     }
     Ok(())
+}
+
+/// The owner `(pid, start time)` a temporary file's name records, if it is one of ours.
+fn temp_owner(name: &str) -> Option<(u32, u64)> {
+    let stem = name.strip_prefix('.')?.strip_suffix(".tmp")?;
+    let (_, tag) = stem.rsplit_once(".relief-")?;
+    let mut parts = tag.split('-');
+    let pid = parts.next()?.parse().ok()?;
+    let start = parts.next()?.parse().ok()?;
+    let _n: u64 = parts.next()?.parse().ok()?;
+    parts.next().is_none().then_some((pid, start))
+}
+
+/// When process `pid` started, in clock ticks since boot (field 22 of `/proc/<pid>/stat`); `None`
+/// where there is no such process or no procfs.
+fn start_time(pid: u32) -> Option<u64> {
+    let stat = fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name (field 2) may hold spaces and parentheses; the fields after it do not.
+    let rest = stat.get(stat.rfind(')')? + 1..)?;
+    rest.split_whitespace().nth(19)?.parse().ok()
+}
+
+fn own_start_time() -> Option<u64> {
+    start_time(std::process::id())
+}
+
+/// Removes the temporary files in `folder` left by writers that no longer run. Only where
+/// procfs can tell whether the owner lives (Linux); elsewhere nothing is removed. Best effort:
+/// a file that cannot be removed (or a folder that cannot be listed) is left as it is.
+fn remove_stale_temps(folder: &Path) {
+    if own_start_time().is_none() {
+        return;
+    }
+    let Ok(entries) = fs::read_dir(folder) else { return };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some((pid, start)) = name.to_str().and_then(temp_owner) else { continue };
+        if start_time(pid) != Some(start) {
+            let _ = fs::remove_file(entry.path());
+        }
+    }
 }
 
 /// Refuses an `output` that is one of the `inputs`: the same path after resolving `.`/`..` and
@@ -134,4 +181,49 @@ fn same_inode(a: &fs::Metadata, b: &fs::Metadata) -> bool {
 #[cfg(not(unix))]
 fn same_inode(_a: &fs::Metadata, _b: &fs::Metadata) -> bool {
     false
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn temp_names_record_their_owner() {
+        assert_eq!(temp_owner(".out.png.relief-42-1234-0.tmp"), Some((42, 1234)));
+        // Names with dots and dashes of their own.
+        assert_eq!(temp_owner(".a.relief-b-c.png.relief-7-8-9.tmp"), Some((7, 8)));
+        for other in ["out.png", ".out.png.tmp", ".out.png.42-0.tmp", "x.relief-1-2-3.tmp", ".o.relief-1-2.tmp", ".o.relief-1-2-3-4.tmp"] {
+            assert_eq!(temp_owner(other), None, "{other}");
+        }
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn temps_of_dead_writers_are_removed_and_live_ones_kept() {
+        let dir = std::env::temp_dir().join(format!("relief-io-stale-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        let me = std::process::id();
+        let start = own_start_time().expect("procfs on Linux");
+        // A writer with our pid but another start time: a pid reused after a kill.
+        let stale = format!(".out.png.relief-{me}-{}-0.tmp", start + 1);
+        // A writer that has exited (its pid may live on as another process: start time differs).
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead_pid = child.id();
+        child.wait().unwrap();
+        let dead = format!(".h.exr.relief-{dead_pid}-{}-3.tmp", start.wrapping_sub(1));
+        // This process, writing now: kept. And files that are not relief's: kept.
+        let live = format!(".other.png.relief-{me}-{start}-99.tmp");
+        for n in [&stale, &dead, &live, &".hidden".to_string(), &"out.png.tmp".to_string()] {
+            fs::write(dir.join(n), b"x").unwrap();
+        }
+        write_atomic(&dir.join("out.png"), |f| std::io::Write::write_all(f, b"new")).unwrap();
+        let mut names: Vec<String> =
+            fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        let mut want = vec![live.clone(), ".hidden".to_string(), "out.png".to_string(), "out.png.tmp".to_string()];
+        want.sort();
+        assert_eq!(names, want);
+        fs::remove_dir_all(&dir).unwrap();
+    }
 }

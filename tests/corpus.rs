@@ -313,7 +313,7 @@ pub fn gltf_parts(m: &MeshSpec, buffer_len: Option<usize>, count_extra: usize, u
     let mut views = Vec::new();
     let mut accessors = Vec::new();
     let mut attrs = Vec::new();
-    let mut push = |bin: &mut Vec<u8>, data: Vec<u8>, count: usize, ty: &str, comp: u32, target: u32| -> usize {
+    let mut push = |bin: &mut Vec<u8>, data: Vec<u8>, count: usize, ty: &str, comp: u32, target: u32, extra: &str| -> usize {
         while bin.len() % 4 != 0 {
             bin.push(0);
         }
@@ -323,25 +323,32 @@ pub fn gltf_parts(m: &MeshSpec, buffer_len: Option<usize>, count_extra: usize, u
             data.len()
         ));
         bin.extend_from_slice(&data);
-        accessors.push(format!(r#"{{"bufferView":{},"componentType":{comp},"count":{count},"type":"{ty}"}}"#, views.len() - 1));
+        accessors.push(format!(r#"{{"bufferView":{},"componentType":{comp},"count":{count},"type":"{ty}"{extra}}}"#, views.len() - 1));
         accessors.len() - 1
     };
     let f32s = |v: &[f32]| -> Vec<u8> { v.iter().flat_map(|x| x.to_le_bytes()).collect() };
     let n = m.positions.len() + count_extra;
-    let p = push(&mut bin, f32s(m.positions.as_flattened()), n, "VEC3", 5126, 34962);
+    // glTF requires POSITION's bounds; a NaN (which JSON cannot hold) is left out of them.
+    let bound = |pick: fn(f32, f32) -> f32, start: f32| -> String {
+        let b = m.positions.iter().fold([start; 3], |b, p| std::array::from_fn(|k| if p[k].is_finite() { pick(b[k], p[k]) } else { b[k] }));
+        let b = b.map(|v| if v.is_finite() { v } else { 0.0 });
+        format!("[{},{},{}]", b[0], b[1], b[2])
+    };
+    let bounds = format!(r#","min":{},"max":{}"#, bound(f32::min, f32::INFINITY), bound(f32::max, f32::NEG_INFINITY));
+    let p = push(&mut bin, f32s(m.positions.as_flattened()), n, "VEC3", 5126, 34962, &bounds);
     attrs.push(format!(r#""POSITION":{p}"#));
     if let Some(ns) = &m.normals {
-        let a = push(&mut bin, f32s(ns.as_flattened()), n, "VEC3", 5126, 34962);
+        let a = push(&mut bin, f32s(ns.as_flattened()), n, "VEC3", 5126, 34962, "");
         attrs.push(format!(r#""NORMAL":{a}"#));
     }
     if let Some(uv) = &m.uvs {
-        let a = push(&mut bin, f32s(uv.as_flattened()), n, "VEC2", 5126, 34962);
+        let a = push(&mut bin, f32s(uv.as_flattened()), n, "VEC2", 5126, 34962, "");
         attrs.push(format!(r#""TEXCOORD_0":{a}"#));
     }
     let mut indices = String::new();
     if let Some(ix) = &m.indices {
         let data: Vec<u8> = ix.iter().flat_map(|i| i.to_le_bytes()).collect();
-        let a = push(&mut bin, data, ix.len(), "SCALAR", 5125, 34963);
+        let a = push(&mut bin, data, ix.len(), "SCALAR", 5125, 34963, "");
         indices = format!(r#","indices":{a}"#);
     }
     while bin.len() % 4 != 0 {

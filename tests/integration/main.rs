@@ -5,3 +5,6 @@ mod architecture;
 
 // The parallax stage: its bench, tests and place in the program.
 mod parallax;
+
+// The bad-input corpus (tests/corpus.rs) through the libraries: typed errors, nothing written.
+mod bad_input;

@@ -1,0 +1,371 @@
+//! End to end, as a person would use it: open the viewer on a virtual X display (Xvfb), press
+//! keys to switch technique, take a screenshot of the window, and check it against the headless
+//! render of the same view with FLIP.
+//!
+//! This test binary has its own `main` (`harness = false`) and is also the viewer it starts: run
+//! with `RELIEF_VIEW_CHILD_SCENE` set, it opens [`relief_view::run`] on that scene instead of
+//! testing. Without `Xvfb` on PATH (Debian package `xvfb`) or without a graphics adapter the
+//! window test prints a `SKIP` line and passes; the no-display test always runs.
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use relief_render::{RenderError, Renderer, RendererOptions, RgbaImage};
+use relief_scene::{Cache, Plan, Scene, Technique};
+use x11rb::connection::Connection;
+use x11rb::protocol::xproto::{AtomEnum, ConnectionExt as _, ImageFormat, InputFocus};
+use x11rb::protocol::xtest::ConnectionExt as _;
+
+const CHILD_SCENE: &str = "RELIEF_VIEW_CHILD_SCENE";
+const CHILD_CACHE: &str = "RELIEF_VIEW_CHILD_CACHE";
+const CHILD_SHOTS: &str = "RELIEF_VIEW_CHILD_SHOTS";
+/// The window's size: small, so that the software rasteriser keeps the test quick.
+const SIZE: (u32, u32) = (256, 256);
+/// The largest FLIP mean accepted between the window and the headless render of the same view.
+/// Both come from the same renderer, adapter, pipeline and sRGB encoding, so they should agree to
+/// the code value; measured: 0 (pixel-identical) on lavapipe. The bound leaves room for a
+/// presentation path that rounds differently, and is far below the error of a wrong technique
+/// (measured 0.13 for normal mapping against POM on this grazing brick wall).
+const FLIP_MEAN_MAX: f32 = 0.005;
+/// How long the viewer may take to show a setting (bakes and pipelines on a slow software
+/// rasteriser, debug build, shared machine). Only a bound against a hang, not a speed check.
+const PATIENCE: Duration = Duration::from_secs(240);
+
+/// A grazing brick wall: parallax techniques differ from plain normal mapping at a glance.
+const SCENE: &str = r#"
+[camera]
+eye = [0.0, 0.35, 1.0]
+target = [0.0, 0.0, 0.05]
+fov = 50
+[mesh]
+primitive = "plane"
+[material]
+albedo = [0.62, 0.3, 0.22]
+amplitude = 0.05
+edge = "wrap"
+uv_scale = 2.0
+[material.procedural]
+size = 64
+bricks = { columns = 4, rows = 8, mortar = 0.12, mortar_depth = 0.7, bevel = 0.15 }
+[technique]
+name = "normal"
+[[light]]
+kind = "directional"
+direction = [-0.5, -0.7, -0.4]
+"#;
+
+fn main() {
+    if let Some(scene) = std::env::var_os(CHILD_SCENE) {
+        child(Path::new(&scene));
+    }
+    let tests: [(&str, fn()); 2] = [
+        ("without a display the viewer says so in one line", no_display_is_one_line),
+        ("the window under Xvfb shows the headless render after key presses", window_matches_headless_render),
+    ];
+    for (name, test) in tests {
+        eprintln!("test {name} ...");
+        test();
+        eprintln!("test {name} ... ok");
+    }
+}
+
+/// The viewer itself, as `relief view` runs it.
+fn child(scene: &Path) -> ! {
+    let loaded = match Scene::load(scene) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("relief: {e}");
+            std::process::exit(1);
+        }
+    };
+    let mut options = relief_view::ViewOptions::new(loaded, "xvfb.toml");
+    options.size = Some(SIZE);
+    if let Some(c) = std::env::var_os(CHILD_CACHE) {
+        options.cache = Cache::new(PathBuf::from(c));
+    }
+    if let Some(s) = std::env::var_os(CHILD_SHOTS) {
+        options.screenshots = PathBuf::from(s);
+    }
+    match relief_view::run(options) {
+        Ok(()) => std::process::exit(0),
+        Err(e) => {
+            eprintln!("relief: {e}");
+            std::process::exit(1);
+        }
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("relief-view-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
+fn no_display_is_one_line() {
+    let dir = scratch("nodisplay");
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = Command::new(std::env::current_exe().unwrap())
+        .env(CHILD_SCENE, &scene)
+        .env(CHILD_CACHE, dir.join("cache"))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run the viewer");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "exit status; stderr: {stderr}");
+    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
+    assert!(stderr.starts_with("relief: no display: DISPLAY is not set"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Kills the process when dropped, whatever path the test takes.
+struct Reaper(Child, &'static str);
+
+impl Drop for Reaper {
+    fn drop(&mut self) {
+        if matches!(self.0.try_wait(), Ok(None)) {
+            let _ = self.0.kill();
+        }
+        let _ = self.0.wait();
+        eprintln!("  stopped {}", self.1);
+    }
+}
+
+fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file()))
+}
+
+/// Starts Xvfb on a display number it picks itself (`-displayfd`), so parallel runs never clash.
+fn start_xvfb() -> (Reaper, String) {
+    let (w, h) = (SIZE.0 + 64, SIZE.1 + 64);
+    let mut child = Command::new("Xvfb")
+        .args(["-displayfd", "1", "-screen", "0", &format!("{w}x{h}x24"), "-nolisten", "tcp"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start Xvfb");
+    let mut stdout = child.stdout.take().expect("Xvfb's stdout");
+    let reaper = Reaper(child, "Xvfb");
+    let mut number = String::new();
+    let mut byte = [0u8; 1];
+    while stdout.read(&mut byte).unwrap_or(0) == 1 && byte[0] != b'\n' {
+        number.push(char::from(byte[0]));
+    }
+    assert!(!number.trim().is_empty(), "Xvfb did not report its display number");
+    (reaper, format!(":{}", number.trim()))
+}
+
+/// Lines the viewer prints, forwarded to a channel (and echoed for the log).
+fn lines_of(child: &mut Child) -> mpsc::Receiver<String> {
+    let out = child.stdout.take().expect("viewer stdout");
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(out).lines().map_while(Result::ok) {
+            eprintln!("  viewer: {line}");
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    rx
+}
+
+fn wait_for(rx: &mpsc::Receiver<String>, viewer: &mut Reaper, want: &str) -> String {
+    let end = Instant::now() + PATIENCE;
+    loop {
+        let left = end.saturating_duration_since(Instant::now());
+        match rx.recv_timeout(left.min(Duration::from_secs(1))) {
+            Ok(line) if line.contains(want) => return line,
+            Ok(_) => {}
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                if let Ok(Some(status)) = viewer.0.try_wait() {
+                    panic!("the viewer exited ({status}) before printing `{want}`");
+                }
+                assert!(Instant::now() < end, "the viewer did not print `{want}` within {PATIENCE:?}");
+            }
+            Err(mpsc::RecvTimeoutError::Disconnected) => panic!("the viewer closed its output before `{want}`"),
+        }
+    }
+}
+
+/// The top-level window whose title starts with `relief view`.
+fn find_window(conn: &impl Connection, root: u32) -> Option<u32> {
+    let net_name = conn.intern_atom(false, b"_NET_WM_NAME").ok()?.reply().ok()?.atom;
+    let utf8 = conn.intern_atom(false, b"UTF8_STRING").ok()?.reply().ok()?.atom;
+    let tree = conn.query_tree(root).ok()?.reply().ok()?;
+    tree.children.into_iter().find(|&w| {
+        [(net_name, utf8), (AtomEnum::WM_NAME.into(), AtomEnum::STRING.into())].iter().any(|&(prop, ty)| {
+            conn.get_property(false, w, prop, ty, 0, 256)
+                .ok()
+                .and_then(|c| c.reply().ok())
+                .is_some_and(|r| String::from_utf8_lossy(&r.value).starts_with("relief view"))
+        })
+    })
+}
+
+/// Presses and releases the key that types `keysym`, through XTest.
+fn press(conn: &impl Connection, root: u32, keysym: u32) {
+    let setup = conn.setup();
+    let (min, max) = (setup.min_keycode, setup.max_keycode);
+    let map = conn.get_keyboard_mapping(min, max - min + 1).unwrap().reply().unwrap();
+    let per = usize::from(map.keysyms_per_keycode);
+    let code = map
+        .keysyms
+        .chunks(per)
+        .position(|syms| syms.first() == Some(&keysym))
+        .map(|i| min + i as u8)
+        .unwrap_or_else(|| panic!("no keycode types keysym {keysym:#x}"));
+    const KEY_PRESS: u8 = 2;
+    const KEY_RELEASE: u8 = 3;
+    conn.xtest_fake_input(KEY_PRESS, code, 0, root, 0, 0, 0).unwrap();
+    conn.xtest_fake_input(KEY_RELEASE, code, 0, root, 0, 0, 0).unwrap();
+    conn.flush().unwrap();
+    std::thread::sleep(Duration::from_millis(30));
+}
+
+/// The window's pixels as RGBA, from X's 24-bit BGRX ZPixmap.
+fn capture(conn: &impl Connection, window: u32) -> RgbaImage {
+    let geo = conn.get_geometry(window).unwrap().reply().unwrap();
+    assert_eq!((u32::from(geo.width), u32::from(geo.height)), SIZE, "the window has the size asked for");
+    let img = conn.get_image(ImageFormat::Z_PIXMAP, window, 0, 0, geo.width, geo.height, !0).unwrap().reply().unwrap();
+    assert_eq!(img.depth, 24, "a 24-bit window");
+    assert_eq!(img.data.len(), SIZE.0 as usize * SIZE.1 as usize * 4, "32 bits per pixel, no padding");
+    let px = img.data.chunks_exact(4).flat_map(|p| [p[2], p[1], p[0], 255]).collect();
+    RgbaImage::new(SIZE.0, SIZE.1, px).unwrap()
+}
+
+fn flip_mean(reference: &RgbaImage, test: &RgbaImage) -> f32 {
+    let rgb = |i: &RgbaImage| i.as_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
+    let (w, h) = (reference.width(), reference.height());
+    let err = nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference)),
+        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test)),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    nv_flip::FlipPool::from_image(&err).mean()
+}
+
+/// A PNG as a picture (relief-io keeps row 0 at the bottom; pictures start at the top).
+fn read_png(path: &Path) -> RgbaImage {
+    let r = relief_io::read_raster(path, &relief_io::Limits::default()).expect("read the screenshot");
+    assert_eq!((r.width, r.height, r.channels), (SIZE.0, SIZE.1, 4));
+    let row = r.width as usize * 4;
+    let px = r.data.chunks_exact(row).rev().flatten().map(|&v| (v * 255.0).round() as u8).collect();
+    RgbaImage::new(r.width, r.height, px).unwrap()
+}
+
+/// What `relief render` draws for the scene file with `technique`, at the window's size.
+fn headless(renderer: &Renderer, file: &Path, cache: &Cache, technique: Technique) -> RgbaImage {
+    let scene = Scene::load(file).unwrap().with_technique(technique).unwrap();
+    let plan = Plan::new(&scene, cache).unwrap();
+    let run = relief_scene::execute_except(&plan, cache, &relief_scene::StageBakers, &relief_scene::render::skip_for_render, &mut |_, _| {}).unwrap();
+    let prepared = relief_scene::render::prepare(&scene, &plan, 0, &run).unwrap();
+    prepared.render(renderer, SIZE.0, SIZE.1).unwrap()
+}
+
+fn window_matches_headless_render() {
+    if !on_path("Xvfb") {
+        println!("SKIP viewer under Xvfb: `Xvfb` is not on PATH (Debian: apt-get install xvfb); the window was not tested");
+        return;
+    }
+    let renderer = match Renderer::new(&RendererOptions::default()) {
+        Ok(r) => r,
+        Err(e @ RenderError::NoAdapter { .. }) => {
+            println!("SKIP viewer under Xvfb: no graphics adapter ({e})");
+            return;
+        }
+        Err(e) => panic!("renderer: {e}"),
+    };
+    eprintln!("  headless reference on {}", renderer.adapter_info().summary());
+    let dir = scratch("xvfb");
+    let file = dir.join("bricks.toml");
+    std::fs::write(&file, SCENE).unwrap();
+    let cache = Cache::new(dir.join("cache"));
+
+    let (_xvfb, display) = start_xvfb();
+    eprintln!("  Xvfb on {display}");
+    let mut viewer = Reaper(
+        Command::new(std::env::current_exe().unwrap())
+            .env(CHILD_SCENE, &file)
+            .env(CHILD_CACHE, cache.dir())
+            .env(CHILD_SHOTS, &dir)
+            .env("DISPLAY", &display)
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("start the viewer"),
+        "the viewer",
+    );
+    let lines = lines_of(&mut viewer.0);
+    wait_for(&lines, &mut viewer, "showing normal");
+
+    let (conn, screen) = x11rb::connect(Some(&display)).expect("connect to Xvfb");
+    let root = conn.setup().roots[screen].root;
+    let window = find_window(&conn, root).expect("the viewer's window");
+    conn.set_input_focus(InputFocus::PARENT, window, x11rb::CURRENT_TIME).unwrap();
+    conn.flush().unwrap();
+
+    // Status line off, then none -> normal -> offset -> offset-limited -> steep -> pom.
+    press(&conn, root, u32::from(b'o'));
+    for _ in 0..4 {
+        press(&conn, root, u32::from(b't'));
+    }
+    let shown = wait_for(&lines, &mut viewer, "showing pom");
+    assert!(shown.contains("overlay off"), "{shown}");
+
+    // The window's contents once they stop changing (the software presenter may lag a frame).
+    let mut shot = capture(&conn, window);
+    for _ in 0..20 {
+        std::thread::sleep(Duration::from_millis(150));
+        let again = capture(&conn, window);
+        if again.as_bytes() == shot.as_bytes() {
+            break;
+        }
+        shot = again;
+    }
+    let pom = headless(&renderer, &file, &cache, Technique::Pom);
+    let normal = headless(&renderer, &file, &cache, Technique::Normal);
+    let right = flip_mean(&pom, &shot);
+    let wrong = flip_mean(&normal, &shot);
+    eprintln!("  FLIP mean: window vs headless pom {right:.5}, vs headless normal {wrong:.5}");
+    if right > FLIP_MEAN_MAX || wrong <= 4.0 * right.max(FLIP_MEAN_MAX) {
+        for (name, img) in [("window", &shot), ("pom", &pom), ("normal", &normal)] {
+            let _ = img.write_png(&dir.join(format!("{name}.png")));
+        }
+        eprintln!("  pictures left in {}", dir.display());
+    }
+    assert!(right <= FLIP_MEAN_MAX, "the window differs from the headless POM render: FLIP mean {right}");
+    assert!(
+        wrong > 4.0 * right.max(FLIP_MEAN_MAX),
+        "the wrong technique is not clearly worse ({wrong} vs {right}): the check could not fail"
+    );
+
+    // A screenshot key writes the same picture to a file.
+    press(&conn, root, u32::from(b'c'));
+    let saved = wait_for(&lines, &mut viewer, "saved ");
+    let png = dir.join("relief-view-001.png");
+    assert!(saved.contains("relief-view-001.png") && png.is_file(), "{saved}");
+    let file_image = read_png(&png);
+    let d = flip_mean(&pom, &file_image);
+    assert!(d <= FLIP_MEAN_MAX, "the screenshot file differs from the view: FLIP mean {d}");
+
+    // q closes the window cleanly: exit status 0.
+    press(&conn, root, u32::from(b'q'));
+    let end = Instant::now() + PATIENCE;
+    let status = loop {
+        if let Some(s) = viewer.0.try_wait().unwrap() {
+            break s;
+        }
+        assert!(Instant::now() < end, "the viewer did not close");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success(), "the viewer exited with {status}");
+    drop(viewer);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,8 +1,9 @@
 //! Bake speed (sweep vs march) and the validation table against ray-traced shadows.
 //!
 //! `main` first prints, from single timed runs in one process: the sweep/march ratio on a
-//! 512² field with 8 directions (the full-range march is quadratic per line: at 2048² it runs for
-//! many minutes on 2 cores, so that size is opt-in with `RELIEF_BENCH_SIZE=2048`), and the accuracy table (per D: mean and p95 horizon error,
+//! 2048² field with 8 directions (the full-range march is quadratic per line, many minutes at
+//! 2048² on 2 cores, so it is timed on 32 evenly spaced rows and scaled: under Wrap every row
+//! costs the same), and the accuracy table (per D: mean and p95 horizon error,
 //! lit/shadowed mismatch overall and outside a ±2° band) on flat fields and on a sphere. Then
 //! divan measures both bakers on smaller fields. `RELIEF_BENCH_SIZE` changes the ratio's size.
 
@@ -34,25 +35,33 @@ fn row(name: &str, d: Directions, s: &Stats) {
 }
 
 fn ratio() {
-    let n: u32 = std::env::var("RELIEF_BENCH_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(512);
+    let n: u32 = std::env::var("RELIEF_BENCH_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(2048);
     let s = surface(n);
     let o = HorizonOptions::new(Directions::Eight);
     let threads = rayon::current_num_threads();
     let t = Instant::now();
     let sweep = bake(&s, &o, Method::Sweep);
     let t_sweep = t.elapsed().as_secs_f64();
+    // The full-range march under Wrap costs the same for every row (each ray looks one period
+    // ahead), so it is timed on 32 evenly spaced rows and scaled to the whole field; those rows
+    // are also the ones compared with the sweep.
+    let sample = n.min(32);
+    let rows: Vec<u32> = (0..sample).map(|k| k * n / sample).collect();
     let t = Instant::now();
-    let march = bake(&s, &o, Method::March);
-    let t_march = t.elapsed().as_secs_f64();
-    let diff = sweep
-        .as_slice()
+    let march = relief_horizon::march_rows(&s, &o, &rows).expect("rows inside the field");
+    let t_rows = t.elapsed().as_secs_f64();
+    let t_march = t_rows * f64::from(n) / f64::from(sample);
+    let per_row = n as usize * 8;
+    let diff = rows
         .iter()
-        .zip(march.as_slice())
+        .enumerate()
+        .flat_map(|(k, &j)| march[k * per_row..][..per_row].iter().zip(&sweep.as_slice()[j as usize * per_row..][..per_row]))
         .map(|(a, b)| (a.asin() - b.asin()).abs().to_degrees())
         .fold(0.0f32, f32::max);
+    let how = if sample == n { "marched whole".to_string() } else { format!("marched on {sample} of {n} rows ({t_rows:.1} s), scaled") };
     println!(
-        "horizon bake {n}x{n}, 8 directions, wrap, {threads} threads: sweep {t_sweep:.3} s, march {t_march:.1} s, \
-         march/sweep = {:.0}x, largest difference {diff:.2e} degrees",
+        "horizon bake {n}x{n}, 8 directions, wrap, {threads} threads: sweep {t_sweep:.3} s, march {t_march:.1} s ({how}), \
+         march/sweep = {:.0}x, largest difference on the marched rows {diff:.2e} degrees",
         t_march / t_sweep
     );
 }

@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use rayon::prelude::*;
 use relief_field::{Edge, Surface};
 
-use crate::{HorizonMap, HorizonOptions, Method};
+use crate::{HorizonError, HorizonMap, HorizonOptions, Method};
 
 /// Bakes a horizon map of `surface` with `method` (see the crate docs for the definition).
 #[must_use]
@@ -192,24 +192,51 @@ impl Dir {
 }
 
 fn march_direction(surface: &Surface, dir: &Dir, out: &mut [f32]) {
-    let (w, _) = surface.field.size();
-    let w = w as usize;
-    out.par_chunks_mut(w * dir.d).enumerate().for_each(|(j, row)| {
-        for i in 0..w {
-            let (a0, b0) = if dir.along_x { (i as i64, j as i64) } else { (j as i64, i as i64) };
-            let h0 = dir.sample(surface, a0, b0 as f64);
-            let steps = dir.ray_steps(a0, b0 as f64);
-            let mut best = f64::NEG_INFINITY;
-            for k in 1..=steps {
-                let hk = dir.sample(surface, a0 + dir.s * k, b0 as f64 + dir.m_step * k as f64);
-                let slope = (hk - h0) / k as f64;
-                if slope > best {
-                    best = slope;
-                }
+    let w = surface.field.width() as usize;
+    out.par_chunks_mut(w * dir.d).enumerate().for_each(|(j, row)| march_row(surface, dir, j, row));
+}
+
+/// Marches every texel of row `j` in `dir`, into `row` (`width * D` values, this direction's slot).
+fn march_row(surface: &Surface, dir: &Dir, j: usize, row: &mut [f32]) {
+    for i in 0..surface.field.width() as usize {
+        let (a0, b0) = if dir.along_x { (i as i64, j as i64) } else { (j as i64, i as i64) };
+        let h0 = dir.sample(surface, a0, b0 as f64);
+        let steps = dir.ray_steps(a0, b0 as f64);
+        let mut best = f64::NEG_INFINITY;
+        for k in 1..=steps {
+            let hk = dir.sample(surface, a0 + dir.s * k, b0 as f64 + dir.m_step * k as f64);
+            let slope = (hk - h0) / k as f64;
+            if slope > best {
+                best = slope;
             }
-            row[i * dir.d + dir.k] = dir.finish(best);
         }
-    });
+        row[i * dir.d + dir.k] = dir.finish(best);
+    }
+}
+
+/// The reference march ([`Method::March`]) of the listed rows only: for each row of `rows`, in
+/// order, its `width * D` values of `sin(alpha)`, laid out as in [`HorizonMap::as_slice`], equal
+/// to those rows of [`bake_march`]'s map.
+///
+/// A full march is quadratic in the field's side; this checks a sweep of a map too large to march
+/// whole, on a sample of its rows, and times the march per row.
+///
+/// # Errors
+/// [`HorizonError::NoSuchRow`] for a row at or past the field's height (nothing is marched).
+pub fn march_rows(surface: &Surface, options: &HorizonOptions, rows: &[u32]) -> Result<Vec<f32>, HorizonError> {
+    let (w, h) = surface.field.size();
+    if let Some(&row) = rows.iter().find(|&&r| r >= h) {
+        return Err(HorizonError::NoSuchRow { row, height: h });
+    }
+    let d = options.directions.count();
+    let mut out = vec![0.0f32; rows.len() * w as usize * d as usize];
+    for k in 0..d {
+        let dir = Dir::new(surface, options, k);
+        out.par_chunks_mut(w as usize * d as usize)
+            .zip(rows)
+            .for_each(|(row, &j)| march_row(surface, &dir, j as usize, row));
+    }
+    Ok(out)
 }
 
 /// A texel on a line, seen from forward position `p` at its own height `h`, looking at the line's

@@ -110,7 +110,7 @@
 mod bake;
 mod eval;
 
-pub use bake::{bake, bake_march, bake_sweep, bake_with_progress};
+pub use bake::{bake, bake_march, bake_sweep, bake_with_progress, march_rows};
 pub use eval::{shadow, smoothstep};
 
 use relief_field::Edge;
@@ -153,6 +153,14 @@ pub enum HorizonError {
         index: usize,
         /// Directions of the map.
         directions: u32,
+    },
+    /// A row handed to [`march_rows`] is not in the field.
+    #[error("row {row} is outside a field of {height} rows")]
+    NoSuchRow {
+        /// The row asked for.
+        row: u32,
+        /// Rows of the field.
+        height: u32,
     },
 }
 

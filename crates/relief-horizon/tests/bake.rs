@@ -329,3 +329,27 @@ fn progress_is_reported_per_direction() {
     });
     assert_eq!(seen.into_inner().unwrap(), (1..=8).map(|d| (d, 8)).collect::<Vec<_>>());
 }
+
+#[test]
+fn marching_some_rows_gives_those_rows_of_the_full_march() {
+    let field = common::noise(19, 13, 5);
+    for edge in [Edge::Clamp, Edge::Wrap, Edge::Mirror] {
+        let s = Surface::new(field.clone(), 0.2, edge).unwrap();
+        for d in [Directions::Four, Directions::Sixteen] {
+            let o = opts(d, Some(0.4));
+            let full = bake(&s, &o, Method::March);
+            let rows = [12u32, 0, 7, 7];
+            let part = relief_horizon::march_rows(&s, &o, &rows).unwrap();
+            let per_row = 19 * d.count() as usize;
+            assert_eq!(part.len(), rows.len() * per_row);
+            for (n, &j) in rows.iter().enumerate() {
+                let want = &full.as_slice()[j as usize * per_row..][..per_row];
+                assert_eq!(&part[n * per_row..][..per_row], want, "{edge:?} {d:?} row {j}");
+            }
+        }
+    }
+    let s = Surface::new(field, 0.2, Edge::Wrap).unwrap();
+    let o = opts(Directions::Four, None);
+    assert_eq!(relief_horizon::march_rows(&s, &o, &[3, 13]), Err(HorizonError::NoSuchRow { row: 13, height: 13 }));
+    assert_eq!(relief_horizon::march_rows(&s, &o, &[]), Ok(Vec::new()));
+}

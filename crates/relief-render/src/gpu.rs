@@ -1,7 +1,7 @@
 //! Adapter choice and device creation.
 
 use std::collections::HashMap;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use crate::RenderError;
 use crate::render::Resources;
@@ -82,8 +82,16 @@ impl AdapterSummary {
     }
 }
 
-/// The headless renderer: one device, a pipeline cache, and the shared shader module.
+/// The renderer: one device, a pipeline cache, and the shared shader module. It draws offscreen
+/// ([`Renderer::render`]) or into a texture view the caller owns, such as a window's swapchain
+/// ([`Renderer::for_surface`], [`Renderer::render_to_view`]).
+///
+/// A lost device (a driver reset, or [`wgpu::Device::destroy`]) is noticed through wgpu's
+/// device-lost callback: from then on every call returns [`RenderError::Gpu`] with a message
+/// starting `the device was lost`, at once, instead of waiting on a device that will never answer.
 pub struct Renderer {
+    pub(crate) adapter: wgpu::Adapter,
+    pub(crate) lost: Arc<Mutex<Option<String>>>,
     pub(crate) device: wgpu::Device,
     pub(crate) queue: wgpu::Queue,
     pub(crate) info: AdapterSummary,
@@ -91,7 +99,9 @@ pub struct Renderer {
     pub(crate) timestamps: bool,
     pub(crate) timestamp_period: f32,
     pub(crate) res: Resources,
-    pub(crate) pipelines: Mutex<HashMap<crate::pipeline::PipelineKey, wgpu::RenderPipeline>>,
+    /// Keyed by the colour target's format too: a window's swapchain format differs from the
+    /// offscreen one.
+    pub(crate) pipelines: Mutex<HashMap<(crate::pipeline::PipelineKey, wgpu::TextureFormat), wgpu::RenderPipeline>>,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -131,23 +141,55 @@ impl Renderer {
         pollster::block_on(Self::new_async(options))
     }
 
+    /// The instance descriptor [`Renderer::new`] uses: the backends of `options` (else
+    /// `WGPU_BACKEND`, else all) and wgpu's other environment settings. A window adds its display
+    /// handle (`with_display_handle`, which GL needs to present) before creating the instance it
+    /// shares between its surface and [`Renderer::for_surface`].
+    #[must_use]
+    pub fn instance_descriptor(options: &RendererOptions) -> wgpu::InstanceDescriptor {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        desc.backends = Self::backends(options);
+        desc
+    }
+
+    fn backends(options: &RendererOptions) -> wgpu::Backends {
+        options.backends.or_else(wgpu::Backends::from_env).unwrap_or(wgpu::Backends::all())
+    }
+
+    /// Like [`Renderer::new`], but on an adapter that can present to `surface`, created from the
+    /// same `instance` (see [`Renderer::instance_descriptor`]). Configure the surface with
+    /// [`Renderer::adapter`] and [`Renderer::device`], and draw with [`Renderer::render_to_view`].
+    ///
+    /// # Errors
+    /// As [`Renderer::new`]; [`RenderError::NoAdapter`] also when no adapter can present to the
+    /// surface.
+    pub fn for_surface(instance: &wgpu::Instance, surface: &wgpu::Surface<'_>, options: &RendererOptions) -> Result<Self, RenderError> {
+        pollster::block_on(Self::on_instance(instance, Some(surface), options))
+    }
+
     async fn new_async(options: &RendererOptions) -> Result<Self, RenderError> {
-        let backends = options
-            .backends
-            .or_else(wgpu::Backends::from_env)
-            .unwrap_or(wgpu::Backends::all());
+        let instance = wgpu::Instance::new(Self::instance_descriptor(options));
+        Self::on_instance(&instance, None, options).await
+    }
+
+    async fn on_instance(
+        instance: &wgpu::Instance,
+        surface: Option<&wgpu::Surface<'_>>,
+        options: &RendererOptions,
+    ) -> Result<Self, RenderError> {
+        let backends = Self::backends(options);
         let wanted = options
             .adapter_name
             .clone()
             .or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok())
             .filter(|s| !s.is_empty());
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-        desc.backends = backends;
-        let instance = wgpu::Instance::new(desc);
         let mut adapters = instance.enumerate_adapters(backends).await;
         if let Some(w) = &wanted {
             let w = w.to_lowercase();
             adapters.retain(|a| a.get_info().name.to_lowercase().contains(&w));
+        }
+        if let Some(s) = surface {
+            adapters.retain(|a| a.is_surface_supported(s));
         }
         adapters.sort_by_key(|a| {
             let i = a.get_info();
@@ -160,6 +202,9 @@ impl Renderer {
             }
             if let Some(w) = &wanted {
                 detail += &format!(" matching adapter name `{w}`");
+            }
+            if surface.is_some() {
+                detail += " that can present to this window";
             }
             return Err(RenderError::NoAdapter { detail });
         };
@@ -184,6 +229,17 @@ impl Renderer {
         device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
             eprintln!("relief-render: uncaptured wgpu error: {e}");
         }));
+        // A lost device never answers again: remember it, so that every later call fails at once.
+        let lost = Arc::new(Mutex::new(None));
+        let flag = Arc::clone(&lost);
+        device.set_device_lost_callback(move |reason, message| {
+            let why = match reason {
+                wgpu::DeviceLostReason::Destroyed => "destroyed".to_string(),
+                wgpu::DeviceLostReason::Unknown => "lost by the driver".to_string(),
+            };
+            let text = if message.is_empty() { why } else { format!("{why}: {message}") };
+            *flag.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(text);
+        });
         // The shared layout and shader module: a device too small for them fails here, with the
         // validation message, rather than at the first draw.
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
@@ -199,6 +255,8 @@ impl Renderer {
         }
         let timestamp_period = queue.get_timestamp_period();
         Ok(Self {
+            adapter,
+            lost,
             max_size: limits.max_texture_dimension_2d,
             device,
             queue,
@@ -235,6 +293,34 @@ impl Renderer {
         &self.device
     }
 
+    /// The adapter the device came from (for a surface's capabilities).
+    #[must_use]
+    pub fn adapter(&self) -> &wgpu::Adapter {
+        &self.adapter
+    }
+
+    /// The device's queue, for callers that submit their own work.
+    #[must_use]
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
+    /// Why the device was lost, once it has been (see [`Renderer`]); `None` while it works.
+    #[must_use]
+    pub fn lost_reason(&self) -> Option<String> {
+        self.lost.lock().unwrap_or_else(std::sync::PoisonError::into_inner).clone()
+    }
+
+    /// `Err` at once when the device is lost, so that no call waits on it.
+    pub(crate) fn check_alive(&self, during: &'static str) -> Result<(), RenderError> {
+        // A non-blocking poll lets wgpu notice a destroyed or lost device and call back now.
+        let _ = self.device.poll(wgpu::PollType::Poll);
+        match self.lost_reason() {
+            Some(why) => Err(RenderError::Gpu { during, message: format!("the device was lost ({why})") }),
+            None => Ok(()),
+        }
+    }
+
     pub(crate) fn check_size(&self, width: u32, height: u32) -> Result<(), RenderError> {
         if width == 0 || height == 0 || width > self.max_size || height > self.max_size {
             return Err(RenderError::BadSize { width, height, max: self.max_size });
@@ -245,11 +331,14 @@ impl Renderer {
     /// Runs `f` inside validation and out-of-memory error scopes and turns a captured error into
     /// a [`RenderError::Gpu`].
     pub(crate) fn scoped<T>(&self, during: &'static str, f: impl FnOnce() -> T) -> Result<T, RenderError> {
+        self.check_alive(during)?;
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let val = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let out = f();
         let e1 = pollster::block_on(val.pop());
         let e2 = pollster::block_on(oom.pop());
+        // A device lost meanwhile reports no scoped error: its work just never happens.
+        self.check_alive(during)?;
         match e1.or(e2) {
             Some(e) => Err(RenderError::Gpu { during, message: e.to_string() }),
             None => Ok(out),

@@ -72,7 +72,7 @@ pub use material::{
 };
 pub use mesh::{Mesh, Vertex};
 pub use pipeline::{FeatureSet, SHADER_SOURCE, Variant, variants};
-pub use render::{GpuMaterial, GpuMesh};
+pub use render::{FrameTime, GPU_WAIT, GpuMaterial, GpuMesh};
 pub use scene::{Camera, Light, Lights, Scene};
 
 pub use relief_field::Edge;

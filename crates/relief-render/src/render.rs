@@ -17,6 +17,23 @@ const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const PROBE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
+/// The longest the renderer waits for the GPU to finish a frame or a read-back before it gives
+/// up with [`RenderError::Gpu`]: far beyond any frame on a software rasteriser, short enough that
+/// a device that stopped answering is an error, not a hang.
+pub const GPU_WAIT: std::time::Duration = std::time::Duration::from_secs(60);
+
+/// What one frame of [`Renderer::render_to_view`] cost.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameTime {
+    /// CPU time to record the frame (uniforms, bind groups, pipeline look-up, commands), ms.
+    pub cpu_ms: f64,
+    /// Wall time from submit until the GPU finished, ms: the GPU's cost plus scheduling.
+    pub wait_ms: f64,
+    /// The scene pass alone as the GPU's timestamps measured it, ms, where the adapter has
+    /// timestamp queries and [`crate::RendererOptions::timestamps`] asked for them.
+    pub gpu_ms: Option<f64>,
+}
+
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct GpuLight {
@@ -252,9 +269,21 @@ impl Renderer {
     /// Uploads a mesh.
     ///
     /// # Errors
-    /// [`RenderError::Gpu`] when the device runs out of memory.
+    /// [`RenderError::Invalid`] for a mesh larger than the device's largest buffer;
+    /// [`RenderError::Gpu`] when the device runs out of memory or is lost.
     pub fn upload_mesh(&self, mesh: &Mesh) -> Result<GpuMesh, RenderError> {
         use wgpu::util::DeviceExt;
+        // wgpu panics when it cannot map a buffer it refused to create, so a mesh larger than the
+        // device's buffers is refused here, as an error.
+        let max = self.device.limits().max_buffer_size;
+        let vertex_bytes = std::mem::size_of_val(mesh.vertices()) as u64;
+        let index_bytes = std::mem::size_of_val(mesh.indices()) as u64;
+        if vertex_bytes.max(index_bytes) > max {
+            return Err(RenderError::invalid(
+                "mesh",
+                format!("{vertex_bytes} vertex bytes and {index_bytes} index bytes exceed the device's {max}-byte buffers"),
+            ));
+        }
         self.scoped("mesh upload", || GpuMesh {
             vertices: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("vertices"),
@@ -381,14 +410,15 @@ impl Renderer {
         Ok(GpuMaterial { inner: Arc::new(inner) })
     }
 
-    fn pipeline(&self, key: PipelineKey) -> Result<wgpu::RenderPipeline, RenderError> {
+    fn pipeline(&self, key: PipelineKey, color_format: wgpu::TextureFormat) -> Result<wgpu::RenderPipeline, RenderError> {
+        let format = if key.pass == Pass::Probe { PROBE_FORMAT } else { color_format };
         let mut cache = self.pipelines.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        if let Some(p) = cache.get(&key) {
+        if let Some(p) = cache.get(&(key, format)) {
             return Ok(p.clone());
         }
         let constants = key.features.constants();
         let (entry, targets): (&str, Vec<Option<wgpu::ColorTargetState>>) = match key.pass {
-            Pass::Color => (key.features.fragment_entry(), vec![Some(COLOR_FORMAT.into())]),
+            Pass::Color => (key.features.fragment_entry(), vec![Some(format.into())]),
             Pass::Probe => ("fs_probe", vec![Some(PROBE_FORMAT.into()), Some(PROBE_FORMAT.into())]),
         };
         let name = match key.pass {
@@ -439,7 +469,7 @@ impl Renderer {
                     other => other.to_string(),
                 },
             })?;
-        cache.insert(key, pipeline.clone());
+        cache.insert((key, format), pipeline.clone());
         Ok(pipeline)
     }
 
@@ -502,6 +532,7 @@ impl Renderer {
         encoder: &mut wgpu::CommandEncoder,
         scene: &Scene,
         pass_kind: Pass,
+        color_format: wgpu::TextureFormat,
         color_views: &[&wgpu::TextureView],
         width: u32,
         height: u32,
@@ -511,7 +542,7 @@ impl Renderer {
         let mut draws = Vec::new();
         for obj in &scene.objects {
             let m = &obj.material.inner;
-            let pipeline = self.pipeline(PipelineKey { features: m.features, pass: pass_kind })?;
+            let pipeline = self.pipeline(PipelineKey { features: m.features, pass: pass_kind }, color_format)?;
             let u = self.uniforms(scene, obj.transform, m, width, height);
             let buffer = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("uniforms"),
@@ -635,9 +666,7 @@ impl Renderer {
             slice.map_async(wgpu::MapMode::Read, move |r| {
                 let _ = tx.send(r);
             });
-            self.device
-                .poll(wgpu::PollType::wait_indefinitely())
-                .map_err(|e| RenderError::Gpu { during: "waiting for the frame", message: e.to_string() })?;
+            self.wait("waiting for the frame")?;
             rx.recv()
                 .map_err(|e| RenderError::Gpu { during: "read-back", message: e.to_string() })?
                 .map_err(|e| RenderError::Gpu { during: "read-back", message: e.to_string() })?;
@@ -655,6 +684,79 @@ impl Renderer {
         Ok(out)
     }
 
+    /// Waits for the submitted work, at most [`GPU_WAIT`]: a device that stops answering (lost,
+    /// hung) gives an error instead of a hang.
+    fn wait(&self, during: &'static str) -> Result<(), RenderError> {
+        self.check_alive(during)?;
+        self.device
+            .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(GPU_WAIT) })
+            .map_err(|e| RenderError::Gpu { during, message: e.to_string() })?;
+        self.check_alive(during)
+    }
+
+    /// Draws the scene into `target`, a `width x height` view of `format` that the caller owns,
+    /// typically a window's swapchain image, then runs `after` on the same command encoder (an
+    /// overlay pass, say), submits, and waits for the GPU, so that the returned [`FrameTime`]
+    /// is the frame's whole cost.
+    ///
+    /// The picture equals [`Renderer::render`]'s when `format` is an sRGB format
+    /// (`Bgra8UnormSrgb`, `Rgba8UnormSrgb`): the shader writes linear colour and the target
+    /// encodes it, as the offscreen target does. A swapchain without an sRGB format can still be
+    /// drawn through an sRGB *view* of it (the surface configuration's `view_formats`).
+    ///
+    /// # Errors
+    /// As [`Renderer::render`].
+    pub fn render_to_view(
+        &self,
+        scene: &Scene,
+        target: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+        width: u32,
+        height: u32,
+        after: impl FnOnce(&mut wgpu::CommandEncoder),
+    ) -> Result<FrameTime, RenderError> {
+        self.check_size(width, height)?;
+        let start = std::time::Instant::now();
+        let stamps = self.timestamps.then(|| {
+            let qs = self.device.create_query_set(&wgpu::QuerySetDescriptor { label: None, ty: wgpu::QueryType::Timestamp, count: 2 });
+            let usage = [wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC, wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ];
+            let [resolve, read] = usage.map(|usage| {
+                self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("frame timestamps"), size: 16, usage, mapped_at_creation: false })
+            });
+            (qs, resolve, read)
+        });
+        let submitted = self.scoped("render", || -> Result<std::time::Instant, RenderError> {
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            self.encode_scene(&mut encoder, scene, Pass::Color, format, &[target], width, height, stamps.as_ref().map(|s| &s.0))?;
+            if let Some((qs, resolve, read)) = &stamps {
+                encoder.resolve_query_set(qs, 0..2, resolve, 0);
+                encoder.copy_buffer_to_buffer(resolve, 0, read, 0, 16);
+            }
+            after(&mut encoder);
+            let submitted = std::time::Instant::now();
+            self.queue.submit([encoder.finish()]);
+            Ok(submitted)
+        })??;
+        let mut gpu_ms = None;
+        if let Some((_, _, read)) = &stamps {
+            let slice = read.slice(..);
+            slice.map_async(wgpu::MapMode::Read, |_| {});
+            self.wait("frame timing")?;
+            if let Ok(v) = slice.get_mapped_range() {
+                let t: &[u64] = bytemuck::cast_slice(&v);
+                gpu_ms = Some(t[1].saturating_sub(t[0]) as f64 * f64::from(self.timestamp_period) * 1e-6);
+            }
+        } else {
+            self.wait("waiting for the frame")?;
+        }
+        let done = std::time::Instant::now();
+        Ok(FrameTime {
+            cpu_ms: (submitted - start).as_secs_f64() * 1e3,
+            wait_ms: (done - submitted).as_secs_f64() * 1e3,
+            gpu_ms,
+        })
+    }
+
     /// Renders the scene into a `width x height` picture.
     ///
     /// # Errors
@@ -666,7 +768,7 @@ impl Renderer {
         let view = target.create_view(&Default::default());
         let bytes = self.scoped("render", || {
             let mut encoder = self.device.create_command_encoder(&Default::default());
-            self.encode_scene(&mut encoder, scene, Pass::Color, &[&view], width, height, None)?;
+            self.encode_scene(&mut encoder, scene, Pass::Color, COLOR_FORMAT, &[&view], width, height, None)?;
             self.read_back(encoder, &[&target], 4)
         })??;
         RgbaImage::new(width, height, bytes.into_iter().next().unwrap_or_default())
@@ -685,7 +787,7 @@ impl Renderer {
         let (va, vb) = (a.create_view(&Default::default()), b.create_view(&Default::default()));
         let planes = self.scoped("probe render", || {
             let mut encoder = self.device.create_command_encoder(&Default::default());
-            self.encode_scene(&mut encoder, scene, Pass::Probe, &[&va, &vb], width, height, None)?;
+            self.encode_scene(&mut encoder, scene, Pass::Probe, PROBE_FORMAT, &[&va, &vb], width, height, None)?;
             self.read_back(encoder, &[&a, &b], 16)
         })??;
         let fa: &[f32] = bytemuck::cast_slice(&planes[0]);
@@ -711,6 +813,7 @@ impl Renderer {
     /// # Errors
     /// As [`Renderer::render`].
     pub fn time_frames(&self, scene: &Scene, width: u32, height: u32, frames: u32) -> Result<f64, RenderError> {
+        self.check_alive("timing")?;
         self.check_size(width, height)?;
         let target = self.target(COLOR_FORMAT, width, height);
         let view = target.create_view(&Default::default());
@@ -731,25 +834,21 @@ impl Renderer {
                     usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
                     mapped_at_creation: false,
                 });
-                self.encode_scene(&mut encoder, scene, Pass::Color, &[&view], width, height, Some(&qs))?;
+                self.encode_scene(&mut encoder, scene, Pass::Color, COLOR_FORMAT, &[&view], width, height, Some(&qs))?;
                 encoder.resolve_query_set(&qs, 0..2, &resolve, 0);
                 encoder.copy_buffer_to_buffer(&resolve, 0, &read, 0, 16);
                 self.queue.submit([encoder.finish()]);
                 let slice = read.slice(..);
                 slice.map_async(wgpu::MapMode::Read, |_| {});
-                self.device
-                    .poll(wgpu::PollType::wait_indefinitely())
-                    .map_err(|e| RenderError::Gpu { during: "timing", message: e.to_string() })?;
+                self.wait("timing")?;
                 let v = slice.get_mapped_range().map_err(|e| RenderError::Gpu { during: "timing", message: e.to_string() })?;
                 let t: &[u64] = bytemuck::cast_slice(&v);
                 times.push(t[1].saturating_sub(t[0]) as f64 * f64::from(self.timestamp_period) * 1e-6);
             } else {
-                self.encode_scene(&mut encoder, scene, Pass::Color, &[&view], width, height, None)?;
+                self.encode_scene(&mut encoder, scene, Pass::Color, COLOR_FORMAT, &[&view], width, height, None)?;
                 let start = std::time::Instant::now();
                 self.queue.submit([encoder.finish()]);
-                self.device
-                    .poll(wgpu::PollType::wait_indefinitely())
-                    .map_err(|e| RenderError::Gpu { during: "timing", message: e.to_string() })?;
+                self.wait("timing")?;
                 times.push(start.elapsed().as_secs_f64() * 1e3);
             }
         }

@@ -120,18 +120,27 @@ pub fn run(args: Args) -> CliResult {
         MethodArg::March => Method::March,
     };
 
-    // A progress line only where someone watches (stderr a terminal) and the bake is large.
+    // A progress bar only where someone watches (stderr a terminal) and the bake is large.
     let (w, h) = surface.field.size();
-    let show = std::io::stderr().is_terminal() && u64::from(w) * u64::from(h) >= 1 << 20;
-    let progress = |done: u32, total: u32| {
-        if show {
-            eprint!("\rrelief: horizon directions {done}/{total}");
-            if done == total {
-                eprintln!();
-            }
+    let bar = (std::io::stderr().is_terminal() && u64::from(w) * u64::from(h) >= 1 << 20).then(|| {
+        let bar = indicatif::ProgressBar::new(u64::from(directions.count()));
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} horizon {msg} {bar:30} {pos}/{len} directions ({elapsed}, about {eta} left)")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar.set_message(format!("{w}x{h}"));
+        bar.enable_steady_tick(std::time::Duration::from_millis(120));
+        bar
+    });
+    let progress = |done: u32, _total: u32| {
+        if let Some(b) = &bar {
+            b.set_position(u64::from(done));
         }
     };
     let map = relief_horizon::bake_with_progress(&surface, &options, method, &progress);
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
 
     // Encode everything first, so that a failure writes nothing.
     let mut rasters = Vec::with_capacity(outputs.len() + 1);

@@ -4,7 +4,9 @@
 //! * `cargo xtask bench`   the benchmarks (release), with their tables.
 //! * `cargo xtask shaders` parse and validate every `.wgsl` under `shaders/` with naga.
 //! * `cargo xtask bless`   rewrite the golden images after a deliberate change.
+//! * `cargo xtask fuzz`    the cargo-fuzz targets for `--seconds N` each (nightly + cargo-fuzz).
 
+mod fuzz;
 mod shaders;
 
 use std::path::{Path, PathBuf};
@@ -20,6 +22,7 @@ fn main() -> ExitCode {
         "shaders" => shaders::validate_all(&project_root()).map(|n| println!("xtask: {n} shader files valid")),
         "bless" => bless(rest),
         "trade" => trade(rest),
+        "fuzz" => fuzz::main(rest),
         "help" | "--help" | "-h" => {
             print_help();
             Ok(())
@@ -42,7 +45,8 @@ fn print_help() {
          bench    run the benchmarks in release and print their tables [-- filter]\n\
          shaders  parse and validate every .wgsl under shaders/ with naga\n\
          bless    rewrite the golden images under tests/golden/ from the current renderer\n\
-         trade    the speed/accuracy trade study: target/trade/REPORT.md and charts [--quick]"
+         trade    the speed/accuracy trade study: target/trade/REPORT.md and charts [--quick]\n\
+         fuzz     every cargo-fuzz target for N seconds [--seconds N] [TARGET...] (nightly, cargo-fuzz)"
     );
 }
 
@@ -109,11 +113,42 @@ fn test(rest: &[String]) -> Result<(), String> {
         ran.push("cargo run -p relief-trade -- --quick".into());
     }
 
+    // A short fuzz run of every target where the tools exist; said plainly when it cannot run.
+    ran.push(fuzz_smoke()?);
+
     println!("xtask: ran:");
     for r in &ran {
         println!("xtask:   {r}");
     }
     Ok(())
+}
+
+/// Every fuzz target for `RELIEF_FUZZ_SECONDS` (default 15) seconds, after replaying the saved
+/// crash inputs; skipped, with the reason, without nightly or cargo-fuzz or when set to 0.
+fn fuzz_smoke() -> Result<String, String> {
+    let seconds = match std::env::var("RELIEF_FUZZ_SECONDS") {
+        Ok(v) => v.parse::<u64>().map_err(|_| format!("RELIEF_FUZZ_SECONDS={v}: not a whole number"))?,
+        Err(_) => 15,
+    };
+    let skip = |why: &str| {
+        println!("xtask: == fuzz: SKIPPED: {why}");
+        Ok(format!("fuzz targets: SKIPPED ({why})"))
+    };
+    if seconds == 0 {
+        return skip("RELIEF_FUZZ_SECONDS=0");
+    }
+    if let Err(why) = fuzz::tools() {
+        return skip(&why);
+    }
+    fuzz::build()?;
+    let mut ran = Vec::new();
+    for t in fuzz::targets()? {
+        println!("xtask: == fuzz {t} for {seconds} s");
+        ran.push(fuzz::run(&t, seconds)?);
+    }
+    fuzz::summary(&ran);
+    let execs: u64 = ran.iter().map(|r| r.execs).sum();
+    Ok(format!("cargo fuzz run: {} targets x {seconds} s, {execs} execs, no crash", ran.len()))
 }
 
 fn bench(rest: &[String]) -> Result<(), String> {

@@ -40,6 +40,8 @@ enum Command {
     Render(cmd::render::Args),
     /// Render the lecture's story with no input files, plus a labelled contact sheet (into relief-demo/ by default).
     Demo(cmd::demo::Args),
+    /// Open a scene in a window: orbit, move the light, switch techniques live, see the frame time.
+    View(cmd::view::Args),
 }
 
 fn main() -> ExitCode {
@@ -64,6 +66,7 @@ fn main() -> ExitCode {
         Command::Bake(args) => cmd::bake::run(args),
         Command::Render(args) => cmd::render::run(args),
         Command::Demo(args) => cmd::demo::run(args),
+        Command::View(args) => cmd::view::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -52,6 +52,8 @@ pub(crate) struct App {
     text_at: Instant,
     status: Option<String>,
     drag: Option<MouseButton>,
+    /// The size of the last frame presented, to say when a resize reached the screen.
+    presented: Option<(u32, u32)>,
     cursor: Option<PhysicalPosition<f64>>,
     pub(crate) error: Option<ViewError>,
 }
@@ -76,6 +78,7 @@ impl App {
             text_at: Instant::now() - TEXT_PERIOD,
             status: None,
             drag: None,
+            presented: None,
             cursor: None,
             error: None,
         }
@@ -323,6 +326,10 @@ impl App {
                 return;
             }
         }
+        if self.options.echo && self.presented != Some((w, h)) {
+            println!("relief view: frame at {w}x{h}");
+        }
+        self.presented = Some((w, h));
         if self.options.echo
             && self.baking.is_none()
             && self.announced < self.requested

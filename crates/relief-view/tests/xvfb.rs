@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 use relief_render::{RenderError, Renderer, RendererOptions, RgbaImage};
 use relief_scene::{Cache, Plan, Scene, Technique};
 use x11rb::connection::Connection;
-use x11rb::protocol::xproto::{AtomEnum, ConnectionExt as _, ImageFormat, InputFocus};
+use x11rb::protocol::xproto::{AtomEnum, ConfigureWindowAux, ConnectionExt as _, ImageFormat, InputFocus};
 use x11rb::protocol::xtest::ConnectionExt as _;
 
 const CHILD_SCENE: &str = "RELIEF_VIEW_CHILD_SCENE";
@@ -195,19 +195,33 @@ fn wait_for(rx: &mpsc::Receiver<String>, viewer: &mut Reaper, want: &str) -> Str
     }
 }
 
-/// The top-level window whose title starts with `relief view`.
-fn find_window(conn: &impl Connection, root: u32) -> Option<u32> {
+/// A window's title (`_NET_WM_NAME`, else `WM_NAME`).
+fn title(conn: &impl Connection, window: u32) -> Option<String> {
     let net_name = conn.intern_atom(false, b"_NET_WM_NAME").ok()?.reply().ok()?.atom;
     let utf8 = conn.intern_atom(false, b"UTF8_STRING").ok()?.reply().ok()?.atom;
-    let tree = conn.query_tree(root).ok()?.reply().ok()?;
-    tree.children.into_iter().find(|&w| {
-        [(net_name, utf8), (AtomEnum::WM_NAME.into(), AtomEnum::STRING.into())].iter().any(|&(prop, ty)| {
-            conn.get_property(false, w, prop, ty, 0, 256)
-                .ok()
-                .and_then(|c| c.reply().ok())
-                .is_some_and(|r| String::from_utf8_lossy(&r.value).starts_with("relief view"))
-        })
+    [(net_name, utf8), (AtomEnum::WM_NAME.into(), AtomEnum::STRING.into())].iter().find_map(|&(prop, ty)| {
+        let r = conn.get_property(false, window, prop, ty, 0, 1024).ok()?.reply().ok()?;
+        (!r.value.is_empty()).then(|| String::from_utf8_lossy(&r.value).into_owned())
     })
+}
+
+/// The top-level window whose title starts with `relief view`.
+fn find_window(conn: &impl Connection, root: u32) -> Option<u32> {
+    let tree = conn.query_tree(root).ok()?.reply().ok()?;
+    tree.children.into_iter().find(|&w| title(conn, w).is_some_and(|t| t.starts_with("relief view")))
+}
+
+/// Waits until the window's title contains `want` (the title follows the shown setting).
+fn wait_for_title(conn: &impl Connection, window: u32, want: &str) -> String {
+    let end = Instant::now() + PATIENCE;
+    loop {
+        let t = title(conn, window).unwrap_or_default();
+        if t.contains(want) {
+            return t;
+        }
+        assert!(Instant::now() < end, "the title `{t}` never showed `{want}`");
+        std::thread::sleep(Duration::from_millis(50));
+    }
 }
 
 /// Presses and releases the key that types `keysym`, through XTest.
@@ -231,14 +245,41 @@ fn press(conn: &impl Connection, root: u32, keysym: u32) {
 }
 
 /// The window's pixels as RGBA, from X's 24-bit BGRX ZPixmap.
-fn capture(conn: &impl Connection, window: u32) -> RgbaImage {
+fn capture(conn: &impl Connection, window: u32, size: (u32, u32)) -> RgbaImage {
     let geo = conn.get_geometry(window).unwrap().reply().unwrap();
-    assert_eq!((u32::from(geo.width), u32::from(geo.height)), SIZE, "the window has the size asked for");
+    assert_eq!((u32::from(geo.width), u32::from(geo.height)), size, "the window's size");
     let img = conn.get_image(ImageFormat::Z_PIXMAP, window, 0, 0, geo.width, geo.height, !0).unwrap().reply().unwrap();
     assert_eq!(img.depth, 24, "a 24-bit window");
-    assert_eq!(img.data.len(), SIZE.0 as usize * SIZE.1 as usize * 4, "32 bits per pixel, no padding");
+    assert_eq!(img.data.len(), size.0 as usize * size.1 as usize * 4, "32 bits per pixel, no padding");
     let px = img.data.chunks_exact(4).flat_map(|p| [p[2], p[1], p[0], 255]).collect();
-    RgbaImage::new(SIZE.0, SIZE.1, px).unwrap()
+    RgbaImage::new(size.0, size.1, px).unwrap()
+}
+
+/// The window's contents once they stop changing (the software presenter may lag a frame).
+fn settled(conn: &impl Connection, window: u32, size: (u32, u32)) -> RgbaImage {
+    let mut shot = capture(conn, window, size);
+    for _ in 0..20 {
+        std::thread::sleep(Duration::from_millis(150));
+        let again = capture(conn, window, size);
+        if again.as_bytes() == shot.as_bytes() {
+            break;
+        }
+        shot = again;
+    }
+    shot
+}
+
+/// The top `rows` rows of a picture.
+fn top(img: &RgbaImage, rows: u32) -> RgbaImage {
+    let n = (img.width() * rows * 4) as usize;
+    RgbaImage::new(img.width(), rows, img.as_bytes()[..n].to_vec()).unwrap()
+}
+
+/// The bottom `rows` rows of a picture.
+fn bottom(img: &RgbaImage, rows: u32) -> RgbaImage {
+    let n = (img.width() * rows * 4) as usize;
+    let b = img.as_bytes();
+    RgbaImage::new(img.width(), rows, b[b.len() - n..].to_vec()).unwrap()
 }
 
 fn flip_mean(reference: &RgbaImage, test: &RgbaImage) -> f32 {
@@ -262,12 +303,12 @@ fn read_png(path: &Path) -> RgbaImage {
 }
 
 /// What `relief render` draws for the scene file with `technique`, at the window's size.
-fn headless(renderer: &Renderer, file: &Path, cache: &Cache, technique: Technique) -> RgbaImage {
+fn headless(renderer: &Renderer, file: &Path, cache: &Cache, technique: Technique, size: (u32, u32)) -> RgbaImage {
     let scene = Scene::load(file).unwrap().with_technique(technique).unwrap();
     let plan = Plan::new(&scene, cache).unwrap();
     let run = relief_scene::execute_except(&plan, cache, &relief_scene::StageBakers, &relief_scene::render::skip_for_render, &mut |_, _| {}).unwrap();
     let prepared = relief_scene::render::prepare(&scene, &plan, 0, &run).unwrap();
-    prepared.render(renderer, SIZE.0, SIZE.1).unwrap()
+    prepared.render(renderer, size.0, size.1).unwrap()
 }
 
 fn window_matches_headless_render() {
@@ -310,6 +351,18 @@ fn window_matches_headless_render() {
     let window = find_window(&conn, root).expect("the viewer's window");
     conn.set_input_focus(InputFocus::PARENT, window, x11rb::CURRENT_TIME).unwrap();
     conn.flush().unwrap();
+    let normal = headless(&renderer, &file, &cache, Technique::Normal, SIZE);
+    let pom = headless(&renderer, &file, &cache, Technique::Pom, SIZE);
+
+    // First as opened: the status line at the foot over the headless picture, which fills the
+    // rest; the title names the technique.
+    wait_for_title(&conn, window, "normal");
+    let opened = settled(&conn, window, SIZE);
+    let band = 16;
+    let above = flip_mean(&top(&normal, SIZE.1 - band), &top(&opened, SIZE.1 - band));
+    assert!(above <= FLIP_MEAN_MAX, "above the status line the window differs from the headless render: {above}");
+    let texted = bottom(&opened, band).as_bytes().chunks_exact(4).zip(bottom(&normal, band).as_bytes().chunks_exact(4)).filter(|(a, b)| a != b).count();
+    assert!(texted > 200, "the status line is drawn ({texted} pixels differ in the bottom {band} rows)");
 
     // Status line off, then none -> normal -> offset -> offset-limited -> steep -> pom.
     press(&conn, root, u32::from(b'o'));
@@ -318,19 +371,8 @@ fn window_matches_headless_render() {
     }
     let shown = wait_for(&lines, &mut viewer, "showing pom");
     assert!(shown.contains("overlay off"), "{shown}");
-
-    // The window's contents once they stop changing (the software presenter may lag a frame).
-    let mut shot = capture(&conn, window);
-    for _ in 0..20 {
-        std::thread::sleep(Duration::from_millis(150));
-        let again = capture(&conn, window);
-        if again.as_bytes() == shot.as_bytes() {
-            break;
-        }
-        shot = again;
-    }
-    let pom = headless(&renderer, &file, &cache, Technique::Pom);
-    let normal = headless(&renderer, &file, &cache, Technique::Normal);
+    wait_for_title(&conn, window, "pom 8-32");
+    let shot = settled(&conn, window, SIZE);
     let right = flip_mean(&pom, &shot);
     let wrong = flip_mean(&normal, &shot);
     eprintln!("  FLIP mean: window vs headless pom {right:.5}, vs headless normal {wrong:.5}");
@@ -354,6 +396,33 @@ fn window_matches_headless_render() {
     let file_image = read_png(&png);
     let d = flip_mean(&pom, &file_image);
     assert!(d <= FLIP_MEAN_MAX, "the screenshot file differs from the view: FLIP mean {d}");
+
+    // Resized: the next frame has the new size and is the headless render at that size.
+    let small = (192, 160);
+    conn.configure_window(window, &ConfigureWindowAux::new().width(small.0).height(small.1)).unwrap();
+    conn.flush().unwrap();
+    wait_for(&lines, &mut viewer, &format!("frame at {}x{}", small.0, small.1));
+    let resized = settled(&conn, window, small);
+    let d = flip_mean(&headless(&renderer, &file, &cache, Technique::Pom, small), &resized);
+    assert!(d <= FLIP_MEAN_MAX, "after the resize the window differs from the headless render: FLIP mean {d}");
+
+    // Hidden and shown again (X's minimise, without a window manager): drawn again, the same.
+    conn.unmap_window(window).unwrap();
+    conn.flush().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    conn.map_window(window).unwrap();
+    conn.set_input_focus(InputFocus::PARENT, window, x11rb::CURRENT_TIME).unwrap();
+    conn.flush().unwrap();
+    let reference = headless(&renderer, &file, &cache, Technique::Pom, small);
+    let end = Instant::now() + PATIENCE;
+    let mut d = f32::INFINITY;
+    while Instant::now() < end {
+        d = flip_mean(&reference, &settled(&conn, window, small));
+        if d <= FLIP_MEAN_MAX {
+            break;
+        }
+    }
+    assert!(d <= FLIP_MEAN_MAX, "after being shown again the window differs from the headless render: FLIP mean {d}");
 
     // q closes the window cleanly: exit status 0.
     press(&conn, root, u32::from(b'q'));

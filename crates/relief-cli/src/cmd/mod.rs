@@ -9,3 +9,4 @@ pub mod parallax;
 pub mod plan;
 pub mod render;
 pub mod tangents;
+pub mod view;

@@ -337,8 +337,9 @@ impl App {
         {
             self.announced = self.requested;
             println!(
-                "relief view: showing {} {}x{} overlay {} on {}",
+                "relief view: showing {} ({}) {}x{} overlay {} on {}",
                 self.state.technique_line(),
+                self.state.params_line(),
                 w,
                 h,
                 if self.state.overlay || self.state.help { "on" } else { "off" },

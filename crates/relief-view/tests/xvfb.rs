@@ -304,7 +304,11 @@ fn read_png(path: &Path) -> RgbaImage {
 
 /// What `relief render` draws for the scene file with `technique`, at the window's size.
 fn headless(renderer: &Renderer, file: &Path, cache: &Cache, technique: Technique, size: (u32, u32)) -> RgbaImage {
-    let scene = Scene::load(file).unwrap().with_technique(technique).unwrap();
+    render_scene(renderer, &Scene::load(file).unwrap().with_technique(technique).unwrap(), cache, size)
+}
+
+fn render_scene(renderer: &Renderer, scene: &Scene, cache: &Cache, size: (u32, u32)) -> RgbaImage {
+    let scene = scene.clone();
     let plan = Plan::new(&scene, cache).unwrap();
     let run = relief_scene::execute_except(&plan, cache, &relief_scene::StageBakers, &relief_scene::render::skip_for_render, &mut |_, _| {}).unwrap();
     let prepared = relief_scene::render::prepare(&scene, &plan, 0, &run).unwrap();
@@ -423,6 +427,29 @@ fn window_matches_headless_render() {
         }
     }
     assert!(d <= FLIP_MEAN_MAX, "after being shown again the window differs from the headless render: FLIP mean {d}");
+
+    // The rest of the techniques, each shown in turn, then horizon shadows and a larger
+    // amplitude: both rebake in the background (horizon maps; normal, cone and pyramid maps
+    // depend on the amplitude too) and the window ends up with the headless render of that setting.
+    for name in ["relief", "secant", "cone", "relaxed-cone", "maxmip"] {
+        press(&conn, root, u32::from(b't'));
+        wait_for(&lines, &mut viewer, &format!("showing {name}"));
+    }
+    press(&conn, root, u32::from(b'h'));
+    wait_for(&lines, &mut viewer, "horizon 8");
+    press(&conn, root, u32::from(b'='));
+    let shown = wait_for(&lines, &mut viewer, "amp 0.0625");
+    assert!(shown.contains("showing maxmip") && shown.contains("horizon 8"), "{shown}");
+    let mut rebaked = Scene::load(&file).unwrap().with_technique(Technique::MaxMip).unwrap();
+    rebaked.shadows = relief_scene::Shadows::Horizon {
+        directions: relief_view::state::HORIZON_DIRECTIONS,
+        softness: relief_view::state::SHADOW_SOFTNESS,
+        max_distance: None,
+    };
+    rebaked.material.amplitude = 0.0625;
+    let reference = render_scene(&renderer, &rebaked, &cache, small);
+    let d = flip_mean(&reference, &settled(&conn, window, small));
+    assert!(d <= FLIP_MEAN_MAX, "after the rebake the window differs from the headless render: FLIP mean {d}");
 
     // q closes the window cleanly: exit status 0.
     press(&conn, root, u32::from(b'q'));

@@ -781,6 +781,66 @@ impl GltfFile {
     }
 }
 
+/// One placement of a mesh by the file's scene.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshInstance {
+    /// Index of the mesh in the file.
+    pub mesh: usize,
+    /// Object to world: the node matrices (or translation * rotation * scale) from the scene's
+    /// root down to the node holding the mesh, in glTF's axes (+y up, metres).
+    pub transform: glam::Mat4,
+}
+
+impl GltfFile {
+    /// Where the file's scene places its meshes: one instance per node that holds a mesh, under
+    /// the root nodes of the default scene (`scene`, else the first of `scenes`). A file without
+    /// scenes places every mesh once at the identity, as viewers do.
+    ///
+    /// # Errors
+    /// [`GltfError::Malformed`] for a node reached twice (a cycle, or two parents), a node index
+    /// past the node list, or a transform that is not finite.
+    pub fn mesh_instances(&self) -> Result<Vec<MeshInstance>, GltfError> {
+        let root = &self.root;
+        let scene = root.scene.map(|s| s.value()).or(if root.scenes.is_empty() { None } else { Some(0) });
+        let Some(scene) = scene.and_then(|s| root.scenes.get(s)) else {
+            return Ok((0..root.meshes.len()).map(|mesh| MeshInstance { mesh, transform: glam::Mat4::IDENTITY }).collect());
+        };
+        let bad = |node: usize, cause: &str| GltfError::Malformed { prim: format!("node {node}"), cause: cause.into() };
+        let mut out = Vec::new();
+        // Depth first with an explicit stack. glTF gives a node at most one parent, so a node
+        // reached twice (a cycle, or a shared child that could blow up exponentially) is refused.
+        let mut stack: Vec<(usize, glam::Mat4)> = scene.nodes.iter().rev().map(|n| (n.value(), glam::Mat4::IDENTITY)).collect();
+        let mut seen = vec![false; root.nodes.len()];
+        while let Some((n, parent)) = stack.pop() {
+            match seen.get_mut(n) {
+                None => return Err(bad(n, "does not exist")),
+                Some(true) => return Err(bad(n, "is reached twice (a node has at most one parent)")),
+                Some(s) => *s = true,
+            }
+            let node = &root.nodes[n];
+            let local = match node.matrix {
+                Some(m) => glam::Mat4::from_cols_array(&m),
+                None => glam::Mat4::from_scale_rotation_translation(
+                    glam::Vec3::from_array(node.scale.unwrap_or([1.0; 3])),
+                    glam::Quat::from_array(node.rotation.map_or([0.0, 0.0, 0.0, 1.0], |r| r.0)).normalize(),
+                    glam::Vec3::from_array(node.translation.unwrap_or([0.0; 3])),
+                ),
+            };
+            let world = parent * local;
+            if !world.is_finite() {
+                return Err(bad(n, "has a transform that is not finite"));
+            }
+            if let Some(mesh) = node.mesh {
+                out.push(MeshInstance { mesh: mesh.value(), transform: world });
+            }
+            for c in node.children.iter().flatten().rev() {
+                stack.push((c.value(), world));
+            }
+        }
+        Ok(out)
+    }
+}
+
 /// Standard base64 with padding (RFC 4648), for data URIs.
 fn base64(data: &[u8]) -> String {
     const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -822,6 +882,65 @@ mod tests {
                 }
                 // The gltf crate itself demands a buffer view here: refused at parse, also fine.
                 Err(e) => assert!(view.is_empty(), "the file with a view must parse: {e}"),
+            }
+        }
+    }
+
+    /// A document with one mesh (a single triangle) and the given nodes and scenes JSON.
+    fn with_nodes(nodes: &str, scenes: &str) -> GltfFile {
+        GltfFile::from_slice(with_nodes_doc(nodes, scenes).as_bytes(), None).unwrap()
+    }
+
+    fn with_nodes_doc(nodes: &str, scenes: &str) -> String {
+        format!(
+            r#"{{"asset":{{"version":"2.0"}},{scenes}"nodes":{nodes},
+            "buffers":[{{"byteLength":36,"uri":"data:application/octet-stream;base64,{zeros}"}}],
+            "bufferViews":[{{"buffer":0,"byteLength":36}}],
+            "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[0,0,0]}}],
+            "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}]}}"#,
+            zeros = "A".repeat(48)
+        )
+    }
+
+    #[test]
+    fn mesh_instances_compose_node_transforms_from_the_root_down() {
+        use glam::{Mat4, Quat, Vec3};
+        let f = with_nodes(
+            r#"[{"translation":[1,2,3],"children":[1]},
+                {"rotation":[0,0.7071068,0,0.7071068],"scale":[2,2,2],"children":[2],"mesh":0},
+                {"matrix":[1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1],"mesh":0},
+                {"mesh":0}]"#,
+            r#""scene":0,"scenes":[{"nodes":[0]}],"#,
+        );
+        let got = f.mesh_instances().unwrap();
+        let parent = Mat4::from_translation(Vec3::new(1.0, 2.0, 3.0));
+        let child = parent * Mat4::from_scale_rotation_translation(Vec3::splat(2.0), Quat::from_rotation_y(std::f32::consts::FRAC_PI_2), Vec3::ZERO);
+        let grandchild = child * Mat4::from_translation(Vec3::new(0.0, 0.0, 5.0));
+        assert_eq!(got.len(), 2, "node 3 is in no scene: {got:?}");
+        assert!(got[0].transform.abs_diff_eq(child, 1e-5), "{:?}", got[0]);
+        assert!(got[1].transform.abs_diff_eq(grandchild, 1e-5), "{:?}", got[1]);
+        // The grandchild's origin: 5 along the child's z, which the quarter turn about y sends
+        // to +x, scaled by 2, then moved by the parent.
+        assert!(got[1].transform.transform_point3(Vec3::ZERO).abs_diff_eq(Vec3::new(11.0, 2.0, 3.0), 1e-4));
+    }
+
+    #[test]
+    fn mesh_instances_without_scenes_place_each_mesh_once_and_refuse_bad_hierarchies() {
+        let f = with_nodes("[]", "");
+        assert_eq!(f.mesh_instances().unwrap(), vec![MeshInstance { mesh: 0, transform: glam::Mat4::IDENTITY }]);
+        for (nodes, why) in [
+            (r#"[{"children":[1]},{"children":[0],"mesh":0}]"#, "reached twice"),
+            (r#"[{"children":[2]},{"children":[2]},{"mesh":0}]"#, "reached twice"),
+            (r#"[{"translation":[3e38,0,0],"children":[1]},{"translation":[3e38,0,0],"mesh":0}]"#, "not finite"),
+        ] {
+            let scenes = if why == "reached twice" && nodes.contains(r#"{"children":[2]},{"children":[2]}"#) { r#""scenes":[{"nodes":[0,1]}],"# } else { r#""scenes":[{"nodes":[0]}],"# };
+            match GltfFile::from_slice(with_nodes_doc(nodes, scenes).as_bytes(), None) {
+                Ok(f) => {
+                    let err = f.mesh_instances().unwrap_err().to_string();
+                    assert!(err.contains(why), "{nodes}: {err}");
+                }
+                // The gltf crate's own validation may refuse the hierarchy first: also fine.
+                Err(e) => assert!(!e.is_empty()),
             }
         }
     }

@@ -124,11 +124,25 @@ pub fn meshes(scene: &Scene) -> Result<Vec<(RMesh, Mat4)>, RenderSceneError> {
             };
             vec![(mesh, transform)]
         }
-        Mesh::Gltf { path, info } => info
-            .primitives
-            .iter()
-            .map(|p| -> Result<(RMesh, Mat4), RenderError> { Ok((RMesh::from_gltf(path, p.mesh, p.primitive)?, Mat4::IDENTITY)) })
-            .collect::<Result<Vec<_>, RenderError>>()?,
+        Mesh::Gltf { path, info } => {
+            // Every primitive where the file's scene places its mesh (glTF's frame, +y up, is the
+            // scene's), each mesh loaded once however many nodes show it.
+            let file = relief_io::gltf::GltfFile::read(path).map_err(|e| map_error(path.display().to_string(), e))?;
+            let instances = file.mesh_instances().map_err(|e| map_error(path.display().to_string(), e))?;
+            let mut parts = Vec::new();
+            for p in &info.primitives {
+                let placed: Vec<Mat4> = instances.iter().filter(|i| i.mesh == p.mesh).map(|i| i.transform).collect();
+                if placed.is_empty() {
+                    continue;
+                }
+                let mesh = RMesh::from_gltf(path, p.mesh, p.primitive)?;
+                parts.extend(placed.into_iter().map(|t| (mesh.clone(), t)));
+            }
+            if parts.is_empty() {
+                return Err(map_error(path.display().to_string(), "the file's scene places none of its meshes"));
+            }
+            parts
+        }
     };
     let scale = scene.material.uv_scale;
     if scale == 1.0 {

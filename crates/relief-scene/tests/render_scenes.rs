@@ -73,3 +73,32 @@ fn technique_mapping_covers_every_technique() {
         assert_eq!(r.is_parallax(), t.is_parallax(), "{t} -> {}", r.name());
     }
 }
+
+#[test]
+fn gltf_meshes_go_where_the_files_nodes_place_them() {
+    // A plane placed twice by the file's scene: once moved and turned, once under a scaled
+    // parent. No renderer is needed to see where the meshes go.
+    let dir = std::env::temp_dir().join(format!("relief-scene-nodes-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let plane = relief_tangent::shapes::plane(1, 1);
+    let file = relief_io::gltf::GltfFile::from_primitives(&[relief_io::gltf::PrimitiveSpec::new(&plane)]);
+    let mut json: serde_json::Value = serde_json::from_slice(&file.to_bytes(false).unwrap()).unwrap();
+    json["nodes"] = serde_json::json!([
+        {"mesh": 0, "translation": [2.0, 0.0, 0.0], "rotation": [0.0, 0.0, 0.7071068, 0.7071068]},
+        {"scale": [3.0, 3.0, 3.0], "children": [2]},
+        {"mesh": 0, "translation": [0.0, 1.0, 0.0]}
+    ]);
+    json["scenes"] = serde_json::json!([{"nodes": [0, 1]}]);
+    json["scene"] = serde_json::json!(0);
+    std::fs::write(dir.join("two.gltf"), serde_json::to_vec(&json).unwrap()).unwrap();
+    let scene = Scene::from_toml("[mesh]\ngltf = \"two.gltf\"\n[material.procedural]\nsize = 8\nwaves = {}\n[technique]\nname = \"normal\"\n", &dir.join("scene.toml")).unwrap();
+    let parts = relief_scene::render::meshes(&scene).unwrap();
+    let origins: Vec<glam::Vec3> = parts.iter().map(|(_, t)| t.transform_point3(glam::Vec3::ZERO)).collect();
+    assert_eq!(parts.len(), 2, "{origins:?}");
+    assert!(origins[0].abs_diff_eq(glam::vec3(2.0, 0.0, 0.0), 1e-5), "{origins:?}");
+    assert!(origins[1].abs_diff_eq(glam::vec3(0.0, 3.0, 0.0), 1e-5), "{origins:?}");
+    // The quarter turn about z sends the first plane's +x to +y.
+    assert!(parts[0].1.transform_vector3(glam::Vec3::X).abs_diff_eq(glam::Vec3::Y, 1e-5));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -847,11 +847,12 @@ fn fs_depth(in: VsOut) -> DepthOut {
     return out;
 }
 
+// The f32s as their bits: uint targets render on every adapter (GLES 3.0 cannot render f32).
 struct ProbeOut {
     // hit uv, entry uv.
-    @location(0) uv: vec4f,
+    @location(0) uv: vec4u,
     // tangent-space view vector, visibility of the first light.
-    @location(1) view: vec4f,
+    @location(1) view: vec4u,
 }
 
 // What the CPU twins need per pixel: the entry UV and view vector the shader saw, and its answer.
@@ -859,7 +860,7 @@ struct ProbeOut {
 fn fs_probe(in: VsOut) -> ProbeOut {
     let s = shade(in);
     var out: ProbeOut;
-    out.uv = vec4f(s.hit.uv, in.uv);
-    out.view = vec4f(s.view_t, s.visibility);
+    out.uv = bitcast<vec4u>(vec4f(s.hit.uv, in.uv));
+    out.view = bitcast<vec4u>(vec4f(s.view_t, s.visibility));
     return out;
 }

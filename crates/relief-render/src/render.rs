@@ -15,7 +15,11 @@ use relief_field::Edge;
 
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-const PROBE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+// The probe's f32s travel as their bits in a uint target: every adapter renders Rgba32Uint
+// (GLES 3.0 included, where Rgba32Float is not renderable), and the bits come back exact.
+const PROBE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
+/// The clear value of an uncovered probe texel: the bits of -1.0f32 (as a uint clear colour).
+const PROBE_UNCOVERED: f64 = 3_212_836_864.0;
 
 /// The longest the renderer waits for the GPU to finish a frame or a read-back before it gives
 /// up with [`RenderError::Gpu`]: far beyond any frame on a software rasteriser, short enough that
@@ -570,7 +574,7 @@ impl Renderer {
         let bg = scene.background;
         let clear = match pass_kind {
             Pass::Color => wgpu::Color { r: f64::from(bg.x), g: f64::from(bg.y), b: f64::from(bg.z), a: 1.0 },
-            Pass::Probe => wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: -1.0 },
+            Pass::Probe => wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: PROBE_UNCOVERED },
         };
         let attachments: Vec<Option<wgpu::RenderPassColorAttachment<'_>>> = color_views
             .iter()

@@ -174,7 +174,7 @@ pub fn probe_supported(r: &Renderer) -> bool {
     match r.render_probe(&s, 4, 4) {
         Ok(_) => true,
         Err(e @ relief_render::RenderError::Pipeline { .. }) if e.to_string().contains("not renderable") => {
-            eprintln!("SKIPPED: {} cannot render Rgba32Float probe targets ({e})", r.adapter_info().summary());
+            eprintln!("SKIPPED: {} cannot render the probe targets ({e})", r.adapter_info().summary());
             false
         }
         Err(e) => panic!("probe render failed: {e}"),

@@ -29,7 +29,8 @@ pub const GPU_WAIT: std::time::Duration = std::time::Duration::from_secs(60);
 /// What one frame of [`Renderer::render_to_view`] cost.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameTime {
-    /// CPU time to record the frame (uniforms, bind groups, pipeline look-up, commands), ms.
+    /// CPU time to record the frame (uniforms, bind groups, pipeline look-up, commands), ms;
+    /// the first frame of a feature set also pays for compiling its pipeline.
     pub cpu_ms: f64,
     /// Wall time from submit until the GPU finished, ms: the GPU's cost plus scheduling.
     pub wait_ms: f64,

@@ -80,3 +80,18 @@ fn a_view_of_an_srgb_format_shows_the_offscreen_picture() {
     let d = max_diff(&linear, offscreen.as_bytes());
     assert!(d > 40, "a linear target should differ clearly, differs by {d}");
 }
+
+#[test]
+fn with_timestamps_the_frame_time_is_the_gpus_own() {
+    let Some(probe) = common::renderer("render_to_view timestamps") else { return };
+    drop(probe);
+    let r = Renderer::new(&relief_render::RendererOptions { timestamps: true, ..Default::default() }).unwrap();
+    let scene = scenes::bumpy_sphere(&r, &scenes::bumpy_material(32, 0.02));
+    let (px, time) = draw_into(&r, &scene, wgpu::TextureFormat::Bgra8UnormSrgb, 40, 40);
+    eprintln!("timestamps: {}, frame {time:?}", r.has_timestamps());
+    assert_eq!(time.gpu_ms.is_some(), r.has_timestamps(), "{time:?}");
+    assert!(time.gpu_ms.is_none_or(|g| g.is_finite() && g >= 0.0), "{time:?}");
+    // Timing changes nothing in the picture.
+    let plain = r.render(&scene, 40, 40).unwrap();
+    assert!(max_diff(&px, plain.as_bytes()) <= 1);
+}

@@ -309,7 +309,7 @@ impl App {
         match result {
             Ok(t) => {
                 g.renderer.queue().present(frame);
-                let ms = t.gpu_ms.unwrap_or(t.cpu_ms + t.wait_ms);
+                let ms = t.cpu_ms + t.wait_ms;
                 self.frame = Some(t);
                 self.frame_ms = Some(self.frame_ms.map_or(ms, |old| 0.8 * old + 0.2 * ms));
             }

@@ -92,8 +92,8 @@ pub struct ViewOptions {
 }
 
 impl ViewOptions {
-    /// Defaults: the scene's size, the default cache, screenshots in the current folder, lines
-    /// on stdout.
+    /// Defaults: the scene's size, the default cache, screenshots in the current folder, GPU
+    /// timestamps where the adapter has them, lines on stdout.
     #[must_use]
     pub fn new(scene: Scene, title: impl Into<String>) -> Self {
         Self {
@@ -102,7 +102,8 @@ impl ViewOptions {
             size: None,
             cache: Cache::new(Cache::default_dir()),
             screenshots: PathBuf::from("."),
-            renderer: RendererOptions::default(),
+            // GPU timestamps where the adapter has them: the frame time is then the GPU's own.
+            renderer: RendererOptions { timestamps: true, ..RendererOptions::default() },
             echo: true,
         }
     }

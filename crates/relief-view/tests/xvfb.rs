@@ -428,6 +428,37 @@ fn window_matches_headless_render() {
     }
     assert!(d <= FLIP_MEAN_MAX, "after being shown again the window differs from the headless render: FLIP mean {d}");
 
+    // Dragging with the left button orbits the camera: the picture changes; r puts the scene's
+    // camera back, and with it the headless picture.
+    let reference = headless(&renderer, &file, &cache, Technique::Pom, small);
+    let at = conn.translate_coordinates(window, root, 0, 0).unwrap().reply().unwrap();
+    let (x0, y0) = (at.dst_x + 96, at.dst_y + 80);
+    const MOTION: u8 = 6;
+    const BUTTON_PRESS: u8 = 4;
+    const BUTTON_RELEASE: u8 = 5;
+    conn.xtest_fake_input(MOTION, 0, 0, root, x0, y0, 0).unwrap();
+    conn.xtest_fake_input(BUTTON_PRESS, 1, 0, root, 0, 0, 0).unwrap();
+    for k in 1..=6 {
+        conn.xtest_fake_input(MOTION, 0, 0, root, x0 + 8 * k, y0, 0).unwrap();
+        conn.flush().unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    conn.xtest_fake_input(BUTTON_RELEASE, 1, 0, root, 0, 0, 0).unwrap();
+    conn.flush().unwrap();
+    let end = Instant::now() + PATIENCE;
+    let mut turned = 0.0;
+    while Instant::now() < end && turned <= 4.0 * FLIP_MEAN_MAX {
+        turned = flip_mean(&reference, &settled(&conn, window, small));
+    }
+    assert!(turned > 4.0 * FLIP_MEAN_MAX, "dragging did not turn the view: FLIP mean {turned}");
+    press(&conn, root, u32::from(b'r'));
+    let end = Instant::now() + PATIENCE;
+    let mut back = f32::INFINITY;
+    while Instant::now() < end && back > FLIP_MEAN_MAX {
+        back = flip_mean(&reference, &settled(&conn, window, small));
+    }
+    assert!(back <= FLIP_MEAN_MAX, "reset did not bring the scene's view back: FLIP mean {back}");
+
     // The rest of the techniques, each shown in turn, then horizon shadows and a larger
     // amplitude: both rebake in the background (horizon maps; normal, cone and pyramid maps
     // depend on the amplitude too) and the window ends up with the headless render of that setting.

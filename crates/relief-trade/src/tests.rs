@@ -18,7 +18,8 @@ fn tiny_study_fills_every_section() {
     for s in ["## Closing table", "## Height to normal", "## Parallax", "## Tangents", "## Horizon", "## Rendered images"] {
         let at = text.find(s).unwrap_or_else(|| panic!("section {s} missing"));
         // Every measured section has a table row with a number before the next section.
-        if s != "## Rendered images" {
+        // Rendered images has numbers wherever an adapter exists (lavapipe in CI).
+        if s != "## Rendered images" || study.render.adapter.is_some() {
             let body = &text[at + s.len()..];
             let body = &body[..body.find("\n## ").unwrap_or(body.len())];
             assert!(body.lines().any(|l| l.starts_with('|') && has_number(l)), "section {s} has no numbers:\n{body}");
@@ -35,6 +36,14 @@ fn tiny_study_fills_every_section() {
     assert!(by("steep 32").samples > by("offset").samples);
     assert!(study.normal.iter().all(|r| r.rms_deg.is_finite() && r.mpix_per_s > 0.0));
     assert!(study.horizon.rows.iter().all(|r| (0.0..=1.0).contains(&r.mismatch) && r.bake_ms > 0.0));
+    if study.render.adapter.is_some() {
+        // Every technique rendered; exact tracing beats flat normal mapping against the truth.
+        let r = &study.render;
+        assert_eq!(r.rows.len(), relief_render::Technique::ALL.len(), "{:?}", r.skipped);
+        assert!(r.covered > 0 && r.rows.iter().all(|x| x.flip_mean.is_finite() && x.frame_ms > 0.0));
+        let by = |name: &str| r.rows.iter().find(|x| x.technique == name).expect(name).flip_mean;
+        assert!(by("maximum-mipmap") < by("normal"), "maxmip {} vs normal {}", by("maximum-mipmap"), by("normal"));
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

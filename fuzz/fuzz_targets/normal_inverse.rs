@@ -15,7 +15,7 @@ fuzz_target!(|data: &[u8]| {
         .map(|k| floats.get(3 * k..3 * k + 3).map_or(Vec3::Z, |v| Vec3::new(v[0], v[1], v[2])))
         .collect();
     let Ok(map) = NormalMap::new(w, h, normals) else { return };
-    let edge = [Edge::Clamp, Edge::Wrap, Edge::Mirror][usize::from(dims >> 6)];
+    let edge = [Edge::Clamp, Edge::Wrap, Edge::Mirror][usize::from(dims >> 6) % 3];
     let opts = InverseOptions { edge, tolerance: 1e-4, max_iterations: 200, threads: Threads::Single };
     let Ok(z) = relief_normal::height_from_normals(&map, &opts) else { return };
     assert!(z.z.iter().all(|v| v.is_finite()) && z.residual.is_finite(), "non-finite heights");

@@ -172,6 +172,23 @@ fn prim_name(root: &json::Root, mesh: usize, prim: usize) -> String {
     }
 }
 
+/// Refuses a GLB whose header declares a total length shorter than the header itself: gltf 1.4
+/// subtracts the 12 header bytes from it unchecked, which panics under overflow checks (found by
+/// the `gltf_tangents` fuzz target).
+fn check_glb_header(bytes: &[u8]) -> Result<(), String> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok(());
+    }
+    let Some(length) = bytes.get(8..12) else {
+        return Err(format!("the GLB header is cut off ({} of 12 bytes)", bytes.len()));
+    };
+    let length = u32::from_le_bytes([length[0], length[1], length[2], length[3]]);
+    if length < 12 {
+        return Err(format!("the GLB header declares a total length of {length} bytes, less than the header's 12"));
+    }
+    Ok(())
+}
+
 impl GltfFile {
     /// Reads a `.gltf` (with its external or embedded buffers) or `.glb` file.
     pub fn read(path: &Path) -> Result<Self, GltfError> {
@@ -183,6 +200,7 @@ impl GltfFile {
 
     /// Parses glTF or GLB bytes; external buffers are looked up relative to `base`.
     pub fn from_slice(bytes: &[u8], base: Option<&Path>) -> Result<Self, String> {
+        check_glb_header(bytes)?;
         let g = ::gltf::Gltf::from_slice(bytes).map_err(|e| e.to_string())?;
         let blob = g.blob.clone();
         let data = ::gltf::import_buffers(&g.document, base, blob).map_err(|e| e.to_string())?;
@@ -861,6 +879,21 @@ fn base64(data: &[u8]) -> String {
 mod tests {
     use super::*;
     use relief_tangent::shapes;
+
+    #[test]
+    fn glb_header_shorter_than_itself_is_an_error_not_a_panic() {
+        // The gltf_tangents fuzz target's crash input (fuzz/regressions/gltf_tangents/), and its
+        // smallest forms: a declared total length under 12 bytes, or a header cut off.
+        let found: &[u8] = b"glTF\x02\xde\x01\x00\x00\x00\x00\x00\x00\x00\x00\x00 \x04\x00\x00l\x03\x00\x00JON{\"a2.0\"},\"sceneF\x00\x00\x00\x00";
+        for (bytes, says) in [
+            (found.to_vec(), "total length of 0 bytes"),
+            ([&b"glTF"[..], &2u32.to_le_bytes(), &11u32.to_le_bytes()].concat(), "total length of 11 bytes"),
+            (b"glTF\x02\x00".to_vec(), "cut off (6 of 12 bytes)"),
+        ] {
+            let e = GltfFile::from_slice(&bytes, None).err().expect("refused");
+            assert!(e.contains(says), "{e}");
+        }
+    }
 
     /// A file whose accessor claims far more elements than its buffer holds, with and without a
     /// buffer view: refused as malformed, and nothing the size of the claim is allocated.

@@ -132,13 +132,11 @@ pub fn normal_map_into(surface: &Surface, opts: &NormalOptions, map: &mut Normal
     map.width = w;
     map.height = h;
     map.normals.resize(w as usize * h as usize, Vec3::Z);
-    run(surface, opts, &mut map.normals, |gx, gy, inv, out| {
-        // The square roots and divisions in a pass of their own, which vectorises; then the
-        // interleaved stores.
-        for ((t, &x), &y) in inv.iter_mut().zip(gx).zip(gy) {
-            *t = 1.0 / (x * x + y * y + 1.0).sqrt();
-        }
-        for (((o, &x), &y), &t) in out.iter_mut().zip(gx).zip(gy).zip(inv.iter()) {
+    run(surface, opts, &mut map.normals, |gx, gy, out| {
+        // Zipped slices, so this vectorises (square roots and divisions four at a time, then
+        // the interleaved stores).
+        for ((o, &x), &y) in out.iter_mut().zip(gx).zip(gy) {
+            let t = 1.0 / (x * x + y * y + 1.0).sqrt();
             *o = Vec3::new(x * t, y * t, t);
         }
     });
@@ -149,7 +147,7 @@ pub fn normal_map_into(surface: &Surface, opts: &NormalOptions, map: &mut Normal
 #[must_use]
 pub fn slopes(surface: &Surface, opts: &NormalOptions) -> Vec<Vec2> {
     let mut out = vec![Vec2::ZERO; surface.field.as_slice().len()];
-    run(surface, opts, &mut out, |gx, gy, _, out| {
+    run(surface, opts, &mut out, |gx, gy, out| {
         for ((o, &x), &y) in out.iter_mut().zip(gx).zip(gy) {
             *o = Vec2::new(-x + 0.0, -y + 0.0);
         }
@@ -175,10 +173,9 @@ fn scale(surface: &Surface, depth: bool) -> Vec2 {
 
 
 /// Runs the filter over every row and turns each row's negated slopes into `T`s with
-/// `emit(gx, gy, spare, out)` (`gx[i], gy[i] = (-d_x, -d_y)` of texel `i`, a scratch row, the row
-/// of `out`),
+/// `emit(gx, gy, out)` (`gx[i], gy[i] = (-d_x, -d_y)` of texel `i`, `out` the row of the output),
 /// written over `out` (one `T` per texel, row-major).
-fn run<T: Copy + Send>(surface: &Surface, opts: &NormalOptions, out: &mut [T], emit: impl Fn(&[f32], &[f32], &mut [f32], &mut [T]) + Sync) {
+fn run<T: Copy + Send>(surface: &Surface, opts: &NormalOptions, out: &mut [T], emit: impl Fn(&[f32], &[f32], &mut [T]) + Sync) {
     let field = &surface.field;
     let (w, h) = (field.width() as usize, field.height() as usize);
     debug_assert_eq!(out.len(), w * h);
@@ -216,7 +213,6 @@ struct Scratch {
     deriv: Vec<f32>,
     gx: Vec<f32>,
     gy: Vec<f32>,
-    spare: Vec<f32>,
 }
 
 /// Filters row `j` of `field` with a radius-`R` separable kernel into `out` (one `T` per texel).
@@ -236,7 +232,7 @@ fn filter_row<const R: usize, T>(
     s: Vec2,
     scratch: &mut Scratch,
     out: &mut [T],
-    emit: &impl Fn(&[f32], &[f32], &mut [f32], &mut [T]),
+    emit: &impl Fn(&[f32], &[f32], &mut [T]),
 ) {
     let w = field.width() as usize;
     let h = field.height();
@@ -249,8 +245,7 @@ fn filter_row<const R: usize, T>(
     scratch.deriv.resize(padded, 0.0);
     scratch.gx.resize(w, 0.0);
     scratch.gy.resize(w, 0.0);
-    scratch.spare.resize(w, 0.0);
-    let Scratch { smooth, deriv, gx, gy, spare } = scratch;
+    let Scratch { smooth, deriv, gx, gy } = scratch;
     let (smooth, deriv) = (&mut smooth[..padded], &mut deriv[..padded]);
     {
         let (sc, dc) = (&mut smooth[R..R + w], &mut deriv[R..R + w]);
@@ -299,7 +294,7 @@ fn filter_row<const R: usize, T>(
             *y = nsy * *y + 0.0;
         }
     }
-    emit(gx, gy, &mut spare[..w], &mut out[..w]);
+    emit(gx, gy, &mut out[..w]);
 }
 
 /// The column pass of a radius-`R` kernel, one pass per tap over whole rows (zipped slices, no

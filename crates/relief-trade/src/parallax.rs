@@ -373,7 +373,7 @@ pub fn write(md: &mut Markdown, study: &ParallaxStudy, charts: &[Chart]) {
          divided by `e_z` — traced as our POM on the surface with its amplitude scaled by `e_z`, scored against the real surface. \
          **LearnOpenGL POM 8-32** = the tutorial's 8 to 32 layers by `|e_z|`, with the division by `e_z`: exactly our POM 8-32. \
          **HDRP POM 5-15+3s** = HDRP's pixel displacement: layers angle-linear `lerp(min, max, acos(e_z) / (π/2))` with the Lit \
-         material's minimum and maximum steps 5 and 15 (rounded to the nearest count), then 3 secant steps (HDRP's early exit at \
+         material's minimum and maximum steps 5 and 15 (the defaults of its `_PPDMinSamples` and `_PPDMaxSamples` properties; rounded to the nearest count), then 3 secant steps (HDRP's early exit at \
          |Δ| <= 0.01 is not reproduced, so the count is an upper bound).",
     );
     let th = study.nearest_theta(70.0);

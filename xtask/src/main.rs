@@ -85,6 +85,21 @@ fn test(rest: &[String]) -> Result<(), String> {
         run("renderer tests on GL (llvmpipe through EGL)", gl)?;
         ran.push("WGPU_BACKEND=gl cargo test -p relief-render".into());
 
+        // The viewer end to end under Xvfb: the workspace pass above ran it on the default
+        // adapter (or it printed SKIP); here once more on GL, and loudly skipped without Xvfb.
+        if project_root().join("crates/relief-view").exists() {
+            if on_path("Xvfb") {
+                let mut view = cargo();
+                view.env("WGPU_BACKEND", "gl").args(["test", "--package", "relief-view", "--test", "xvfb"]);
+                run("viewer under Xvfb on GL", view)?;
+                ran.push("WGPU_BACKEND=gl cargo test -p relief-view --test xvfb (viewer under Xvfb)".into());
+            } else {
+                let why = "SKIPPED viewer under Xvfb: Xvfb is not on PATH (Debian: apt-get install xvfb; .ci/run installs it)";
+                println!("xtask: {why}");
+                ran.push(why.into());
+            }
+        }
+
         // The renderer embeds shaders/ through a symlink; a published crate must still carry it.
         let out = cargo()
             .args(["package", "--package", "relief-render", "--list", "--allow-dirty", "--offline"])
@@ -167,4 +182,9 @@ fn bless(_rest: &[String]) -> Result<(), String> {
     let mut t = cargo();
     t.env("RELIEF_BLESS", "1").args(["test", "--package", "relief-render", "--test", "golden", "golden"]);
     run("rewrite golden images", t)
+}
+
+/// Whether `program` is an executable file in a folder of `PATH`.
+fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join(program).is_file()))
 }

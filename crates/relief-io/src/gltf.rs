@@ -189,6 +189,27 @@ fn check_glb_header(bytes: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
+/// Refuses a primitive whose `POSITION` names an accessor that does not exist: gltf-json 1.4's
+/// validation indexes the accessor list with it unchecked and panics (found by the
+/// `gltf_tangents` fuzz target).
+fn check_position_indices(root: &json::Root) -> Result<(), String> {
+    let positions = json::validation::Checked::Valid(json::mesh::Semantic::Positions);
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            if let Some(a) = prim.attributes.get(&positions)
+                && a.value() >= root.accessors.len()
+            {
+                return Err(format!(
+                    "mesh {m} primitive {p}: POSITION names accessor {}, but there are {}",
+                    a.value(),
+                    root.accessors.len()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 impl GltfFile {
     /// Reads a `.gltf` (with its external or embedded buffers) or `.glb` file.
     pub fn read(path: &Path) -> Result<Self, GltfError> {
@@ -201,11 +222,13 @@ impl GltfFile {
     /// Parses glTF or GLB bytes; external buffers are looked up relative to `base`.
     pub fn from_slice(bytes: &[u8], base: Option<&Path>) -> Result<Self, String> {
         check_glb_header(bytes)?;
-        let g = ::gltf::Gltf::from_slice(bytes).map_err(|e| e.to_string())?;
-        let blob = g.blob.clone();
-        let data = ::gltf::import_buffers(&g.document, base, blob).map_err(|e| e.to_string())?;
+        let g = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| e.to_string())?;
+        let root = g.document.into_json();
+        check_position_indices(&root)?;
+        let document = ::gltf::Document::from_json(root).map_err(|e| e.to_string())?;
+        let data = ::gltf::import_buffers(&document, base, g.blob).map_err(|e| e.to_string())?;
         let buffers = data.into_iter().map(|d| d.0).collect();
-        Ok(Self { root: g.document.into_json(), buffers })
+        Ok(Self { root: document.into_json(), buffers })
     }
 
     /// The document (read-only).
@@ -879,6 +902,22 @@ fn base64(data: &[u8]) -> String {
 mod tests {
     use super::*;
     use relief_tangent::shapes;
+
+    #[test]
+    fn position_naming_a_missing_accessor_is_an_error_not_a_panic() {
+        // The gltf_tangents fuzz target's second crash (fuzz/regressions/gltf_tangents/), reduced:
+        // POSITION names accessor 5 of 1.
+        let doc = r#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":5}}]}],
+            "buffers":[{"byteLength":12,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAA"}],
+            "bufferViews":[{"buffer":0,"byteLength":12}],
+            "accessors":[{"bufferView":0,"componentType":5126,"count":1,"type":"VEC3","min":[0,0,0],"max":[0,0,0]}]}"#;
+        let e = GltfFile::from_slice(doc.as_bytes(), None).err().expect("refused");
+        assert_eq!(e, "mesh 0 primitive 0: POSITION names accessor 5, but there are 1");
+        // With POSITION in range the same document reads (it needs no buffer).
+        let ok = doc.replace(r#""POSITION":5"#, r#""POSITION":0"#);
+        let r = GltfFile::from_slice(ok.as_bytes(), None);
+        assert!(r.is_ok(), "{:?}", r.err());
+    }
 
     #[test]
     fn glb_header_shorter_than_itself_is_an_error_not_a_panic() {

@@ -253,3 +253,16 @@ fn an_output_format_that_does_not_fit_is_a_usage_error_and_writes_nothing() {
     }
     assert_eq!(d.names(), vec!["h.png".to_string()], "nothing written");
 }
+
+#[test]
+fn tangents_fuzz_crashes_are_one_line_errors() {
+    // Both panicked inside the gltf crate before relief-io checked for them (fuzz/regressions/).
+    let mut short = b"glTF".to_vec();
+    short.extend_from_slice(&2u32.to_le_bytes());
+    short.extend_from_slice(&0u32.to_le_bytes());
+    short.extend_from_slice(b"JSON{}");
+    tangents_refuse("short.glb", &short, "total length of 0 bytes, less than the header's 12");
+    let (json, _) = gltf_parts(&MeshSpec::quad(), None, 0, None);
+    let json = json.replacen(r#""POSITION":0"#, r#""POSITION":9"#, 1);
+    tangents_refuse("pos.gltf", json.as_bytes(), "POSITION names accessor 9, but there are 4");
+}

@@ -189,6 +189,20 @@ fn check_glb_header(bytes: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
+/// The document as JSON. gltf-json 1.4 leaves a scene's empty `nodes` out when it writes but
+/// requires the field when it reads, so a document with an empty scene would not read back (found
+/// by the `gltf_tangents` fuzz target); it is written as `[]`, as such an input had it.
+fn json_bytes(root: &json::Root, pretty: bool) -> Result<Vec<u8>, String> {
+    let mut v = json::serialize::to_value(root).map_err(|e| e.to_string())?;
+    if let Some(scenes) = v.get_mut("scenes").and_then(json::Value::as_array_mut) {
+        for scene in scenes.iter_mut().filter_map(json::Value::as_object_mut) {
+            scene.entry("nodes").or_insert_with(|| json::Value::Array(Vec::new()));
+        }
+    }
+    let bytes = if pretty { json::serialize::to_vec_pretty(&v) } else { json::serialize::to_vec(&v) };
+    bytes.map_err(|e| e.to_string())
+}
+
 /// Refuses a primitive whose `POSITION` names an accessor that does not exist: gltf-json 1.4's
 /// validation indexes the accessor list with it unchecked and panics (found by the
 /// `gltf_tangents` fuzz target).
@@ -624,7 +638,7 @@ impl GltfFile {
     pub fn to_bytes(&self, glb: bool) -> Result<Vec<u8>, String> {
         let (mut root, data) = self.merged();
         if glb {
-            let json = root.to_vec().map_err(|e| e.to_string())?;
+            let json = json_bytes(&root, false)?;
             let g = ::gltf::binary::Glb {
                 header: ::gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
                 json: json.into(),
@@ -635,7 +649,7 @@ impl GltfFile {
             if let Some(b) = root.buffers.first_mut() {
                 b.uri = Some(format!("data:application/octet-stream;base64,{}", base64(&data)));
             }
-            root.to_vec_pretty().map_err(|e| e.to_string())
+            json_bytes(&root, true)
         }
     }
 
@@ -917,6 +931,18 @@ mod tests {
         let ok = doc.replace(r#""POSITION":5"#, r#""POSITION":0"#);
         let r = GltfFile::from_slice(ok.as_bytes(), None);
         assert!(r.is_ok(), "{:?}", r.err());
+    }
+
+    #[test]
+    fn a_document_with_an_empty_scene_reads_back_after_writing() {
+        // The gltf_tangents fuzz target's third crash (fuzz/regressions/gltf_tangents/), reduced.
+        let doc = r#"{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[]}]}"#;
+        let f = GltfFile::from_slice(doc.as_bytes(), None).expect("reads");
+        for glb in [true, false] {
+            let bytes = f.to_bytes(glb).expect("writes");
+            let back = GltfFile::from_slice(&bytes, None).expect("reads back");
+            assert_eq!(back.json().scenes.len(), 1);
+        }
     }
 
     #[test]

@@ -203,6 +203,37 @@ fn json_bytes(root: &json::Root, pretty: bool) -> Result<Vec<u8>, String> {
     bytes.map_err(|e| e.to_string())
 }
 
+/// gltf 1.4's buffer import percent-decodes a relative URI and unwraps the result as UTF-8, so a
+/// URI such as `%FF` panics there: refuse it first.
+fn check_buffer_uris(root: &json::Root) -> Result<(), String> {
+    for (k, b) in root.buffers.iter().enumerate() {
+        let Some(uri) = b.uri.as_deref() else { continue };
+        if uri.contains(':') {
+            continue;
+        }
+        let bytes = uri.as_bytes();
+        let hex = |c: u8| (c as char).to_digit(16);
+        let mut decoded = Vec::with_capacity(bytes.len());
+        let mut i = 0;
+        while i < bytes.len() {
+            match (bytes[i], bytes.get(i + 1).and_then(|&c| hex(c)), bytes.get(i + 2).and_then(|&c| hex(c))) {
+                (b'%', Some(hi), Some(lo)) => {
+                    decoded.push((hi * 16 + lo) as u8);
+                    i += 3;
+                }
+                (c, _, _) => {
+                    decoded.push(c);
+                    i += 1;
+                }
+            }
+        }
+        if std::str::from_utf8(&decoded).is_err() {
+            return Err(format!("buffer {k}: its URI is not UTF-8 once percent-decoded"));
+        }
+    }
+    Ok(())
+}
+
 /// Refuses a primitive whose `POSITION` names an accessor that does not exist: gltf-json 1.4's
 /// validation indexes the accessor list with it unchecked and panics (found by the
 /// `gltf_tangents` fuzz target).
@@ -239,6 +270,7 @@ impl GltfFile {
         let g = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| e.to_string())?;
         let root = g.document.into_json();
         check_position_indices(&root)?;
+        check_buffer_uris(&root)?;
         let document = ::gltf::Document::from_json(root).map_err(|e| e.to_string())?;
         let data = ::gltf::import_buffers(&document, base, g.blob).map_err(|e| e.to_string())?;
         let buffers = data.into_iter().map(|d| d.0).collect();
@@ -942,6 +974,22 @@ mod tests {
             let bytes = f.to_bytes(glb).expect("writes");
             let back = GltfFile::from_slice(&bytes, None).expect("reads back");
             assert_eq!(back.json().scenes.len(), 1);
+        }
+    }
+
+    #[test]
+    fn buffer_uris_that_are_not_utf8_once_decoded_are_errors_not_panics() {
+        // The gltf_tangents fuzz target's fourth crash (fuzz/regressions/gltf_tangents/), reduced:
+        // a relative buffer URI holding `%AA`, which gltf 1.4's import unwraps as UTF-8.
+        for (uri, ok) in [("a%AAb.bin", false), ("%FF", false), ("a%C3%A9.bin", true), ("100%.bin", true)] {
+            let doc = format!(r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":4,"uri":"{uri}"}}]}}"#);
+            match GltfFile::from_slice(doc.as_bytes(), None) {
+                Err(e) if !ok => assert!(e.contains("not UTF-8"), "{uri}: {e}"),
+                // A valid name still cannot be read from a slice without a folder: an error, not
+                // the UTF-8 one.
+                Err(e) => assert!(!e.contains("not UTF-8"), "{uri}: {e}"),
+                Ok(_) => panic!("{uri}: a relative buffer read without a base folder"),
+            }
         }
     }
 

@@ -317,9 +317,15 @@ pub enum Technique {
         max_steps: u32,
     },
     /// The ground truth: the exact first intersection with the bilinear surface, cell by cell, in
-    /// `f64`. Independent of every other technique; not meant for a shader.
+    /// `f64`. Independent of every other technique; not meant for a shader. It walks at most
+    /// [`EXACT_MAX_CELLS`] cells: a ray whose footprint is longer (an amplitude of hundreds of
+    /// thousands of texels) ends at its last safe point with [`Hit::exhausted`] set.
     Exact,
 }
+
+/// The most cells [`Technique::Exact`] walks along one ray (a bound on its time for absurd
+/// amplitudes; every footprint up to 4 million texels long is traced exactly).
+pub const EXACT_MAX_CELLS: u64 = 1 << 22;
 
 impl Technique {
     /// Tatarchuk's DirectX sample defaults (8 to 50 layers).

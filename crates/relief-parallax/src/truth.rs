@@ -8,7 +8,7 @@
 //! cancellation-free root pair, and the smallest root is polished by bisection on the exact patch.
 //! A cell whose highest corner is under the ray's lowest point over it is skipped without a solve.
 
-use crate::{Estimate, RaySetup, Sampler};
+use crate::{EXACT_MAX_CELLS, Estimate, RaySetup, Sampler};
 
 pub(crate) fn exact(s: &Sampler<'_>, ray: &RaySetup, field_max: f32) -> Estimate {
     let (w, h) = (f64::from(s.field.width()), f64::from(s.field.height()));
@@ -21,7 +21,9 @@ pub(crate) fn exact(s: &Sampler<'_>, ray: &RaySetup, field_max: f32) -> Estimate
     let floor_dir = |x: f64, d: f64| if d < 0.0 { x.ceil() - 1.0 } else { x.floor() };
     let mut ix = floor_dir(sx + t * dx, dx) as i64;
     let mut iy = floor_dir(sy + t * dy, dy) as i64;
-    let budget = (dx.abs() + dy.abs()).ceil() as u64 + 8;
+    // Every cell the footprint crosses, but never more than the cap (see `EXACT_MAX_CELLS`).
+    let cells = (dx.abs() + dy.abs()).ceil() as u64 + 8;
+    let budget = cells.min(EXACT_MAX_CELLS);
     let mut samples = 0u32;
     for _ in 0..budget {
         let nx = if dx > 0.0 {
@@ -53,6 +55,7 @@ pub(crate) fn exact(s: &Sampler<'_>, ray: &RaySetup, field_max: f32) -> Estimate
             }
         }
         if t_out >= 1.0 {
+            t = 1.0;
             break;
         }
         if nx <= ny {
@@ -61,6 +64,12 @@ pub(crate) fn exact(s: &Sampler<'_>, ray: &RaySetup, field_max: f32) -> Estimate
             iy += if dy > 0.0 { 1 } else { -1 };
         }
         t = t_out;
+    }
+    if t < 1.0 {
+        // Out of cells: the ray is still above the surface at `t`, its last safe point.
+        let mut e = Estimate::at_t(ray, t as f32, samples);
+        e.exhausted = true;
+        return e;
     }
     // At t = 1 the ray is at the bottom of the relief, never above the surface.
     Estimate::at_t(ray, 1.0, samples)

@@ -323,3 +323,27 @@ fn soft_shadows() {
     let grazing = tr.shadow(&hit, Vec3::new(-1.0, 0.0, 0.0), p);
     assert!(grazing.visibility.is_finite() && (0.0..=1.0).contains(&grazing.visibility));
 }
+
+#[test]
+fn exact_tracing_of_an_absurd_amplitude_stops_at_its_cell_cap() {
+    // The horizon_parallax fuzz target's timeout (fuzz/regressions/horizon_parallax/): a 1x2
+    // field at amplitude 1e6 seen at a grazing angle. Looking along u over the low row (height
+    // 0.2, constant along u), the ray comes down from 0.9 by about 1e-7 per cell: some 10^7 cells.
+    let field = HeightField::new(1, 2, vec![0.2, 0.9]).unwrap();
+    for edge in [Edge::Clamp, Edge::Wrap, Edge::Mirror] {
+        let s = Surface::new(field.clone(), 1e6, edge).unwrap();
+        let t = prepared(&s, Options::default());
+        let frag = Fragment::new(Vec2::new(0.3, 0.25), Vec3::new(1.0, 0.0, 0.02));
+        let hit = t.trace(Technique::Exact, frag).unwrap();
+        assert!(hit.uv.is_finite() && hit.height.is_finite() && hit.depth.is_finite(), "{edge:?}: {hit:?}");
+        // The cap is reached, and said so; the point returned is still above the surface.
+        assert!(hit.exhausted, "{edge:?}: {hit:?}");
+        assert!(hit.height > 0.2, "{edge:?}: {hit:?}");
+        assert!(u64::from(hit.samples) <= 4 * relief_parallax::EXACT_MAX_CELLS + 16, "{edge:?}: {} samples", hit.samples);
+    }
+    // A footprint under the cap is traced to the end as before: never flagged.
+    let s = Surface::new(field, 50.0, Edge::Wrap).unwrap();
+    let t = prepared(&s, Options::default());
+    let hit = t.trace(Technique::Exact, Fragment::new(Vec2::new(0.3, 0.25), Vec3::new(1.0, 0.0, 0.02))).unwrap();
+    assert!(!hit.exhausted && (hit.height - 0.2).abs() < 1e-4, "{hit:?}");
+}

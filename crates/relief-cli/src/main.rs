@@ -6,7 +6,6 @@
 
 mod cmd;
 mod error;
-mod font;
 
 use std::process::ExitCode;
 

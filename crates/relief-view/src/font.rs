@@ -1,5 +1,6 @@
-//! A built-in 5x7 bitmap font, so that the overlay needs no font file. Upper-case letters,
-//! digits and the punctuation the status line and help use; lower case is drawn as upper case
+//! A built-in 5x7 bitmap font, so that the overlay (and `relief demo`'s contact sheet) needs no
+//! font file. Upper-case letters, digits and the punctuation the status line and help use; lower
+//! case is drawn as upper case
 //! and anything else as a blank.
 
 /// Glyph width in font pixels.
@@ -136,6 +137,27 @@ mod tests {
         draw_text(&mut px, w, -100, 50, "HELLO", 3, [9; 4]);
         draw_text(&mut px, w, 38, 10, "W", 2, [9; 4]);
         assert_ne!(px, before, "the corner W is partly inside");
+    }
+
+    #[test]
+    fn draws_known_glyph_and_clips() {
+        // Moved with the font from relief-cli, whose demo labels its contact sheet with it.
+        let (w, h) = (8u32, 9u32);
+        let mut px = vec![0u8; (w * h * 4) as usize];
+        draw_text(&mut px, w, 1, 1, "L", 1, [255; 4]);
+        let on = |x: u32, y: u32| px[((y * w + x) * 4) as usize] == 255;
+        // L: the left column down all seven rows, the bottom row across five.
+        assert!((1..8).all(|y| on(1, y)));
+        assert!((1..6).all(|x| on(x, 7)));
+        assert!(!on(2, 3) && !on(0, 0) && !on(6, 7));
+        assert_eq!(px.iter().filter(|&&b| b == 255).count(), 11 * 4);
+        // Far outside the buffer: nothing drawn, no panic.
+        let before = px.clone();
+        draw_text(&mut px, w, -100, 50, "WWW", 3, [7; 4]);
+        draw_text(&mut px, w, 6, 6, "8", 4, [9; 4]);
+        assert_eq!(px[..4 * 6 * w as usize], before[..4 * 6 * w as usize]);
+        assert_eq!(text_width("AB", 2), 22);
+        assert_eq!(text_width("", 2), 0);
     }
 
     #[test]

@@ -12,7 +12,7 @@ use relief_scene::{Plan, Scene};
 use crate::cmd::plan::cache_arg;
 use crate::cmd::render::{bake, bake_summary, renderer};
 use crate::error::{CliError, CliResult};
-use crate::font;
+use relief_view::font;
 
 /// Arguments of `relief demo`.
 #[derive(Debug, clap::Args)]

@@ -62,6 +62,7 @@ mod mesh;
 mod pipeline;
 mod render;
 mod scene;
+pub mod twin;
 
 pub use error::RenderError;
 pub use gpu::{AdapterSummary, Renderer, RendererOptions};

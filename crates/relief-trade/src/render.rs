@@ -15,6 +15,7 @@
 use glam::{Mat4, Vec2, Vec3};
 use relief_field::{Edge, HeightField, Surface};
 use relief_parallax::{Options, Tracer};
+use relief_render::twin::{blinn_phong, srgb_decode, srgb_encode};
 use relief_render::{
     Camera, ColorMap, ConeMap, Light, Lights, Material, Mesh, MinMaxPyramid, NormalMap, ParallaxParams,
     RelaxedConeMap, Renderer, RendererOptions, RgbaImage, Scene, Technique,
@@ -74,17 +75,6 @@ fn height_colors(field: &HeightField) -> ColorMap {
     ColorMap::new(field.width(), field.height(), texels).expect("a colour per texel")
 }
 
-fn linear(b: u8) -> f32 {
-    let s = f32::from(b) / 255.0;
-    if s <= 0.04045 { s / 12.92 } else { ((s + 0.055) / 1.055).powf(2.4) }
-}
-
-fn srgb(x: f32) -> u8 {
-    let x = x.clamp(0.0, 1.0);
-    let s = if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 };
-    (s * 255.0 + 0.5) as u8
-}
-
 /// Bilinear between texel centres, tiled, as the renderer's repeat sampler filters.
 fn bilinear<T: Copy>(w: u32, h: u32, uv: Vec2, at: impl Fn(u32, u32) -> T, lerp: impl Fn(T, T, f32) -> T) -> T {
     let (x, y) = (uv.x * w as f32 - 0.5, uv.y * h as f32 - 0.5);
@@ -94,18 +84,6 @@ fn bilinear<T: Copy>(w: u32, h: u32, uv: Vec2, at: impl Fn(u32, u32) -> T, lerp:
     let a = lerp(f(i, j), f(i + 1, j), x - x0);
     let b = lerp(f(i, j + 1), f(i + 1, j + 1), x - x0);
     lerp(a, b, y - y0)
-}
-
-/// The renderer's Blinn-Phong for one directional light (relief.wgsl's `shade`), in the plane's
-/// tangent frame (= world).
-fn blinn_phong(m: &Material, albedo: Vec3, ambient: Vec3, n: Vec3, l: Vec3, v: Vec3, visibility: f32) -> [u8; 4] {
-    let l = l.normalize();
-    let facing = (l.z * 10.0).clamp(0.0, 1.0);
-    let diffuse = n.dot(l).max(0.0);
-    let h = (l + v).normalize_or(n);
-    let spec = if diffuse > 0.0 { n.dot(h).max(1e-8).powf(m.shininess) } else { 0.0 };
-    let c = albedo * ambient + (albedo * diffuse + m.specular * spec) * facing * visibility;
-    [srgb(c.x), srgb(c.y), srgb(c.z), 255]
 }
 
 fn flip(reference: &RgbaImage, test: &RgbaImage) -> (f32, f32) {
@@ -134,7 +112,7 @@ fn ground_truth(scene: &Scene, surface: &Surface, material: &Material, light: Ve
     for y in 0..size {
         for x in 0..size {
             let px = &mut pixels[((y * size + x) * 4) as usize..][..4];
-            px.copy_from_slice(&[srgb(bg.x), srgb(bg.y), srgb(bg.z), 255]);
+            px.copy_from_slice(&[srgb_encode(bg.x), srgb_encode(bg.y), srgb_encode(bg.z), 255]);
             let (o, d) = scene.camera.pixel_ray(x, y, size, size);
             // The renderer draws only where the ray crosses the polygon (z = 0, |x|, |y| <= 1).
             if d.z >= 0.0 {
@@ -151,11 +129,11 @@ fn ground_truth(scene: &Scene, surface: &Surface, material: &Material, light: Ve
             let n = bilinear(nw, nh, hit.uv, |i, j| level[(j * nw + i) as usize], |a, b, t| a.lerp(b, t)).normalize_or(Vec3::Z);
             let albedo = bilinear(cw, ch, hit.uv, |i, j| {
                 let t = colors.texels()[(j * cw + i) as usize];
-                Vec3::new(linear(t[0]), linear(t[1]), linear(t[2]))
+                Vec3::new(srgb_decode(t[0]), srgb_decode(t[1]), srgb_decode(t[2]))
             }, |a, b, t| a.lerp(b, t));
             let lifted = hit.position + hit.normal * 1e-5;
             let visibility = if truth.occluded(lifted, light, f32::INFINITY) { 0.0 } else { 1.0 };
-            px.copy_from_slice(&blinn_phong(material, albedo * material.albedo, Vec3::splat(0.1), n, light, -d, visibility));
+            px.copy_from_slice(&blinn_phong(material, albedo * material.albedo, Vec3::splat(0.1), n, light, -d, Vec3::ONE, visibility));
         }
     }
     (RgbaImage::new(size, size, pixels).expect("size * size pixels"), covered)

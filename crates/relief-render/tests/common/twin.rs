@@ -1,5 +1,5 @@
 //! Bridges from the CPU crates (relief-parallax, relief-horizon) to the renderer's materials,
-//! and a CPU Blinn-Phong that shades a pixel the way relief.wgsl does.
+//! and relief-render's CPU Blinn-Phong (`relief_render::twin`) under the names the tests use.
 
 use glam::{Vec2, Vec3};
 use relief_field::Surface;
@@ -56,31 +56,9 @@ pub fn horizon_maps(map: &relief_horizon::HorizonMap) -> HorizonMaps {
     HorizonMaps::new(map.width(), map.height(), map.directions().count(), map.as_slice().to_vec()).expect("horizon")
 }
 
-/// The linear-to-sRGB transfer of the render target.
-pub fn srgb(x: f32) -> u8 {
-    let x = x.clamp(0.0, 1.0);
-    let s = if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 };
-    (s * 255.0 + 0.5) as u8
-}
-
-/// relief.wgsl's Blinn-Phong for one directional light in tangent space with the given linear
-/// albedo: `albedo * ambient + (albedo * max(n.l, 0) + spec * pow(n.h, e)) * facing * visibility`.
-#[allow(clippy::too_many_arguments)]
-pub fn blinn_phong(m: &Material, albedo: Vec3, ambient: Vec3, n: Vec3, l: Vec3, v: Vec3, light: Vec3, visibility: f32) -> [u8; 4] {
-    let l = l.normalize();
-    let facing = (l.z * 10.0).clamp(0.0, 1.0);
-    let diffuse = n.dot(l).max(0.0);
-    let h = (l + v).normalize_or(n);
-    let spec = if diffuse > 0.0 { n.dot(h).max(1e-8).powf(m.shininess) } else { 0.0 };
-    let c = albedo * ambient + (albedo * diffuse + m.specular * spec) * light * facing * visibility;
-    [srgb(c.x), srgb(c.y), srgb(c.z), 255]
-}
-
-/// sRGB byte to linear.
-pub fn linear(b: u8) -> f32 {
-    let s = f32::from(b) / 255.0;
-    if s <= 0.04045 { s / 12.92 } else { ((s + 0.055) / 1.055).powf(2.4) }
-}
+// Each test binary uses some of these (as with the rest of `common`).
+#[allow(unused_imports)]
+pub use relief_render::twin::{blinn_phong, srgb_decode as linear, srgb_encode as srgb};
 
 /// An sRGB albedo texture that colours the relief by height, so a shaded image shows where the
 /// view ray landed.

@@ -7,8 +7,8 @@ use rayon::prelude::*;
 
 use crate::Mesh;
 
-/// Runs the fast method; returns per-corner tangents and which corners got no frame.
-pub(crate) fn generate(mesh: &Mesh) -> (Vec<[f32; 4]>, Vec<bool>) {
+/// Runs the fast method; returns per-corner tangents, w = 0 where a corner got no frame.
+pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
     let n = mesh.positions.len();
     let tris = mesh.triangulated();
     let mut sacc = vec![Vec3::ZERO; n];
@@ -53,7 +53,5 @@ pub(crate) fn generate(mesh: &Mesh) -> (Vec<[f32; 4]>, Vec<bool>) {
     } else {
         (0..n).map(per_vertex).collect()
     };
-    let out: Vec<[f32; 4]> = mesh.indices.iter().map(|&v| per[v as usize]).collect();
-    let missing = out.iter().map(|t| t[3] == 0.0).collect();
-    (out, missing)
+    mesh.indices.iter().map(|&v| per[v as usize]).collect()
 }

@@ -263,18 +263,24 @@ impl Mesh {
 /// Computes tangents per face corner with `method`.
 pub fn generate(mesh: &Mesh, method: Method) -> Result<Tangents, TangentError> {
     mesh.validate()?;
-    let (mut corners, missing) = match method {
+    let mut corners = match method {
         Method::MikkTSpace => mikktspace::generate(mesh),
         Method::Fast => fast::generate(mesh),
     };
-    let mut fallback_corners = 0;
-    for (k, t) in corners.iter_mut().enumerate() {
-        let n = Vec3::from(mesh.normals[mesh.indices[k] as usize]);
-        if missing[k] || !usable(*t) {
-            *t = fallback_tangent_v(n);
-            fallback_corners += 1;
+    // w = 0 marks a corner the algorithm gave no frame.
+    let fall_back = |(k, t): (usize, &mut [f32; 4])| -> usize {
+        if t[3] != 0.0 && usable(*t) {
+            return 0;
         }
-    }
+        *t = fallback_tangent_v(Vec3::from(mesh.normals[mesh.indices[k] as usize]));
+        1
+    };
+    let fallback_corners = if corners.len() >= 1 << 16 {
+        use rayon::prelude::*;
+        corners.par_iter_mut().enumerate().with_min_len(1 << 14).map(fall_back).sum()
+    } else {
+        corners.iter_mut().enumerate().map(fall_back).sum()
+    };
     Ok(Tangents { corners, fallback_corners })
 }
 

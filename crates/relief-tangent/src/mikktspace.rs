@@ -2,10 +2,21 @@
 //!
 //! The reference finds neighbours with one global edge sort and builds groups by recursion over
 //! the whole mesh. Here, every group lives around one welded vertex, so the work is done per
-//! vertex *fan* (the good triangles around it, in triangle order), in parallel. The one global
-//! order dependency of the reference (the first group to reach a "group with any" triangle fixes
-//! its handedness) is kept by a sequential pass, in the reference's seed order, over the few fans
-//! that contain such triangles.
+//! vertex *fan* (the good triangles around it, in triangle order), in parallel.
+//!
+//! Almost every fan is *plain*: one manifold umbrella (every edge into the vertex shared by at
+//! most one other fan triangle), all triangles of one handedness, no frames exactly opposite.
+//! Then the reference makes the whole fan one group, and [`plain_fan`] computes its frame from
+//! flat lane arrays with no graph search. Every other fan takes the general path
+//! ([`general_fan`]), a literal per-fan transcription of the reference's grouping. Both sum in
+//! fan order with the same operations, so a plain fan gets the same bits either way (tested).
+//!
+//! The one global order dependency of the reference (the first group to reach a "group with
+//! any" triangle fixes its handedness) is kept by a sequential pass, in the reference's seed
+//! order, over the few fans that contain such triangles.
+//!
+//! Memory is the other half of speed: fresh pages cost more than the arithmetic here, so the
+//! per-triangle data is a few flat arrays (no per-corner copies) and the output is written once.
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -17,6 +28,8 @@ const NONE: u32 = u32::MAX;
 const PARALLEL_MIN: usize = 20_000;
 /// Vertices per parallel work item.
 const BLOCK: usize = 2048;
+/// Largest fan the plain path takes (its lane arrays and bit masks); larger ones are rare.
+const LANES: usize = 16;
 
 const DEGENERATE: u8 = 1;
 const GROUP_WITH_ANY: u8 = 2;
@@ -25,26 +38,17 @@ const QUAD_ONE_DEGENERATE: u8 = 8;
 const QUAD_FIRST: u8 = 16;
 const QUAD_SECOND: u8 = 32;
 
-/// One triangle of the (quad-split) mesh.
-#[derive(Clone, Copy)]
-struct Tri {
-    /// Corner ids (positions in `Mesh::indices`), in the reference's vertex order.
-    c: [u32; 3],
-    /// Welded vertex ids of the corners.
-    w: [u32; 3],
-    /// For the second half of a quad pair: the quad corner this half lacks.
-    missing: u32,
-    /// Normalised first-order tangent and bitangent, signed by orientation.
-    s: Vec3,
-    t: Vec3,
-    flags: u8,
-}
+/// The two ways to halve a quad (see [`quad_halves`]), as local corners.
+const HALVES: [[[u8; 3]; 2]; 2] = [[[0, 1, 2], [0, 2, 3]], [[0, 1, 3], [1, 2, 3]]];
+/// The quad corner each half of [`HALVES`] lacks.
+const HALF_LACKS: [[u8; 2]; 2] = [[3, 1], [2, 0]];
+/// Shape code of a whole triangle face in [`Layout::Mixed`].
+const WHOLE: u8 = 4;
 
 /// The reference's `normalize_or_zero`: only an all-zero (below `f32::MIN_POSITIVE`) vector stays.
 #[inline]
 fn nz(v: Vec3) -> Vec3 {
-    let nzc = |x: f32| x.abs() > f32::MIN_POSITIVE;
-    if nzc(v.x) || nzc(v.y) || nzc(v.z) { v * (v.dot(v).sqrt()).recip() } else { v }
+    if not_zero(v.x) || not_zero(v.y) || not_zero(v.z) { v * (v.dot(v).sqrt()).recip() } else { v }
 }
 
 #[inline]
@@ -52,19 +56,32 @@ fn not_zero(x: f32) -> bool {
     x.abs() > f32::MIN_POSITIVE
 }
 
-#[inline]
-fn pos(mesh: &Mesh, corner: u32) -> Vec3 {
-    Vec3::from(mesh.positions[mesh.indices[corner as usize] as usize])
-}
-
-#[inline]
-fn uv(mesh: &Mesh, corner: u32) -> [f32; 2] {
-    mesh.uvs[mesh.indices[corner as usize] as usize]
+/// `acos` on [-1, 1] without branches, so the fan loops vectorise: Abramowitz and Stegun 4.4.46,
+/// |error| < 2e-8 rad before f32 rounding. The reference takes an f64 `acos` of the same f32
+/// cosine; the corner weights differ by about 1e-7 relative, far below 0.01 degree.
+#[inline(always)]
+pub(crate) fn acos(x: f32) -> f32 {
+    let a = x.abs();
+    let mut p = -0.001_262_491_1_f32;
+    p = p * a + 0.006_670_090_1;
+    p = p * a - 0.017_088_125_6;
+    p = p * a + 0.030_891_881_0;
+    p = p * a - 0.050_174_304_6;
+    p = p * a + 0.088_978_987_4;
+    p = p * a - 0.214_598_801_6;
+    p = p * a + 1.570_796_305_0;
+    let r = (1.0 - a).sqrt() * p;
+    if x < 0.0 { std::f32::consts::PI - r } else { r }
 }
 
 /// The two halves of quad `c` (its four vertex indices) as local corner numbers: the shorter UV
 /// diagonal, or on a tie the shorter position diagonal (the 0-2 one when those tie as well).
 pub(crate) fn quad_halves(mesh: &Mesh, c: &[u32]) -> [[u8; 3]; 2] {
+    HALVES[quad_diagonal(mesh, c) as usize]
+}
+
+/// 0 when quad `c` splits along its 0-2 diagonal, 1 along 1-3 (see [`quad_halves`]).
+fn quad_diagonal(mesh: &Mesh, c: &[u32]) -> u8 {
     let tx = [0, 1, 2, 3].map(|i| mesh.uvs[c[i] as usize]);
     let l = [(2, 0), (3, 1)].map(|(a, b): (usize, usize)| {
         let d = [tx[a][0] - tx[b][0], tx[a][1] - tx[b][1]];
@@ -79,7 +96,7 @@ pub(crate) fn quad_halves(mesh: &Mesh, c: &[u32]) -> [[u8; 3]; 2] {
             d[1] >= d[0]
         }
     };
-    if diag02 { [[0, 1, 2], [0, 2, 3]] } else { [[0, 1, 3], [1, 2, 3]] }
+    if diag02 { 0 } else { 1 }
 }
 
 /// Welds vertices with bit-identical position, normal and UV (-0 counts as +0, as `==` does):
@@ -95,9 +112,10 @@ fn weld(mesh: &Mesh) -> Vec<u32> {
     };
     let hash = |k: &[u32; 8]| -> u64 {
         let mut h = 0x9E37_79B9_7F4A_7C15u64;
-        for &x in k {
-            h = (h ^ x as u64).wrapping_mul(0xFF51_AFD7_ED55_8CCD);
-            h ^= h >> 29;
+        for pair in k.chunks_exact(2) {
+            let x = pair[0] as u64 | (pair[1] as u64) << 32;
+            h = (h ^ x).wrapping_mul(0xFF51_AFD7_ED55_8CCD);
+            h ^= h >> 31;
         }
         h
     };
@@ -105,114 +123,231 @@ fn weld(mesh: &Mesh) -> Vec<u32> {
     let mask = cap - 1;
     // Open addressing; stores vertex index + 1 (0 = empty).
     let mut table = vec![0u32; cap];
-    let mut out = vec![0u32; n];
-    for v in 0..n {
-        let k = key(v);
-        let mut slot = (hash(&k) as usize) & mask;
-        loop {
-            let e = table[slot];
-            if e == 0 {
-                table[slot] = v as u32 + 1;
-                out[v] = v as u32;
-                break;
-            }
-            if key(e as usize - 1) == k {
-                out[v] = e - 1;
-                break;
-            }
-            slot = (slot + 1) & mask;
+    let mut out = Vec::with_capacity(n);
+    // Hash a batch ahead and touch its slots first, so the cache misses of a batch overlap.
+    const AHEAD: usize = 16;
+    let mut slots = [0usize; AHEAD];
+    let mut v0 = 0;
+    while v0 < n {
+        let m = AHEAD.min(n - v0);
+        let mut touch = 0u32;
+        for i in 0..m {
+            slots[i] = (hash(&key(v0 + i)) as usize) & mask;
+            touch |= table[slots[i]];
         }
+        std::hint::black_box(touch);
+        for (i, &start) in slots[..m].iter().enumerate() {
+            let v = v0 + i;
+            let k = key(v);
+            let mut slot = start;
+            loop {
+                let e = table[slot];
+                if e == 0 {
+                    table[slot] = v as u32 + 1;
+                    out.push(v as u32);
+                    break;
+                }
+                if key(e as usize - 1) == k {
+                    out.push(e - 1);
+                    break;
+                }
+                slot = (slot + 1) & mask;
+            }
+        }
+        v0 += m;
     }
     out
 }
 
-/// Splits faces into triangles and computes each triangle's first-order frame and flags.
-fn triangles(mesh: &Mesh, weld: &[u32]) -> Vec<Tri> {
-    let mut tris = Vec::with_capacity(mesh.indices.len() / 3 + mesh.indices.len() / 8);
-    let blank = Tri { c: [0; 3], w: [0; 3], missing: NONE, s: Vec3::ZERO, t: Vec3::ZERO, flags: 0 };
-    mesh.for_each_face(|_, start, size| {
-        let s = start as u32;
-        if size == 3 {
-            tris.push(Tri { c: [s, s + 1, s + 2], ..blank });
-        } else {
-            let c = &mesh.indices[start..start + 4];
-            let halves = quad_halves(mesh, c);
-            let missing = |h: [u8; 3]| (0..4u8).find(|i| !h.contains(i)).unwrap_or(3) as u32;
-            tris.push(Tri {
-                c: halves[0].map(|i| s + i as u32),
-                missing: s + missing(halves[0]),
-                flags: QUAD_FIRST,
-                ..blank
-            });
-            tris.push(Tri {
-                c: halves[1].map(|i| s + i as u32),
-                missing: s + missing(halves[1]),
-                flags: QUAD_SECOND,
-                ..blank
-            });
-        }
-    });
-    let per_tri = |tri: &mut Tri| {
-        tri.w = tri.c.map(|c| weld[mesh.indices[c as usize] as usize]);
-        let v = tri.c.map(|c| pos(mesh, c));
-        let vr = v.map(|p| p.to_array());
-        if vr[0] == vr[1] || vr[1] == vr[2] || vr[2] == vr[0] {
-            tri.flags |= DEGENERATE;
-            return;
-        }
-        let tx = tri.c.map(|c| uv(mesh, c));
-        let d_tx = [1, 2].map(|k| [tx[k][0] - tx[0][0], tx[k][1] - tx[0][1]]);
-        let d_v = [v[1] - v[0], v[2] - v[0]];
-        let signed = d_tx[0][0] * d_tx[1][1] - d_tx[0][1] * d_tx[1][0];
-        let area = signed.abs();
-        let s = (d_tx[1][1] * d_v[0]) - (d_tx[0][1] * d_v[1]);
-        let t = (-d_tx[1][0] * d_v[0]) + (d_tx[0][0] * d_v[1]);
-        tri.flags |= GROUP_WITH_ANY;
-        if signed > 0.0 {
-            tri.flags |= ORIENT;
-        }
-        if not_zero(area) {
-            let sign = if signed > 0.0 { 1.0f32 } else { -1.0 };
-            tri.s = nz(s) * sign;
-            tri.t = nz(t) * sign;
-            if not_zero(s.length() / area) && not_zero(t.length() / area) {
-                tri.flags &= !GROUP_WITH_ANY;
+/// Which mesh corners make up each triangle of the quad-split mesh.
+enum Layout {
+    /// Triangle `t` is corners `3t..3t + 3`.
+    Triangles,
+    /// Triangles `2q` and `2q + 1` are the halves of quad `q`, split along `diagonal[q]`.
+    Quads(Vec<u8>),
+    /// Per triangle: its face's first corner, and [`WHOLE`] or `diagonal * 2 + half`.
+    Mixed(Vec<(u32, u8)>),
+}
+
+impl Layout {
+    fn new(mesh: &Mesh) -> Self {
+        match &mesh.faces {
+            Faces::Triangles => Layout::Triangles,
+            Faces::Quads => {
+                let quads = mesh.indices.len() / 4;
+                let diag = |q: usize| quad_diagonal(mesh, &mesh.indices[4 * q..4 * q + 4]);
+                Layout::Quads(if quads >= PARALLEL_MIN / 2 {
+                    (0..quads).into_par_iter().with_min_len(4096).map(diag).collect()
+                } else {
+                    (0..quads).map(diag).collect()
+                })
             }
+            Faces::Mixed(_) => {
+                let mut tris = Vec::with_capacity(mesh.indices.len() / 2);
+                mesh.for_each_face(|_, start, size| {
+                    let s = start as u32;
+                    if size == 3 {
+                        tris.push((s, WHOLE));
+                    } else {
+                        let d = quad_diagonal(mesh, &mesh.indices[start..start + 4]);
+                        tris.push((s, d * 2));
+                        tris.push((s, d * 2 + 1));
+                    }
+                });
+                Layout::Mixed(tris)
+            }
+        }
+    }
+
+    fn triangle_count(&self, mesh: &Mesh) -> usize {
+        match self {
+            Layout::Triangles => mesh.indices.len() / 3,
+            Layout::Quads(d) => 2 * d.len(),
+            Layout::Mixed(t) => t.len(),
+        }
+    }
+
+    /// The face start and shape code of triangle `t`.
+    #[inline]
+    fn shape(&self, t: usize) -> (u32, u8) {
+        match self {
+            Layout::Triangles => (3 * t as u32, WHOLE),
+            Layout::Quads(d) => (4 * (t as u32 >> 1), d[t >> 1] * 2 + (t & 1) as u8),
+            Layout::Mixed(s) => s[t],
+        }
+    }
+
+    /// The mesh corners of triangle `t`, in the reference's order.
+    #[inline]
+    fn corners(&self, t: usize) -> [u32; 3] {
+        let (s, code) = self.shape(t);
+        if code == WHOLE {
+            [s, s + 1, s + 2]
+        } else {
+            HALVES[code as usize >> 1][code as usize & 1].map(|i| s + i as u32)
+        }
+    }
+
+    /// For a quad half: the quad corner it lacks.
+    fn lacks(&self, t: usize) -> u32 {
+        let (s, code) = self.shape(t);
+        s + HALF_LACKS[code as usize >> 1][code as usize & 1] as u32
+    }
+}
+
+/// The quad-split mesh: per triangle its welded vertices, flags and first-order frame.
+struct Tris {
+    layout: Layout,
+    /// Welded vertex ids of the corners.
+    w: Vec<[u32; 3]>,
+    flags: Vec<u8>,
+    /// Normalised first-order tangent and bitangent, signed by orientation.
+    st: Vec<[Vec3; 2]>,
+}
+
+impl Tris {
+    fn len(&self) -> usize {
+        self.flags.len()
+    }
+}
+
+/// The first-order frame and flags of the triangle with corners `c`.
+fn triangle_frame(mesh: &Mesh, c: [u32; 3]) -> (u8, [Vec3; 2]) {
+    let ix = c.map(|c| mesh.indices[c as usize] as usize);
+    let vr = ix.map(|i| mesh.positions[i]);
+    if vr[0] == vr[1] || vr[1] == vr[2] || vr[2] == vr[0] {
+        return (DEGENERATE, [Vec3::ZERO; 2]);
+    }
+    let v = vr.map(Vec3::from);
+    let tx = ix.map(|i| mesh.uvs[i]);
+    let d_tx = [1, 2].map(|k| [tx[k][0] - tx[0][0], tx[k][1] - tx[0][1]]);
+    let d_v = [v[1] - v[0], v[2] - v[0]];
+    let signed = d_tx[0][0] * d_tx[1][1] - d_tx[0][1] * d_tx[1][0];
+    let area = signed.abs();
+    let s = (d_tx[1][1] * d_v[0]) - (d_tx[0][1] * d_v[1]);
+    let t = (-d_tx[1][0] * d_v[0]) + (d_tx[0][0] * d_v[1]);
+    let mut flags = GROUP_WITH_ANY;
+    if signed > 0.0 {
+        flags |= ORIENT;
+    }
+    let mut st = [Vec3::ZERO; 2];
+    if not_zero(area) {
+        let sign = if signed > 0.0 { 1.0f32 } else { -1.0 };
+        st = [nz(s) * sign, nz(t) * sign];
+        if not_zero(s.length() / area) && not_zero(t.length() / area) {
+            flags &= !GROUP_WITH_ANY;
+        }
+    }
+    (flags, st)
+}
+
+/// Splits faces into triangles and computes each triangle's welded corners, flags and frame.
+fn triangles(mesh: &Mesh, weld: &[u32]) -> Tris {
+    let layout = Layout::new(mesh);
+    let count = layout.triangle_count(mesh);
+    let mut w = vec![[0u32; 3]; count];
+    let mut flags = vec![0u8; count];
+    let mut st = vec![[Vec3::ZERO; 2]; count];
+    let per_chunk = |first: usize, w: &mut [[u32; 3]], f: &mut [u8], st: &mut [[Vec3; 2]]| {
+        for (i, ((w, f), st)) in w.iter_mut().zip(f).zip(st).enumerate() {
+            let t = first + i;
+            let c = layout.corners(t);
+            *w = c.map(|c| weld[mesh.indices[c as usize] as usize]);
+            let (fl, frame) = triangle_frame(mesh, c);
+            let code = layout.shape(t).1;
+            let quad = match code {
+                WHOLE => 0,
+                _ if code & 1 == 0 => QUAD_FIRST,
+                _ => QUAD_SECOND,
+            };
+            *f = fl | quad;
+            *st = frame;
         }
     };
-    if tris.len() >= PARALLEL_MIN {
-        tris.par_iter_mut().with_min_len(4096).for_each(per_tri);
+    const CHUNK: usize = 4096;
+    if count >= PARALLEL_MIN {
+        w.par_chunks_mut(CHUNK)
+            .zip(flags.par_chunks_mut(CHUNK))
+            .zip(st.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(i, ((w, f), st))| per_chunk(i * CHUNK, w, f, st));
     } else {
-        tris.iter_mut().for_each(per_tri);
+        per_chunk(0, &mut w, &mut flags, &mut st);
     }
+    let mut tris = Tris { layout, w, flags, st };
     if !matches!(mesh.faces, Faces::Triangles) {
-        let tex_area = |tri: &Tri| {
-            let tx = tri.c.map(|c| uv(mesh, c));
-            let d = [1, 2].map(|k| [tx[k][0] - tx[0][0], tx[k][1] - tx[0][1]]);
-            (d[0][0] * d[1][1] - d[0][1] * d[1][0]).abs()
-        };
-        let mut i = 0;
-        while i < tris.len() {
-            if tris[i].flags & QUAD_FIRST == 0 {
-                i += 1;
-                continue;
-            }
-            let (fa, fb) = (tris[i].flags, tris[i + 1].flags);
-            let (da, db) = (fa & DEGENERATE != 0, fb & DEGENERATE != 0);
-            if da != db {
-                tris[i].flags |= QUAD_ONE_DEGENERATE;
-                tris[i + 1].flags |= QUAD_ONE_DEGENERATE;
-            } else if !da && (fa & ORIENT) != (fb & ORIENT) {
-                // Force one handedness on a quad: the half with the larger UV area wins.
-                let a_wins = fb & GROUP_WITH_ANY != 0 || tex_area(&tris[i]) >= tex_area(&tris[i + 1]);
-                let (src, dst) = if a_wins { (i, i + 1) } else { (i + 1, i) };
-                let o = tris[src].flags & ORIENT;
-                tris[dst].flags = (tris[dst].flags & !ORIENT) | o;
-            }
-            i += 2;
-        }
+        orient_quads(mesh, &mut tris);
     }
     tris
+}
+
+/// The reference's quad rules: a quad with one degenerate half is marked, and a quad whose
+/// halves disagree in handedness gets one, that of the half with the larger UV area.
+fn orient_quads(mesh: &Mesh, tris: &mut Tris) {
+    let tex_area = |t: usize| {
+        let tx = tris.layout.corners(t).map(|c| mesh.uvs[mesh.indices[c as usize] as usize]);
+        let d = [1, 2].map(|k| [tx[k][0] - tx[0][0], tx[k][1] - tx[0][1]]);
+        (d[0][0] * d[1][1] - d[0][1] * d[1][0]).abs()
+    };
+    let mut i = 0;
+    while i + 1 < tris.len() {
+        let (fa, fb) = (tris.flags[i], tris.flags[i + 1]);
+        if fa & QUAD_FIRST == 0 {
+            i += 1;
+            continue;
+        }
+        let (da, db) = (fa & DEGENERATE != 0, fb & DEGENERATE != 0);
+        if da != db {
+            tris.flags[i] |= QUAD_ONE_DEGENERATE;
+            tris.flags[i + 1] |= QUAD_ONE_DEGENERATE;
+        } else if !da && (fa & ORIENT) != (fb & ORIENT) {
+            let a_wins = fb & GROUP_WITH_ANY != 0 || tex_area(i) >= tex_area(i + 1);
+            let (src, dst) = if a_wins { (i, i + 1) } else { (i + 1, i) };
+            let o = tris.flags[src] & ORIENT;
+            tris.flags[dst] = (tris.flags[dst] & !ORIENT) | o;
+        }
+        i += 2;
+    }
 }
 
 /// Per welded vertex, the good-triangle corners around it (`t * 3 + j`), in triangle order.
@@ -221,26 +356,180 @@ struct Fans {
     entry: Vec<u32>,
 }
 
-fn fans(tris: &[Tri], vertex_count: usize) -> Fans {
+impl Fans {
+    fn of(&self, v: usize) -> &[u32] {
+        &self.entry[self.start[v] as usize..self.start[v + 1] as usize]
+    }
+}
+
+fn fans(tris: &Tris, vertex_count: usize) -> Fans {
+    let good = |t: &usize| tris.flags[*t] & DEGENERATE == 0;
     let mut start = vec![0u32; vertex_count + 1];
-    for tri in tris.iter().filter(|t| t.flags & DEGENERATE == 0) {
-        for &w in &tri.w {
-            start[w as usize + 1] += 1;
+    for t in (0..tris.len()).filter(good) {
+        for &w in &tris.w[t] {
+            start[w as usize] += 1;
         }
     }
-    for i in 0..vertex_count {
-        start[i + 1] += start[i];
+    // Each vertex's end, then filled backwards so the entries come out in triangle order.
+    let mut sum = 0;
+    for s in start.iter_mut() {
+        sum += *s;
+        *s = sum;
     }
-    let mut fill = start.clone();
-    let mut entry = vec![0u32; start[vertex_count] as usize];
-    for (t, tri) in tris.iter().enumerate().filter(|(_, t)| t.flags & DEGENERATE == 0) {
-        for (j, &w) in tri.w.iter().enumerate() {
-            let f = &mut fill[w as usize];
-            entry[*f as usize] = t as u32 * 3 + j as u32;
-            *f += 1;
+    let mut entry = vec![0u32; sum as usize];
+    for t in (0..tris.len()).rev().filter(good) {
+        for j in (0..3).rev() {
+            let s = &mut start[tris.w[t][j] as usize];
+            *s -= 1;
+            entry[*s as usize] = t as u32 * 3 + j as u32;
         }
     }
+    start[vertex_count] = sum;
     Fans { start, entry }
+}
+
+/// Everything the per-fan passes read.
+struct Ctx<'a> {
+    mesh: &'a Mesh,
+    tris: &'a Tris,
+}
+
+impl Ctx<'_> {
+    #[inline]
+    fn position(&self, v: u32) -> Vec3 {
+        Vec3::from(self.mesh.positions[v as usize])
+    }
+}
+
+/// A plain fan's frame `[x, y, z, w]` (see the module docs), or `None` when the fan is not
+/// plain and needs [`general_fan`].
+fn plain_fan(ctx: &Ctx, v: usize, entries: &[u32]) -> Option<[f32; 4]> {
+    match entries.len() {
+        0..=8 => plain_fan_lanes::<8>(ctx, v, entries),
+        9..=LANES => plain_fan_lanes::<LANES>(ctx, v, entries),
+        _ => None,
+    }
+}
+
+/// [`nz`] on lanes, without branches.
+#[inline(always)]
+fn nz_lane(x: f32, y: f32, z: f32) -> [f32; 3] {
+    let r = (x * x + y * y + z * z).sqrt().recip();
+    if not_zero(x) || not_zero(y) || not_zero(z) { [x * r, y * r, z * r] } else { [x, y, z] }
+}
+
+/// [`plain_fan`] with `N` lanes (at least the fan's size). The arithmetic is [`general_fan`]'s,
+/// operation for operation, laid out so the compiler can run the lanes side by side.
+#[inline(always)]
+fn plain_fan_lanes<const N: usize>(ctx: &Ctx, v: usize, entries: &[u32]) -> Option<[f32; 4]> {
+    let k = entries.len();
+    let tris = ctx.tris;
+    // Rim vertices after and before the fan's vertex in each triangle; padding never matches.
+    let mut nx = [NONE; N];
+    let mut pv = [NONE; N];
+    let mut all = 0xFFu8;
+    let mut any = 0u8;
+    for (i, &e) in entries.iter().enumerate() {
+        let (t, j) = ((e / 3) as usize, (e % 3) as usize);
+        let f = tris.flags[t];
+        all &= f;
+        any |= f;
+        nx[i] = tris.w[t][(j + 1) % 3];
+        pv[i] = tris.w[t][(j + 2) % 3];
+    }
+    if any & GROUP_WITH_ANY != 0 || (all ^ any) & ORIENT != 0 {
+        return None;
+    }
+    // The triangle across edge (v -> nx) runs it the other way: its previous vertex is nx.
+    // Plain means each such edge has at most one partner, so the reference's pairing is this one.
+    let full = ((1u32 << k) - 1) as u16;
+    let mut link = [0u16; N];
+    for a in 0..k {
+        let (mut after, mut before) = (0u16, 0u16);
+        for b in 0..N {
+            after |= ((pv[b] == nx[a]) as u16) << b;
+            before |= ((nx[b] == pv[a]) as u16) << b;
+        }
+        (after, before) = (after & full, before & full);
+        if after.count_ones() > 1 || before.count_ones() > 1 {
+            return None;
+        }
+        link[a] = after | before;
+    }
+    // One umbrella: everything reachable from the first corner.
+    let mut reach = 1u16;
+    loop {
+        let mut next = reach;
+        for (a, &l) in link[..k].iter().enumerate() {
+            if reach >> a & 1 != 0 {
+                next |= l;
+            }
+        }
+        if next == reach {
+            break;
+        }
+        reach = next;
+    }
+    if reach != full {
+        return None;
+    }
+
+    // The vertex's own position and normal (all fan corners weld to it); per lane the
+    // triangle's frame and the two edges leaving the vertex.
+    let p1 = ctx.mesh.positions[v];
+    let n = ctx.mesh.normals[v];
+    let mut st = [[0.0f32; 6]; N];
+    let mut edge = [[0.0f32; 6]; N];
+    for (i, &e) in entries.iter().enumerate() {
+        let [a, b] = tris.st[(e / 3) as usize];
+        st[i] = [a.x, a.y, a.z, b.x, b.y, b.z];
+        let p0 = ctx.mesh.positions[nx[i] as usize];
+        let p2 = ctx.mesh.positions[pv[i] as usize];
+        edge[i] = [p0[0] - p1[0], p0[1] - p1[1], p0[2] - p1[2], p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]];
+    }
+    // Project onto the normal's plane: `nz(x - n.dot(x) * n)`, as glam evaluates it.
+    let project = |x: f32, y: f32, z: f32| {
+        let d = n[0] * x + n[1] * y + n[2] * z;
+        [x - d * n[0], y - d * n[1], z - d * n[2]]
+    };
+    let mut s = [[0.0f32; 3]; N];
+    let mut t = [[0.0f32; 3]; N];
+    let mut angle = [0.0f32; N];
+    for i in 0..N {
+        let [a, b, c, d, e, f] = st[i];
+        let [x, y, z] = project(a, b, c);
+        s[i] = nz_lane(x, y, z);
+        t[i] = project(d, e, f);
+        let [a, b, c, d, e, f] = edge[i];
+        let [x, y, z] = project(a, b, c);
+        let u0 = nz_lane(x, y, z);
+        let [x, y, z] = project(d, e, f);
+        let u1 = nz_lane(x, y, z);
+        let cos = u0[0] * u1[0] + u0[1] * u1[1] + u0[2] * u1[2];
+        angle[i] = acos(cos.clamp(-1.0, 1.0));
+    }
+    let (mut ms, mut mt, mut sum) = (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO);
+    for i in 0..k {
+        ms += Vec3::from(s[i]);
+        mt += Vec3::from(t[i]);
+        sum += angle[i] * Vec3::from(s[i]);
+    }
+    if !(0..k).all(|i| inside(Vec3::from(s[i]), ms) && inside(Vec3::from(t[i]), mt)) {
+        return None;
+    }
+    let tangent = nz(sum);
+    let w = if all & ORIENT != 0 { 1.0 } else { -1.0 };
+    Some([tangent.x, tangent.y, tangent.z, w])
+}
+
+/// Whether `x` lies strictly inside the half-space around `m` (a margin of ~0.06 degree).
+/// Squared and scale-free, so neither vector needs normalising. If every frame of a group lies
+/// inside one such half-space, no two are exactly opposite: the only way the reference's
+/// sub-group test (threshold cos = -1) can split a group.
+#[inline]
+fn inside(x: Vec3, m: Vec3) -> bool {
+    let d = x.dot(m);
+    d > 0.0 && d * d > 1e-6 * x.length_squared() * m.length_squared()
 }
 
 /// One fan, gathered into flat local arrays so the passes below touch each triangle once.
@@ -265,10 +554,11 @@ struct Fan {
     stack: Vec<u32>,
     members: Vec<u32>,
     sub: Vec<u32>,
+    out: Vec<[f32; 4]>,
 }
 
 impl Fan {
-    fn load(&mut self, tris: &[Tri], entries: &[u32]) {
+    fn load(&mut self, tris: &Tris, entries: &[u32]) {
         self.tri.clear();
         self.corner.clear();
         self.flags.clear();
@@ -276,12 +566,11 @@ impl Fan {
         self.pv.clear();
         for &e in entries {
             let (t, j) = ((e / 3) as usize, (e % 3) as usize);
-            let tri = &tris[t];
             self.tri.push(t as u32);
-            self.corner.push(tri.c[j]);
-            self.flags.push(tri.flags);
-            self.nx.push(tri.w[(j + 1) % 3]);
-            self.pv.push(tri.w[(j + 2) % 3]);
+            self.corner.push(tris.layout.corners(t)[j]);
+            self.flags.push(tris.flags[t]);
+            self.nx.push(tris.w[t][(j + 1) % 3]);
+            self.pv.push(tris.w[t][(j + 2) % 3]);
         }
         let k = entries.len();
         self.prev.clear();
@@ -325,23 +614,16 @@ impl Fan {
     }
 }
 
-fn same_face(a: u32, b: u32, tris: &[Tri]) -> bool {
+fn same_face(a: u32, b: u32, tris: &Tris) -> bool {
     if a == b {
         return true;
     }
     let (lo, hi) = (a.min(b), a.max(b));
-    hi == lo + 1 && tris[lo as usize].flags & QUAD_FIRST != 0
-}
-
-/// Everything the per-fan passes read.
-struct Ctx<'a> {
-    mesh: &'a Mesh,
-    tris: &'a [Tri],
-    fans: &'a Fans,
+    hi == lo + 1 && tris.flags[lo as usize] & QUAD_FIRST != 0
 }
 
 /// Angle-weighted average of the projected first-order tangents of `members` at the fan's
-/// vertex (normal `n`).
+/// vertex (normal `n`). The same operations in the same order as [`plain_fan`].
 fn evaluate(ctx: &Ctx, fan: &Fan, members: &[u32], n: Vec3, p1: Vec3) -> Vec3 {
     let mut sum = Vec3::ZERO;
     for &m in members {
@@ -349,20 +631,16 @@ fn evaluate(ctx: &Ctx, fan: &Fan, members: &[u32], n: Vec3, p1: Vec3) -> Vec3 {
         if fan.flags[m] & GROUP_WITH_ANY != 0 {
             continue;
         }
-        let p0 = Vec3::from(ctx.mesh.positions[fan.nx[m] as usize]);
-        let p2 = Vec3::from(ctx.mesh.positions[fan.pv[m] as usize]);
-        let v = [p0 - p1, p2 - p1].map(|v| nz(v - n.dot(v) * n));
-        let cos = v[0].dot(v[1]).clamp(-1.0, 1.0);
-        // f32 acos: the reference uses f64, the weights differ by ~1e-7 relative, far below 0.01 degree.
-        let angle = cos.acos();
-        sum += angle * fan.s[m];
+        let p0 = ctx.position(fan.nx[m]);
+        let p2 = ctx.position(fan.pv[m]);
+        let u = [p0 - p1, p2 - p1].map(|u| nz(u - n.dot(u) * n));
+        sum += acos(u[0].dot(u[1]).clamp(-1.0, 1.0)) * fan.s[m];
     }
     nz(sum)
 }
 
-/// Whether no two members' projected frames are exactly opposite, the only way the reference's
-/// sub-group test (threshold cos = -1) can split a group. Cheap when all point into one
-/// half-space; otherwise the exact pairwise test.
+/// Whether no two members' projected frames are exactly opposite (see [`inside`]); the exact
+/// pairwise test when the cheap one cannot tell.
 fn no_subgroups(ctx: &Ctx, fan: &Fan, members: &[u32]) -> bool {
     let mut ms = Vec3::ZERO;
     let mut mt = Vec3::ZERO;
@@ -370,12 +648,6 @@ fn no_subgroups(ctx: &Ctx, fan: &Fan, members: &[u32]) -> bool {
         ms += fan.s[m as usize];
         mt += fan.t[m as usize];
     }
-    // Every vector strictly inside one half-space (a margin of ~0.06 degree): no two opposite.
-    // Squared and scale-free, so the bitangents need no normalising here.
-    let inside = |x: Vec3, m: Vec3| {
-        let d = x.dot(m);
-        d > 0.0 && d * d > 1e-6 * x.length_squared() * m.length_squared()
-    };
     if members.iter().all(|&m| inside(fan.s[m as usize], ms) && inside(fan.t[m as usize], mt)) {
         return true;
     }
@@ -389,254 +661,346 @@ fn joins(ctx: &Ctx, fan: &Fan, a: u32, b: u32) -> bool {
         || (fan.s[a].dot(fan.s[b]) > -1.0 && nz(fan.t[a]).dot(nz(fan.t[b])) > -1.0)
 }
 
-/// Groups (where `group[v]`) and evaluates every fan of vertices `v0..v1`, writing one
-/// `[x, y, z, w]` per fan position into `out` (w = 0: no frame). `assigned` holds the labels the
-/// sequential pass gave the other fans.
-fn process_block(
-    ctx: &Ctx,
-    v0: usize,
-    v1: usize,
-    assigned: &mut [u32],
-    out: &mut [[f32; 4]],
-    group: &[bool],
-    fan: &mut Fan,
-) {
-    let base = ctx.fans.start[v0] as usize;
-    for v in v0..v1 {
-        let (lo, hi) = (ctx.fans.start[v] as usize, ctx.fans.start[v + 1] as usize);
-        if lo == hi {
-            continue;
-        }
-        fan.load(ctx.tris, &ctx.fans.entry[lo..hi]);
-        let k = hi - lo;
-        let (lo, hi) = (lo - base, hi - base);
-        fan.assigned.clear();
-        let mut groups = 0u32;
-        if group[v] {
-            fan.assigned.resize(k, NONE);
-            // Seeds in fan order = the reference's global seed order restricted to this vertex.
-            for a in 0..k {
-                if fan.assigned[a] != NONE || fan.flags[a] & GROUP_WITH_ANY != 0 {
-                    continue;
-                }
-                let o = fan.flags[a] & ORIENT;
-                let label = (groups << 1) | (o != 0) as u32;
-                groups += 1;
-                let tris = ctx.tris;
-                fan.flood(a, label, |t| tris[t].flags & ORIENT == o);
-            }
-        } else {
-            fan.assigned.extend_from_slice(&assigned[lo..hi]);
-            groups = fan.assigned.iter().filter(|&&a| a != NONE).map(|a| (a >> 1) + 1).max().unwrap_or(0);
-        }
-        // The vertex's own position and normal (all fan corners weld to it).
-        let p1 = Vec3::from(ctx.mesh.positions[v]);
-        let n = Vec3::from(ctx.mesh.normals[v]);
-        fan.s.clear();
-        fan.t.clear();
-        for b in 0..k {
-            let tri = &ctx.tris[fan.tri[b] as usize];
-            fan.s.push(nz(tri.s - n.dot(tri.s) * n));
-            fan.t.push(tri.t - n.dot(tri.t) * n);
-        }
-        let out = &mut out[lo..hi];
-        out.fill([0.0; 4]);
-        let mut members = std::mem::take(&mut fan.members);
-        let mut sub = std::mem::take(&mut fan.sub);
-        for g in 0..groups {
-            members.clear();
-            let mut label = 0;
-            if groups == 1 {
-                for (b, &a) in fan.assigned.iter().enumerate() {
-                    if a != NONE {
-                        members.push(b as u32);
-                        label = a;
-                    }
-                }
-            } else {
-                for (b, &a) in fan.assigned.iter().enumerate() {
-                    if a != NONE && a >> 1 == g {
-                        members.push(b as u32);
-                        label = a;
-                    }
-                }
-            }
-            let w = if label & 1 != 0 { 1.0 } else { -1.0 };
-            if no_subgroups(ctx, fan, &members) {
-                let s = evaluate(ctx, fan, &members, n, p1);
-                for &m in &members {
-                    out[m as usize] = [s.x, s.y, s.z, w];
-                }
-            } else {
-                // Rare: frames exactly opposite within one group split it into sub-groups.
-                for &a in &members {
-                    sub.clear();
-                    sub.extend(members.iter().copied().filter(|&b| joins(ctx, fan, a, b)));
-                    let s = evaluate(ctx, fan, &sub, n, p1);
-                    out[a as usize] = [s.x, s.y, s.z, w];
-                }
-            }
-        }
-        fan.members = members;
-        fan.sub = sub;
-        // Quad halves sharing an output corner combine (adjacent in the fan: halves are
-        // consecutive triangles).
-        for b in 1..k {
-            if fan.corner[b - 1] != fan.corner[b] {
+/// Groups and evaluates the fan of vertex `v` the reference's way, leaving one `[x, y, z, w]`
+/// per fan position in `fan.out` (w = 0: no frame). `assigned` holds the labels the sequential
+/// pass gave this fan when `grouped_here` is false.
+fn general_fan(ctx: &Ctx, v: usize, entries: &[u32], grouped_here: bool, assigned: &[u32], fan: &mut Fan) {
+    fan.load(ctx.tris, entries);
+    let k = entries.len();
+    fan.assigned.clear();
+    let mut groups = 0u32;
+    if grouped_here {
+        fan.assigned.resize(k, NONE);
+        // Seeds in fan order = the reference's global seed order restricted to this vertex.
+        for a in 0..k {
+            if fan.assigned[a] != NONE || fan.flags[a] & GROUP_WITH_ANY != 0 {
                 continue;
             }
-            let (x, y) = (out[b - 1], out[b]);
-            let z = match (x[3] != 0.0, y[3] != 0.0) {
-                (true, true) => {
-                    let (sx, sy) = (Vec3::new(x[0], x[1], x[2]), Vec3::new(y[0], y[1], y[2]));
-                    let s = if sx == sy { sx } else { nz(sx + sy) };
-                    // The later group's handedness wins, as in the reference.
-                    let w = if fan.assigned[b] >> 1 >= fan.assigned[b - 1] >> 1 { y[3] } else { x[3] };
-                    [s.x, s.y, s.z, w]
-                }
-                (true, false) => x,
-                (false, _) => y,
-            };
-            out[b - 1] = z;
-            out[b] = z;
+            let o = fan.flags[a] & ORIENT;
+            let label = (groups << 1) | (o != 0) as u32;
+            groups += 1;
+            let flags = &ctx.tris.flags;
+            fan.flood(a, label, |t| flags[t] & ORIENT == o);
+        }
+    } else {
+        fan.assigned.extend_from_slice(assigned);
+        groups = fan.assigned.iter().filter(|&&a| a != NONE).map(|a| (a >> 1) + 1).max().unwrap_or(0);
+    }
+    let p1 = ctx.position(v as u32);
+    let n = Vec3::from(ctx.mesh.normals[v]);
+    fan.s.clear();
+    fan.t.clear();
+    for b in 0..k {
+        let [ts, tt] = ctx.tris.st[fan.tri[b] as usize];
+        fan.s.push(nz(ts - n.dot(ts) * n));
+        fan.t.push(tt - n.dot(tt) * n);
+    }
+    let mut out = std::mem::take(&mut fan.out);
+    out.clear();
+    out.resize(k, [0.0; 4]);
+    let mut members = std::mem::take(&mut fan.members);
+    let mut sub = std::mem::take(&mut fan.sub);
+    for g in 0..groups {
+        members.clear();
+        let mut label = 0;
+        for (b, &a) in fan.assigned.iter().enumerate() {
+            if a != NONE && a >> 1 == g {
+                members.push(b as u32);
+                label = a;
+            }
+        }
+        let w = if label & 1 != 0 { 1.0 } else { -1.0 };
+        if no_subgroups(ctx, fan, &members) {
+            let s = evaluate(ctx, fan, &members, n, p1);
+            for &m in &members {
+                out[m as usize] = [s.x, s.y, s.z, w];
+            }
+        } else {
+            // Rare: frames exactly opposite within one group split it into sub-groups.
+            for &a in &members {
+                sub.clear();
+                sub.extend(members.iter().copied().filter(|&b| joins(ctx, fan, a, b)));
+                let s = evaluate(ctx, fan, &sub, n, p1);
+                out[a as usize] = [s.x, s.y, s.z, w];
+            }
         }
     }
+    fan.members = members;
+    fan.sub = sub;
+    // Quad halves sharing an output corner combine (adjacent in the fan: halves are
+    // consecutive triangles).
+    for b in 1..k {
+        if fan.corner[b - 1] != fan.corner[b] {
+            continue;
+        }
+        let (x, y) = (out[b - 1], out[b]);
+        let z = match (x[3] != 0.0, y[3] != 0.0) {
+            (true, true) => {
+                let (sx, sy) = (Vec3::new(x[0], x[1], x[2]), Vec3::new(y[0], y[1], y[2]));
+                let s = if sx == sy { sx } else { nz(sx + sy) };
+                // The later group's handedness wins, as in the reference.
+                let w = if fan.assigned[b] >> 1 >= fan.assigned[b - 1] >> 1 { y[3] } else { x[3] };
+                [s.x, s.y, s.z, w]
+            }
+            (true, false) => x,
+            (false, _) => y,
+        };
+        out[b - 1] = z;
+        out[b] = z;
+    }
+    fan.out = out;
 }
 
-/// Runs MikkTSpace; returns per-corner `[x, y, z, w]` and whether each corner got no frame.
-pub(crate) fn generate(mesh: &Mesh) -> (Vec<[f32; 4]>, Vec<bool>) {
+/// The reference's grouping for the fans holding group-with-any triangles, sequentially in its
+/// seed order (good triangles in order, corners in order). Returns the group label per fan
+/// position (NONE elsewhere) and which vertices the per-fan pass may group itself.
+fn group_with_any(tris: &mut Tris, fans: &Fans, nv: usize) -> (Vec<u32>, Vec<bool>) {
+    let mut grouped_here = vec![true; nv];
+    let mut any = false;
+    for t in 0..tris.len() {
+        if tris.flags[t] & (GROUP_WITH_ANY | DEGENERATE) == GROUP_WITH_ANY {
+            any = true;
+            for &w in &tris.w[t] {
+                grouped_here[w as usize] = false;
+            }
+        }
+    }
+    if !any {
+        return (Vec::new(), grouped_here);
+    }
+    let total = fans.entry.len();
+    let mut assigned = vec![NONE; total];
+    let mut fanpos = vec![NONE; tris.len() * 3];
+    for (p, &e) in fans.entry.iter().enumerate() {
+        fanpos[e as usize] = p as u32;
+    }
+    let mut counts = vec![0u32; nv];
+    let mut reached = vec![false; tris.len()];
+    let mut fan = Fan::default();
+    for t in 0..tris.len() {
+        let f = tris.flags[t];
+        if f & (DEGENERATE | GROUP_WITH_ANY) != 0 {
+            continue;
+        }
+        for j in 0..3 {
+            let v = tris.w[t][j] as usize;
+            if grouped_here[v] {
+                continue;
+            }
+            let (lo, hi) = (fans.start[v] as usize, fans.start[v + 1] as usize);
+            let a = fanpos[t * 3 + j] as usize - lo;
+            if assigned[lo + a] != NONE {
+                continue;
+            }
+            fan.load(tris, &fans.entry[lo..hi]);
+            fan.assigned.clear();
+            fan.assigned.extend_from_slice(&assigned[lo..hi]);
+            let o = f & ORIENT;
+            let label = (counts[v] << 1) | (o != 0) as u32;
+            counts[v] += 1;
+            let flags = &mut tris.flags;
+            fan.flood(a, label, |u| {
+                if flags[u] & GROUP_WITH_ANY != 0 && !reached[u] {
+                    // The first group to reach it fixes its handedness.
+                    flags[u] = (flags[u] & !ORIENT) | o;
+                }
+                let ok = flags[u] & ORIENT == o;
+                if ok {
+                    reached[u] = true;
+                }
+                ok
+            });
+            assigned[lo..hi].copy_from_slice(&fan.assigned);
+        }
+    }
+    (assigned, grouped_here)
+}
+
+/// Runs MikkTSpace; returns per-corner `[x, y, z, w]`, w = 0 where a corner got no frame.
+pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
+    generate_with(mesh, true)
+}
+
+/// [`generate`]; `plain` = false sends every fan down the general path (for tests).
+pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
     let nv = mesh.positions.len();
     let weld = weld(mesh);
     let mut tris = triangles(mesh, &weld);
+    drop(weld);
     let fans = fans(&tris, nv);
-    let total = fans.entry.len();
     let parallel = tris.len() >= PARALLEL_MIN;
+    let (assigned, grouped_here) = group_with_any(&mut tris, &fans, nv);
+    let ctx = Ctx { mesh, tris: &tris };
 
-    // Vertices whose fan holds a group-with-any triangle are grouped sequentially, below.
-    let mut group = vec![true; nv];
-    let mut any_gwa = false;
-    for tri in tris.iter().filter(|t| t.flags & (GROUP_WITH_ANY | DEGENERATE) == GROUP_WITH_ANY) {
-        any_gwa = true;
-        for &w in &tri.w {
-            group[w as usize] = false;
-        }
-    }
-
-    let mut assigned = vec![NONE; if any_gwa { total } else { 0 }];
-    if any_gwa {
-        // The reference's seed order: good triangles in order, corners in order.
-        let mut fanpos = vec![NONE; tris.len() * 3];
-        for (p, &e) in fans.entry.iter().enumerate() {
-            fanpos[e as usize] = p as u32;
-        }
-        let mut counts = vec![0u32; nv];
-        let mut reached = vec![false; tris.len()];
+    // Per vertex: the plain fan's frame, or zero (no fan, or see `general`).
+    let mut frame = vec![[0.0f32; 4]; nv];
+    // (corner, frame) of the fans that took the general path.
+    let block = |(b, frame): (usize, &mut [[f32; 4]])| -> Vec<(u32, [f32; 4])> {
+        let mut general = Vec::new();
         let mut fan = Fan::default();
-        for t in 0..tris.len() {
-            let f = tris[t].flags;
-            if f & (DEGENERATE | GROUP_WITH_ANY) != 0 {
+        for (i, f) in frame.iter_mut().enumerate() {
+            let v = b * BLOCK + i;
+            let entries = fans.of(v);
+            if entries.is_empty() {
                 continue;
             }
-            for j in 0..3 {
-                let v = tris[t].w[j] as usize;
-                if group[v] {
+            if plain && grouped_here[v] {
+                if let Some(p) = plain_fan(&ctx, v, entries) {
+                    *f = p;
                     continue;
                 }
-                let (lo, hi) = (fans.start[v] as usize, fans.start[v + 1] as usize);
-                let a = fanpos[t * 3 + j] as usize - lo;
-                if assigned[lo + a] != NONE {
-                    continue;
-                }
-                fan.load(&tris, &fans.entry[lo..hi]);
-                fan.assigned.clear();
-                fan.assigned.extend_from_slice(&assigned[lo..hi]);
-                let o = f & ORIENT;
-                let label = (counts[v] << 1) | (o != 0) as u32;
-                counts[v] += 1;
-                let tris_ref = &mut tris;
-                fan.flood(a, label, |u| {
-                    let tu = &mut tris_ref[u];
-                    if tu.flags & GROUP_WITH_ANY != 0 && !reached[u] {
-                        // The first group to reach it fixes its handedness.
-                        tu.flags = (tu.flags & !ORIENT) | o;
-                    }
-                    let ok = tu.flags & ORIENT == o;
-                    if ok {
-                        reached[u] = true;
-                    }
-                    ok
-                });
-                assigned[lo..hi].copy_from_slice(&fan.assigned);
+            }
+            let (lo, hi) = (fans.start[v] as usize, fans.start[v + 1] as usize);
+            let a = if grouped_here[v] { &[][..] } else { &assigned[lo..hi] };
+            general_fan(&ctx, v, entries, grouped_here[v], a, &mut fan);
+            general.extend(fan.corner.iter().copied().zip(fan.out.iter().copied()));
+        }
+        general
+    };
+    let general: Vec<Vec<(u32, [f32; 4])>> = if parallel {
+        frame.par_chunks_mut(BLOCK).enumerate().map(block).collect()
+    } else {
+        frame.chunks_mut(BLOCK).enumerate().map(block).collect()
+    };
+
+    // Every corner of a good triangle reads its vertex's frame.
+    let mut out = vec![[0.0f32; 4]; mesh.indices.len()];
+    let write = |t: usize, face: &mut [[f32; 4]], first: u32| {
+        if tris.flags[t] & DEGENERATE == 0 {
+            for (j, c) in tris.layout.corners(t).into_iter().enumerate() {
+                face[(c - first) as usize] = frame[tris.w[t][j] as usize];
             }
         }
-    }
-
-    let mut fan_out = vec![[0.0f32; 4]; total];
-    {
-        let ctx = Ctx { mesh, tris: &tris, fans: &fans };
-        let run = |(v0, v1, a, o): (usize, usize, &mut [u32], &mut [[f32; 4]])| {
-            let mut fan = Fan::default();
-            process_block(&ctx, v0, v1, a, o, &group, &mut fan);
-        };
-        let blocks = split_blocks(&fans, nv, &mut assigned, &mut fan_out);
-        if parallel {
-            blocks.into_par_iter().for_each(run);
-        } else {
-            blocks.into_iter().for_each(run);
+    };
+    match &tris.layout {
+        Layout::Triangles if parallel => out
+            .par_chunks_mut(3)
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(t, face)| write(t, face, 3 * t as u32)),
+        Layout::Quads(_) if parallel => {
+            out.par_chunks_mut(4).enumerate().with_min_len(4096).for_each(|(q, face)| {
+                write(2 * q, face, 4 * q as u32);
+                write(2 * q + 1, face, 4 * q as u32);
+            })
         }
+        _ => (0..tris.len()).for_each(|t| write(t, &mut out, 0)),
+    }
+    for (c, f) in general.into_iter().flatten() {
+        out[c as usize] = f;
     }
 
-    let mut out = vec![[0.0f32; 4]; mesh.indices.len()];
-    for (p, &e) in fans.entry.iter().enumerate() {
-        out[tris[(e / 3) as usize].c[(e % 3) as usize] as usize] = fan_out[p];
-    }
     // Degenerate triangles copy the frame of the first good corner at the same welded vertex.
-    for tri in tris.iter().filter(|t| t.flags & (DEGENERATE | QUAD_ONE_DEGENERATE) == DEGENERATE) {
-        for j in 0..3 {
-            let w = tri.w[j] as usize;
-            let (a, b) = (fans.start[w] as usize, fans.start[w + 1] as usize);
-            if a < b {
-                let e = fans.entry[a];
-                let src = tris[(e / 3) as usize].c[(e % 3) as usize];
-                out[tri.c[j] as usize] = out[src as usize];
+    for t in 0..tris.len() {
+        if tris.flags[t] & (DEGENERATE | QUAD_ONE_DEGENERATE) != DEGENERATE {
+            continue;
+        }
+        for (j, c) in tris.layout.corners(t).into_iter().enumerate() {
+            if let Some(&e) = fans.of(tris.w[t][j] as usize).first() {
+                let src = tris.layout.corners((e / 3) as usize)[(e % 3) as usize];
+                out[c as usize] = out[src as usize];
             }
         }
     }
     // A quad with one degenerate half: its lone corner copies the good half's corner at the same
     // position.
-    for tri in tris.iter().filter(|t| t.flags & (DEGENERATE | QUAD_ONE_DEGENERATE) == QUAD_ONE_DEGENERATE) {
-        let m = tri.missing;
-        let pm = pos(mesh, m).to_array();
-        if let Some(&src) = tri.c.iter().find(|&&c| pos(mesh, c).to_array() == pm) {
+    for t in 0..tris.len() {
+        if tris.flags[t] & (DEGENERATE | QUAD_ONE_DEGENERATE) != QUAD_ONE_DEGENERATE {
+            continue;
+        }
+        let m = tris.layout.lacks(t);
+        let pm = mesh.positions[mesh.indices[m as usize] as usize];
+        let corners = tris.layout.corners(t);
+        if let Some(&src) =
+            corners.iter().find(|&&c| mesh.positions[mesh.indices[c as usize] as usize] == pm)
+        {
             out[m as usize] = out[src as usize];
         }
     }
-    let missing = out.iter().map(|t| t[3] == 0.0).collect();
-    (out, missing)
+    out
 }
 
-type Block<'a> = (usize, usize, &'a mut [u32], &'a mut [[f32; 4]]);
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::*;
+    use crate::tests::random_mesh;
 
-/// Cuts the fan-position arrays into per-block pieces of `BLOCK` vertices each (`a` may be empty:
-/// then every block gets an empty piece).
-fn split_blocks<'a>(
-    fans: &Fans,
-    nv: usize,
-    mut a: &'a mut [u32],
-    mut b: &'a mut [[f32; 4]],
-) -> Vec<Block<'a>> {
-    let mut blocks = Vec::with_capacity(nv / BLOCK + 1);
-    let mut v0 = 0;
-    while v0 < nv {
-        let v1 = (v0 + BLOCK).min(nv);
-        let len = (fans.start[v1] - fans.start[v0]) as usize;
-        let la = if a.is_empty() { 0 } else { len };
-        let (ha, ta) = std::mem::take(&mut a).split_at_mut(la);
-        let (hb, tb) = std::mem::take(&mut b).split_at_mut(len);
-        blocks.push((v0, v1, ha, hb));
-        a = ta;
-        b = tb;
-        v0 = v1;
+
+    fn bits(t: &[[f32; 4]]) -> Vec<[u32; 4]> {
+        t.iter().map(|t| t.map(f32::to_bits)).collect()
     }
-    blocks
+
+    #[test]
+    fn acos_is_within_a_microradian() {
+        let worst = (0..=200_000)
+            .map(|i| {
+                let x = (i as f32 / 100_000.0 - 1.0).clamp(-1.0, 1.0);
+                (acos(x) as f64 - (x as f64).acos()).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-6, "{worst}");
+        assert_eq!(acos(1.0), 0.0);
+        assert!((acos(-1.0) - std::f32::consts::PI).abs() < 1e-6);
+        assert!(acos(f32::NAN).is_nan());
+    }
+
+    /// (fans that took the plain path, fans that did not).
+    fn plain_count(mesh: &Mesh) -> (usize, usize) {
+        let weld = weld(mesh);
+        let mut tris = triangles(mesh, &weld);
+        let nv = mesh.positions.len();
+        let fans = fans(&tris, nv);
+        let (_, grouped_here) = group_with_any(&mut tris, &fans, nv);
+        let ctx = Ctx { mesh, tris: &tris };
+        let (mut plain, mut general) = (0, 0);
+        for v in (0..nv).filter(|&v| !fans.of(v).is_empty()) {
+            if grouped_here[v] && plain_fan(&ctx, v, fans.of(v)).is_some() {
+                plain += 1;
+            } else {
+                general += 1;
+            }
+        }
+        (plain, general)
+    }
+
+    #[test]
+    fn plain_fans_get_the_general_paths_bits() {
+        let mut meshes = vec![
+            uv_sphere(24, 12),
+            cube(),
+            torus(16, 8, true),
+            torus(15, 7, true),
+            cylinder(12, 3),
+            torus(160, 80, true),
+        ];
+        meshes.extend((0..40).map(|seed| random_mesh(seed, 9, 7)));
+        let (mut plain, mut general) = (0, 0);
+        for m in &meshes {
+            assert_eq!(bits(&generate_with(m, true)), bits(&generate_with(m, false)));
+            let (p, g) = plain_count(m);
+            plain += p;
+            general += g;
+        }
+        // Both paths ran, and the plain one carried most fans.
+        assert!(general > 0 && plain > 10 * general, "{plain} plain, {general} general");
+    }
+
+    #[test]
+    fn only_the_mirror_line_leaves_the_plain_path() {
+        let (sectors, rings) = (32, 16);
+        let (plain, general) = plain_count(&torus(sectors, rings, true));
+        // The column on the mirror line joins triangles of both handednesses.
+        assert_eq!(general, (rings + 1) as usize);
+        assert_eq!(plain + general, ((sectors + 1) * (rings + 1)) as usize);
+    }
+
+    #[test]
+    fn fans_that_are_not_one_umbrella_take_the_general_path() {
+        let bowtie = crate::tests::bowtie();
+        assert_eq!(plain_count(&bowtie), (4, 1));
+        let fin = crate::tests::fin();
+        let (_, general) = plain_count(&fin);
+        assert!(general >= 2, "{general}");
+    }
 }

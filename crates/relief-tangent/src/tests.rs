@@ -167,6 +167,39 @@ fn matches_bevy_on_shapes() {
     }
 }
 
+/// Two triangles of different UV directions touching at one vertex: two umbrellas there.
+pub(crate) fn bowtie() -> Mesh {
+    Mesh {
+        positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, -1.0, 0.0]],
+        normals: vec![[0.0, 0.0, 1.0]; 5],
+        uvs: vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 1.0]],
+        indices: vec![0, 1, 2, 0, 3, 4],
+        faces: Faces::Triangles,
+    }
+}
+
+/// Three triangles on one edge (a non-manifold fin).
+pub(crate) fn fin() -> Mesh {
+    Mesh {
+        positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 1.0, 0.0], [0.5, -1.0, 0.0], [0.5, 0.0, 1.0]],
+        normals: vec![[0.0, 0.0, 1.0]; 5],
+        uvs: vec![[0.0, 0.0], [1.0, 0.0], [0.5, 1.0], [0.5, -1.0], [0.2, 0.7]],
+        indices: vec![0, 1, 2, 1, 0, 3, 1, 0, 4],
+        faces: Faces::Triangles,
+    }
+}
+
+#[test]
+fn matches_bevy_where_fans_are_not_one_umbrella() {
+    let (worst, none) = assert_matches("bowtie", &bowtie());
+    assert_eq!(none, 0);
+    assert!(worst < 0.01);
+    // The bowtie's two umbrellas keep their own frames at the shared vertex.
+    let t = generate(&bowtie(), Method::MikkTSpace).unwrap();
+    assert!(angle_deg(t.corners[0], t.corners[3]) > 10.0);
+    assert_matches("fin", &fin());
+}
+
 #[test]
 fn matches_bevy_on_triangulated_shapes() {
     for mesh in [cube(), torus(12, 6, true), cylinder(8, 2)] {

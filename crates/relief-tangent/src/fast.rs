@@ -45,11 +45,19 @@ pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
             return [0.0; 4];
         }
         let s = s / len;
-        let w = if nrm.cross(s).dot(tacc[i]) < 0.0 { -1.0 } else { 1.0 };
+        let w = if nrm.cross(s).dot(tacc[i]) < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         [s.x, s.y, s.z, w]
     };
     let per: Vec<[f32; 4]> = if n >= 50_000 {
-        (0..n).into_par_iter().with_min_len(4096).map(per_vertex).collect()
+        (0..n)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(per_vertex)
+            .collect()
     } else {
         (0..n).map(per_vertex).collect()
     };

@@ -205,23 +205,45 @@ impl Mesh {
             }
         };
         if expected != self.indices.len() {
-            return Err(TangentError::IndexCount { indices: self.indices.len(), expected });
+            return Err(TangentError::IndexCount {
+                indices: self.indices.len(),
+                expected,
+            });
         }
-        if let Some((corner, &index)) =
-            self.indices.iter().enumerate().find(|(_, i)| **i as usize >= n)
+        if let Some((corner, &index)) = self
+            .indices
+            .iter()
+            .enumerate()
+            .find(|(_, i)| **i as usize >= n)
         {
-            return Err(TangentError::IndexOutOfRange { corner, index, vertices: n });
+            return Err(TangentError::IndexOutOfRange {
+                corner,
+                index,
+                vertices: n,
+            });
         }
         let bad3 = |v: &[f32; 3]| !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite());
         if let Some(vertex) = self.positions.iter().position(bad3) {
-            return Err(TangentError::NonFinite { attribute: "position", vertex });
+            return Err(TangentError::NonFinite {
+                attribute: "position",
+                vertex,
+            });
         }
         if let Some(vertex) = self.normals.iter().position(bad3) {
-            return Err(TangentError::NonFinite { attribute: "normal", vertex });
+            return Err(TangentError::NonFinite {
+                attribute: "normal",
+                vertex,
+            });
         }
-        if let Some(vertex) = self.uvs.iter().position(|v| !(v[0].is_finite() && v[1].is_finite()))
+        if let Some(vertex) = self
+            .uvs
+            .iter()
+            .position(|v| !(v[0].is_finite() && v[1].is_finite()))
         {
-            return Err(TangentError::NonFinite { attribute: "uv", vertex });
+            return Err(TangentError::NonFinite {
+                attribute: "uv",
+                vertex,
+            });
         }
         Ok(())
     }
@@ -277,11 +299,19 @@ pub fn generate(mesh: &Mesh, method: Method) -> Result<Tangents, TangentError> {
     };
     let fallback_corners = if corners.len() >= 1 << 16 {
         use rayon::prelude::*;
-        corners.par_iter_mut().enumerate().with_min_len(1 << 14).map(fall_back).sum()
+        corners
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(1 << 14)
+            .map(fall_back)
+            .sum()
     } else {
         corners.iter_mut().enumerate().map(fall_back).sum()
     };
-    Ok(Tangents { corners, fallback_corners })
+    Ok(Tangents {
+        corners,
+        fallback_corners,
+    })
 }
 
 /// Computes tangents with `method` and splits vertices where corners disagree.

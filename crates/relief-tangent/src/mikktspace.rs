@@ -48,7 +48,11 @@ const WHOLE: u8 = 4;
 /// The reference's `normalize_or_zero`: only an all-zero (below `f32::MIN_POSITIVE`) vector stays.
 #[inline]
 fn nz(v: Vec3) -> Vec3 {
-    if not_zero(v.x) || not_zero(v.y) || not_zero(v.z) { v * (v.dot(v).sqrt()).recip() } else { v }
+    if not_zero(v.x) || not_zero(v.y) || not_zero(v.z) {
+        v * (v.dot(v).sqrt()).recip()
+    } else {
+        v
+    }
 }
 
 #[inline]
@@ -61,17 +65,63 @@ fn not_zero(x: f32) -> bool {
 /// cosine; the corner weights differ by about 1e-7 relative, far below 0.01 degree.
 #[inline(always)]
 pub(crate) fn acos(x: f32) -> f32 {
+    const C: [f32; 8] = [
+        1.570_796_305_0,
+        -0.214_598_801_6,
+        0.088_978_987_4,
+        -0.050_174_304_6,
+        0.030_891_881_0,
+        -0.017_088_125_6,
+        0.006_670_090_1,
+        -0.001_262_491_1,
+    ];
     let a = x.abs();
-    let mut p = -0.001_262_491_1_f32;
-    p = p * a + 0.006_670_090_1;
-    p = p * a - 0.017_088_125_6;
-    p = p * a + 0.030_891_881_0;
-    p = p * a - 0.050_174_304_6;
-    p = p * a + 0.088_978_987_4;
-    p = p * a - 0.214_598_801_6;
-    p = p * a + 1.570_796_305_0;
+    // Estrin's scheme: a short dependency chain, since the fan loops wait on it.
+    let (a2, p01, p23, p45, p67) = (
+        a * a,
+        C[0] + C[1] * a,
+        C[2] + C[3] * a,
+        C[4] + C[5] * a,
+        C[6] + C[7] * a,
+    );
+    let p = (p01 + p23 * a2) + (p45 + p67 * a2) * (a2 * a2);
     let r = (1.0 - a).sqrt() * p;
     if x < 0.0 { std::f32::consts::PI - r } else { r }
+}
+
+/// One fan corner's share, on plain lanes so the plain path's loop vectorises: the triangle's
+/// first-order tangent `s` and bitangent `t` projected onto the plane of the vertex normal `n`
+/// (`s` normalised, `t` not), and the angle at the corner between its two edges `e0` and `e1`
+/// projected the same way. Both fan paths use it, so they agree bit for bit.
+#[inline(always)]
+fn corner(
+    n: [f32; 3],
+    s: [f32; 3],
+    t: [f32; 3],
+    e0: [f32; 3],
+    e1: [f32; 3],
+) -> ([f32; 3], [f32; 3], f32) {
+    // `x - n.dot(x) * n`, evaluated as glam does.
+    let project = |x: [f32; 3]| {
+        let d = n[0] * x[0] + n[1] * x[1] + n[2] * x[2];
+        [x[0] - d * n[0], x[1] - d * n[1], x[2] - d * n[2]]
+    };
+    let s = nz_lane(project(s));
+    let t = project(t);
+    let (u0, u1) = (nz_lane(project(e0)), nz_lane(project(e1)));
+    let cos = u0[0] * u1[0] + u0[1] * u1[1] + u0[2] * u1[2];
+    (s, t, acos(cos.clamp(-1.0, 1.0)))
+}
+
+/// [`nz`] on lanes, without branches.
+#[inline(always)]
+fn nz_lane([x, y, z]: [f32; 3]) -> [f32; 3] {
+    let r = (x * x + y * y + z * z).sqrt().recip();
+    if not_zero(x) || not_zero(y) || not_zero(z) {
+        [x * r, y * r, z * r]
+    } else {
+        [x, y, z]
+    }
 }
 
 /// The two halves of quad `c` (its four vertex indices) as local corner numbers: the shorter UV
@@ -177,7 +227,11 @@ impl Layout {
                 let quads = mesh.indices.len() / 4;
                 let diag = |q: usize| quad_diagonal(mesh, &mesh.indices[4 * q..4 * q + 4]);
                 Layout::Quads(if quads >= PARALLEL_MIN / 2 {
-                    (0..quads).into_par_iter().with_min_len(4096).map(diag).collect()
+                    (0..quads)
+                        .into_par_iter()
+                        .with_min_len(4096)
+                        .map(diag)
+                        .collect()
                 } else {
                     (0..quads).map(diag).collect()
                 })
@@ -251,34 +305,38 @@ impl Tris {
     }
 }
 
-/// The first-order frame and flags of the triangle with corners `c`.
-fn triangle_frame(mesh: &Mesh, c: [u32; 3]) -> (u8, [Vec3; 2]) {
-    let ix = c.map(|c| mesh.indices[c as usize] as usize);
-    let vr = ix.map(|i| mesh.positions[i]);
-    if vr[0] == vr[1] || vr[1] == vr[2] || vr[2] == vr[0] {
-        return (DEGENERATE, [Vec3::ZERO; 2]);
-    }
-    let v = vr.map(Vec3::from);
-    let tx = ix.map(|i| mesh.uvs[i]);
-    let d_tx = [1, 2].map(|k| [tx[k][0] - tx[0][0], tx[k][1] - tx[0][1]]);
-    let d_v = [v[1] - v[0], v[2] - v[0]];
-    let signed = d_tx[0][0] * d_tx[1][1] - d_tx[0][1] * d_tx[1][0];
+/// The flags and first-order frame (normalised tangent and bitangent, signed by orientation)
+/// of one triangle from its corner positions `p` and UVs `tx`. Without branches: the triangle
+/// pass runs it on lanes.
+#[inline(always)]
+fn triangle_frame(p: [[f32; 3]; 3], tx: [[f32; 2]; 3]) -> (u32, [f32; 6]) {
+    let same = |a: [f32; 3], b: [f32; 3]| (a[0] == b[0]) & (a[1] == b[1]) & (a[2] == b[2]);
+    let degenerate = same(p[0], p[1]) | same(p[1], p[2]) | same(p[2], p[0]);
+    let d1 = [tx[1][0] - tx[0][0], tx[1][1] - tx[0][1]];
+    let d2 = [tx[2][0] - tx[0][0], tx[2][1] - tx[0][1]];
+    let v1 = [0, 1, 2].map(|c| p[1][c] - p[0][c]);
+    let v2 = [0, 1, 2].map(|c| p[2][c] - p[0][c]);
+    let signed = d1[0] * d2[1] - d1[1] * d2[0];
     let area = signed.abs();
-    let s = (d_tx[1][1] * d_v[0]) - (d_tx[0][1] * d_v[1]);
-    let t = (-d_tx[1][0] * d_v[0]) + (d_tx[0][0] * d_v[1]);
-    let mut flags = GROUP_WITH_ANY;
-    if signed > 0.0 {
-        flags |= ORIENT;
-    }
-    let mut st = [Vec3::ZERO; 2];
-    if not_zero(area) {
-        let sign = if signed > 0.0 { 1.0f32 } else { -1.0 };
-        st = [nz(s) * sign, nz(t) * sign];
-        if not_zero(s.length() / area) && not_zero(t.length() / area) {
-            flags &= !GROUP_WITH_ANY;
-        }
-    }
-    (flags, st)
+    let s = [0, 1, 2].map(|c| (d2[1] * v1[c]) - (d1[1] * v2[c]));
+    let t = [0, 1, 2].map(|c| (-d2[0] * v1[c]) + (d1[0] * v2[c]));
+    let (ls, lt) = (
+        (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt(),
+        (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt(),
+    );
+    let sign = if signed > 0.0 { 1.0f32 } else { -1.0 };
+    // `nz(x) * sign`, sharing the length.
+    let unit = |x: [f32; 3], l: f32| {
+        let r = l.recip();
+        let keep = !(not_zero(x[0]) | not_zero(x[1]) | not_zero(x[2]));
+        x.map(|x| if keep { x } else { x * r } * sign)
+    };
+    let (us, ut) = (unit(s, ls), unit(t, lt));
+    let good = not_zero(area) & !degenerate;
+    let st = [us[0], us[1], us[2], ut[0], ut[1], ut[2]].map(|x| if good { x } else { 0.0 });
+    let gwa = !(not_zero(area) & not_zero(ls / area) & not_zero(lt / area));
+    let flags = (gwa as u32 * GROUP_WITH_ANY as u32) | ((signed > 0.0) as u32 * ORIENT as u32);
+    (if degenerate { DEGENERATE as u32 } else { flags }, st)
 }
 
 /// Splits faces into triangles and computes each triangle's welded corners, flags and frame.
@@ -289,19 +347,45 @@ fn triangles(mesh: &Mesh, weld: &[u32]) -> Tris {
     let mut flags = vec![0u8; count];
     let mut st = vec![[Vec3::ZERO; 2]; count];
     let per_chunk = |first: usize, w: &mut [[u32; 3]], f: &mut [u8], st: &mut [[Vec3; 2]]| {
-        for (i, ((w, f), st)) in w.iter_mut().zip(f).zip(st).enumerate() {
-            let t = first + i;
-            let c = layout.corners(t);
-            *w = c.map(|c| weld[mesh.indices[c as usize] as usize]);
-            let (fl, frame) = triangle_frame(mesh, c);
-            let code = layout.shape(t).1;
-            let quad = match code {
-                WHOLE => 0,
-                _ if code & 1 == 0 => QUAD_FIRST,
-                _ => QUAD_SECOND,
-            };
-            *f = fl | quad;
-            *st = frame;
+        // Lanes of triangles: gather, compute side by side, store.
+        const L: usize = 8;
+        for g in (0..w.len()).step_by(L) {
+            let m = L.min(w.len() - g);
+            let mut lane_p = [[[0.0f32; L]; 3]; 3];
+            let mut lane_tx = [[[0.0f32; L]; 2]; 3];
+            for i in 0..m {
+                let t = first + g + i;
+                let c = layout.corners(t);
+                let ix = c.map(|c| mesh.indices[c as usize] as usize);
+                w[g + i] = ix.map(|i| weld[i]);
+                for k in 0..3 {
+                    let (p, tx) = (mesh.positions[ix[k]], mesh.uvs[ix[k]]);
+                    (lane_p[k][0][i], lane_p[k][1][i], lane_p[k][2][i]) = (p[0], p[1], p[2]);
+                    (lane_tx[k][0][i], lane_tx[k][1][i]) = (tx[0], tx[1]);
+                }
+            }
+            let mut lane_f = [0u32; L];
+            let mut lane_st = [[0.0f32; L]; 6];
+            for i in 0..L {
+                let p = [0, 1, 2].map(|k| [lane_p[k][0][i], lane_p[k][1][i], lane_p[k][2][i]]);
+                let tx = [0, 1, 2].map(|k| [lane_tx[k][0][i], lane_tx[k][1][i]]);
+                let (fl, frame) = triangle_frame(p, tx);
+                lane_f[i] = fl;
+                for c in 0..6 {
+                    lane_st[c][i] = frame[c];
+                }
+            }
+            for i in 0..m {
+                let code = layout.shape(first + g + i).1;
+                let quad = match code {
+                    WHOLE => 0,
+                    _ if code & 1 == 0 => QUAD_FIRST,
+                    _ => QUAD_SECOND,
+                };
+                f[g + i] = lane_f[i] as u8 | quad;
+                let x = |c: usize| lane_st[c][i];
+                st[g + i] = [Vec3::new(x(0), x(1), x(2)), Vec3::new(x(3), x(4), x(5))];
+            }
         }
     };
     const CHUNK: usize = 4096;
@@ -314,7 +398,12 @@ fn triangles(mesh: &Mesh, weld: &[u32]) -> Tris {
     } else {
         per_chunk(0, &mut w, &mut flags, &mut st);
     }
-    let mut tris = Tris { layout, w, flags, st };
+    let mut tris = Tris {
+        layout,
+        w,
+        flags,
+        st,
+    };
     if !matches!(mesh.faces, Faces::Triangles) {
         orient_quads(mesh, &mut tris);
     }
@@ -325,7 +414,10 @@ fn triangles(mesh: &Mesh, weld: &[u32]) -> Tris {
 /// halves disagree in handedness gets one, that of the half with the larger UV area.
 fn orient_quads(mesh: &Mesh, tris: &mut Tris) {
     let tex_area = |t: usize| {
-        let tx = tris.layout.corners(t).map(|c| mesh.uvs[mesh.indices[c as usize] as usize]);
+        let tx = tris
+            .layout
+            .corners(t)
+            .map(|c| mesh.uvs[mesh.indices[c as usize] as usize]);
         let d = [1, 2].map(|k| [tx[k][0] - tx[0][0], tx[k][1] - tx[0][1]]);
         (d[0][0] * d[1][1] - d[0][1] * d[1][0]).abs()
     };
@@ -411,13 +503,6 @@ fn plain_fan(ctx: &Ctx, v: usize, entries: &[u32]) -> Option<[f32; 4]> {
     }
 }
 
-/// [`nz`] on lanes, without branches.
-#[inline(always)]
-fn nz_lane(x: f32, y: f32, z: f32) -> [f32; 3] {
-    let r = (x * x + y * y + z * z).sqrt().recip();
-    if not_zero(x) || not_zero(y) || not_zero(z) { [x * r, y * r, z * r] } else { [x, y, z] }
-}
-
 /// [`plain_fan`] with `N` lanes (at least the fan's size). The arithmetic is [`general_fan`]'s,
 /// operation for operation, laid out so the compiler can run the lanes side by side.
 #[inline(always)]
@@ -442,79 +527,109 @@ fn plain_fan_lanes<const N: usize>(ctx: &Ctx, v: usize, entries: &[u32]) -> Opti
     }
     // The triangle across edge (v -> nx) runs it the other way: its previous vertex is nx.
     // Plain means each such edge has at most one partner, so the reference's pairing is this one.
-    let full = ((1u32 << k) - 1) as u16;
-    let mut link = [0u16; N];
-    for a in 0..k {
-        let (mut after, mut before) = (0u16, 0u16);
-        for b in 0..N {
-            after |= ((pv[b] == nx[a]) as u16) << b;
-            before |= ((nx[b] == pv[a]) as u16) << b;
+    // Per corner: how many partners after and before it, and (when one) which. Always
+    // `LANES` wide: the compiler runs this loop on vectors only at that width.
+    let (mut n_after, mut after) = ([0u32; LANES], [0u32; LANES]);
+    let (mut n_before, mut before) = ([0u32; LANES], [0u32; LANES]);
+    let (mut rim_nx, mut rim_pv) = ([NONE; LANES], [NONE; LANES]);
+    rim_nx[..N].copy_from_slice(&nx);
+    rim_pv[..N].copy_from_slice(&pv);
+    for b in 0..k {
+        let (p, q) = (pv[b], nx[b]);
+        for a in 0..LANES {
+            let (ea, eb) = (rim_nx[a] == p, rim_pv[a] == q);
+            n_after[a] += ea as u32;
+            after[a] += if ea { b as u32 } else { 0 };
+            n_before[a] += eb as u32;
+            before[a] += if eb { b as u32 } else { 0 };
         }
-        (after, before) = (after & full, before & full);
-        if after.count_ones() > 1 || before.count_ones() > 1 {
-            return None;
-        }
-        link[a] = after | before;
     }
-    // One umbrella: everything reachable from the first corner.
-    let mut reach = 1u16;
-    loop {
-        let mut next = reach;
-        for (a, &l) in link[..k].iter().enumerate() {
-            if reach >> a & 1 != 0 {
-                next |= l;
+    let mut ambiguous = false;
+    for a in 0..LANES {
+        ambiguous |= (n_after[a] > 1) | (n_before[a] > 1);
+    }
+    if ambiguous {
+        return None;
+    }
+    // One umbrella: walking from the first corner forward, then backward, meets every corner.
+    let walk = |count: &[u32; LANES], to: &[u32; LANES], reached: &mut usize| -> bool {
+        let mut a = 0;
+        while count[a] == 1 {
+            a = to[a] as usize;
+            if a == 0 {
+                return true;
+            }
+            *reached += 1;
+            if *reached > N {
+                return false;
             }
         }
-        if next == reach {
-            break;
-        }
-        reach = next;
+        false
+    };
+    let mut reached = 1;
+    if !walk(&n_after, &after, &mut reached) {
+        walk(&n_before, &before, &mut reached);
     }
-    if reach != full {
+    if reached != k {
         return None;
     }
 
     // The vertex's own position and normal (all fan corners weld to it); per lane the
-    // triangle's frame and the two edges leaving the vertex.
+    // triangle's frame and the two edges leaving the vertex, one array per coordinate.
     let p1 = ctx.mesh.positions[v];
     let n = ctx.mesh.normals[v];
-    let mut st = [[0.0f32; 6]; N];
-    let mut edge = [[0.0f32; 6]; N];
+    let mut src = [[0.0f32; N]; 12];
     for (i, &e) in entries.iter().enumerate() {
         let [a, b] = tris.st[(e / 3) as usize];
-        st[i] = [a.x, a.y, a.z, b.x, b.y, b.z];
         let p0 = ctx.mesh.positions[nx[i] as usize];
         let p2 = ctx.mesh.positions[pv[i] as usize];
-        edge[i] = [p0[0] - p1[0], p0[1] - p1[1], p0[2] - p1[2], p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]];
+        let lane = [
+            a.x,
+            a.y,
+            a.z,
+            b.x,
+            b.y,
+            b.z,
+            p0[0] - p1[0],
+            p0[1] - p1[1],
+            p0[2] - p1[2],
+            p2[0] - p1[0],
+            p2[1] - p1[1],
+            p2[2] - p1[2],
+        ];
+        for (c, x) in lane.into_iter().enumerate() {
+            src[c][i] = x;
+        }
     }
-    // Project onto the normal's plane: `nz(x - n.dot(x) * n)`, as glam evaluates it.
-    let project = |x: f32, y: f32, z: f32| {
-        let d = n[0] * x + n[1] * y + n[2] * z;
-        [x - d * n[0], y - d * n[1], z - d * n[2]]
-    };
-    let mut s = [[0.0f32; 3]; N];
-    let mut t = [[0.0f32; 3]; N];
+    let mut s = [[0.0f32; N]; 3];
+    let mut t = [[0.0f32; N]; 3];
     let mut angle = [0.0f32; N];
     for i in 0..N {
-        let [a, b, c, d, e, f] = st[i];
-        let [x, y, z] = project(a, b, c);
-        s[i] = nz_lane(x, y, z);
-        t[i] = project(d, e, f);
-        let [a, b, c, d, e, f] = edge[i];
-        let [x, y, z] = project(a, b, c);
-        let u0 = nz_lane(x, y, z);
-        let [x, y, z] = project(d, e, f);
-        let u1 = nz_lane(x, y, z);
-        let cos = u0[0] * u1[0] + u0[1] * u1[1] + u0[2] * u1[2];
-        angle[i] = acos(cos.clamp(-1.0, 1.0));
+        let lane = |c: usize| [src[c][i], src[c + 1][i], src[c + 2][i]];
+        let (ls, lt, a) = corner(n, lane(0), lane(3), lane(6), lane(9));
+        (s[0][i], s[1][i], s[2][i]) = (ls[0], ls[1], ls[2]);
+        (t[0][i], t[1][i], t[2][i]) = (lt[0], lt[1], lt[2]);
+        angle[i] = a;
     }
+    let lane = |a: &[[f32; N]; 3], i: usize| Vec3::new(a[0][i], a[1][i], a[2][i]);
     let (mut ms, mut mt, mut sum) = (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO);
     for i in 0..k {
-        ms += Vec3::from(s[i]);
-        mt += Vec3::from(t[i]);
-        sum += angle[i] * Vec3::from(s[i]);
+        ms += lane(&s, i);
+        mt += lane(&t, i);
+        sum += angle[i] * lane(&s, i);
     }
-    if !(0..k).all(|i| inside(Vec3::from(s[i]), ms) && inside(Vec3::from(t[i]), mt)) {
+    let (ls, lt) = (ms.length_squared(), mt.length_squared());
+    let mut outside = false;
+    for i in 0..N {
+        // `inside`, on lanes; padding lanes do not count.
+        let ds = s[0][i] * ms.x + s[1][i] * ms.y + s[2][i] * ms.z;
+        let xs = s[0][i] * s[0][i] + s[1][i] * s[1][i] + s[2][i] * s[2][i];
+        let dt = t[0][i] * mt.x + t[1][i] * mt.y + t[2][i] * mt.z;
+        let xt = t[0][i] * t[0][i] + t[1][i] * t[1][i] + t[2][i] * t[2][i];
+        let ok = (ds > 0.0) & (ds * ds > 1e-6 * xs * ls) & (dt > 0.0) & (dt * dt > 1e-6 * xt * lt);
+        outside |= (i < k) & !ok;
+    }
+    if outside {
         return None;
     }
     let tangent = nz(sum);
@@ -548,9 +663,10 @@ struct Fan {
     next: Vec<u32>,
     /// Group label per fan position: `id << 1 | orientation`, or NONE.
     assigned: Vec<u32>,
-    /// First-order tangent / bitangent projected onto the normal's plane.
+    /// First-order tangent / bitangent projected onto the normal's plane, and the corner angle.
     s: Vec<Vec3>,
     t: Vec<Vec3>,
+    angle: Vec<f32>,
     stack: Vec<u32>,
     members: Vec<u32>,
     sub: Vec<u32>,
@@ -624,17 +740,14 @@ fn same_face(a: u32, b: u32, tris: &Tris) -> bool {
 
 /// Angle-weighted average of the projected first-order tangents of `members` at the fan's
 /// vertex (normal `n`). The same operations in the same order as [`plain_fan`].
-fn evaluate(ctx: &Ctx, fan: &Fan, members: &[u32], n: Vec3, p1: Vec3) -> Vec3 {
+fn evaluate(fan: &Fan, members: &[u32]) -> Vec3 {
     let mut sum = Vec3::ZERO;
     for &m in members {
         let m = m as usize;
         if fan.flags[m] & GROUP_WITH_ANY != 0 {
             continue;
         }
-        let p0 = ctx.position(fan.nx[m]);
-        let p2 = ctx.position(fan.pv[m]);
-        let u = [p0 - p1, p2 - p1].map(|u| nz(u - n.dot(u) * n));
-        sum += acos(u[0].dot(u[1]).clamp(-1.0, 1.0)) * fan.s[m];
+        sum += fan.angle[m] * fan.s[m];
     }
     nz(sum)
 }
@@ -648,10 +761,15 @@ fn no_subgroups(ctx: &Ctx, fan: &Fan, members: &[u32]) -> bool {
         ms += fan.s[m as usize];
         mt += fan.t[m as usize];
     }
-    if members.iter().all(|&m| inside(fan.s[m as usize], ms) && inside(fan.t[m as usize], mt)) {
+    if members
+        .iter()
+        .all(|&m| inside(fan.s[m as usize], ms) && inside(fan.t[m as usize], mt))
+    {
         return true;
     }
-    members.iter().all(|&a| members.iter().all(|&b| joins(ctx, fan, a, b)))
+    members
+        .iter()
+        .all(|&a| members.iter().all(|&b| joins(ctx, fan, a, b)))
 }
 
 fn joins(ctx: &Ctx, fan: &Fan, a: u32, b: u32) -> bool {
@@ -664,7 +782,14 @@ fn joins(ctx: &Ctx, fan: &Fan, a: u32, b: u32) -> bool {
 /// Groups and evaluates the fan of vertex `v` the reference's way, leaving one `[x, y, z, w]`
 /// per fan position in `fan.out` (w = 0: no frame). `assigned` holds the labels the sequential
 /// pass gave this fan when `grouped_here` is false.
-fn general_fan(ctx: &Ctx, v: usize, entries: &[u32], grouped_here: bool, assigned: &[u32], fan: &mut Fan) {
+fn general_fan(
+    ctx: &Ctx,
+    v: usize,
+    entries: &[u32],
+    grouped_here: bool,
+    assigned: &[u32],
+    fan: &mut Fan,
+) {
     fan.load(ctx.tris, entries);
     let k = entries.len();
     fan.assigned.clear();
@@ -684,16 +809,26 @@ fn general_fan(ctx: &Ctx, v: usize, entries: &[u32], grouped_here: bool, assigne
         }
     } else {
         fan.assigned.extend_from_slice(assigned);
-        groups = fan.assigned.iter().filter(|&&a| a != NONE).map(|a| (a >> 1) + 1).max().unwrap_or(0);
+        groups = fan
+            .assigned
+            .iter()
+            .filter(|&&a| a != NONE)
+            .map(|a| (a >> 1) + 1)
+            .max()
+            .unwrap_or(0);
     }
     let p1 = ctx.position(v as u32);
     let n = Vec3::from(ctx.mesh.normals[v]);
     fan.s.clear();
     fan.t.clear();
+    fan.angle.clear();
     for b in 0..k {
         let [ts, tt] = ctx.tris.st[fan.tri[b] as usize];
-        fan.s.push(nz(ts - n.dot(ts) * n));
-        fan.t.push(tt - n.dot(tt) * n);
+        let e = [fan.nx[b], fan.pv[b]].map(|u| (ctx.position(u) - p1).to_array());
+        let (s, t, a) = corner(n.to_array(), ts.to_array(), tt.to_array(), e[0], e[1]);
+        fan.s.push(Vec3::from(s));
+        fan.t.push(Vec3::from(t));
+        fan.angle.push(a);
     }
     let mut out = std::mem::take(&mut fan.out);
     out.clear();
@@ -711,7 +846,7 @@ fn general_fan(ctx: &Ctx, v: usize, entries: &[u32], grouped_here: bool, assigne
         }
         let w = if label & 1 != 0 { 1.0 } else { -1.0 };
         if no_subgroups(ctx, fan, &members) {
-            let s = evaluate(ctx, fan, &members, n, p1);
+            let s = evaluate(fan, &members);
             for &m in &members {
                 out[m as usize] = [s.x, s.y, s.z, w];
             }
@@ -720,7 +855,7 @@ fn general_fan(ctx: &Ctx, v: usize, entries: &[u32], grouped_here: bool, assigne
             for &a in &members {
                 sub.clear();
                 sub.extend(members.iter().copied().filter(|&b| joins(ctx, fan, a, b)));
-                let s = evaluate(ctx, fan, &sub, n, p1);
+                let s = evaluate(fan, &sub);
                 out[a as usize] = [s.x, s.y, s.z, w];
             }
         }
@@ -739,7 +874,11 @@ fn general_fan(ctx: &Ctx, v: usize, entries: &[u32], grouped_here: bool, assigne
                 let (sx, sy) = (Vec3::new(x[0], x[1], x[2]), Vec3::new(y[0], y[1], y[2]));
                 let s = if sx == sy { sx } else { nz(sx + sy) };
                 // The later group's handedness wins, as in the reference.
-                let w = if fan.assigned[b] >> 1 >= fan.assigned[b - 1] >> 1 { y[3] } else { x[3] };
+                let w = if fan.assigned[b] >> 1 >= fan.assigned[b - 1] >> 1 {
+                    y[3]
+                } else {
+                    x[3]
+                };
                 [s.x, s.y, s.z, w]
             }
             (true, false) => x,
@@ -824,12 +963,17 @@ pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
 /// [`generate`]; `plain` = false sends every fan down the general path (for tests).
 pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
     let nv = mesh.positions.len();
+    let t0 = std::time::Instant::now();
     let weld = weld(mesh);
+    let t1 = std::time::Instant::now();
     let mut tris = triangles(mesh, &weld);
     drop(weld);
+    let t2 = std::time::Instant::now();
     let fans = fans(&tris, nv);
+    let t3 = std::time::Instant::now();
     let parallel = tris.len() >= PARALLEL_MIN;
     let (assigned, grouped_here) = group_with_any(&mut tris, &fans, nv);
+    let t4 = std::time::Instant::now();
     let ctx = Ctx { mesh, tris: &tris };
 
     // Per vertex: the plain fan's frame, or zero (no fan, or see `general`).
@@ -851,7 +995,11 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
                 }
             }
             let (lo, hi) = (fans.start[v] as usize, fans.start[v + 1] as usize);
-            let a = if grouped_here[v] { &[][..] } else { &assigned[lo..hi] };
+            let a = if grouped_here[v] {
+                &[][..]
+            } else {
+                &assigned[lo..hi]
+            };
             general_fan(&ctx, v, entries, grouped_here[v], a, &mut fan);
             general.extend(fan.corner.iter().copied().zip(fan.out.iter().copied()));
         }
@@ -863,6 +1011,7 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
         frame.chunks_mut(BLOCK).enumerate().map(block).collect()
     };
 
+    let t5 = std::time::Instant::now();
     // Every corner of a good triangle reads its vertex's frame.
     let mut out = vec![[0.0f32; 4]; mesh.indices.len()];
     let write = |t: usize, face: &mut [[f32; 4]], first: u32| {
@@ -878,18 +1027,21 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
             .enumerate()
             .with_min_len(4096)
             .for_each(|(t, face)| write(t, face, 3 * t as u32)),
-        Layout::Quads(_) if parallel => {
-            out.par_chunks_mut(4).enumerate().with_min_len(4096).for_each(|(q, face)| {
+        Layout::Quads(_) if parallel => out
+            .par_chunks_mut(4)
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(q, face)| {
                 write(2 * q, face, 4 * q as u32);
                 write(2 * q + 1, face, 4 * q as u32);
-            })
-        }
+            }),
         _ => (0..tris.len()).for_each(|t| write(t, &mut out, 0)),
     }
     for (c, f) in general.into_iter().flatten() {
         out[c as usize] = f;
     }
 
+    let t6 = std::time::Instant::now();
     // Degenerate triangles copy the frame of the first good corner at the same welded vertex.
     for t in 0..tris.len() {
         if tris.flags[t] & (DEGENERATE | QUAD_ONE_DEGENERATE) != DEGENERATE {
@@ -911,11 +1063,25 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
         let m = tris.layout.lacks(t);
         let pm = mesh.positions[mesh.indices[m as usize] as usize];
         let corners = tris.layout.corners(t);
-        if let Some(&src) =
-            corners.iter().find(|&&c| mesh.positions[mesh.indices[c as usize] as usize] == pm)
+        if let Some(&src) = corners
+            .iter()
+            .find(|&&c| mesh.positions[mesh.indices[c as usize] as usize] == pm)
         {
             out[m as usize] = out[src as usize];
         }
+    }
+    let t7 = std::time::Instant::now();
+    if std::env::var_os("MIKK_T").is_some() {
+        eprintln!(
+            "weld {:?} tris {:?} fans {:?} gwa {:?} fanpass {:?} out {:?} post {:?}",
+            t1 - t0,
+            t2 - t1,
+            t3 - t2,
+            t4 - t3,
+            t5 - t4,
+            t6 - t5,
+            t7 - t6
+        );
     }
     out
 }
@@ -925,7 +1091,6 @@ mod tests {
     use super::*;
     use crate::shapes::*;
     use crate::tests::random_mesh;
-
 
     fn bits(t: &[[f32; 4]]) -> Vec<[u32; 4]> {
         t.iter().map(|t| t.map(f32::to_bits)).collect()
@@ -977,13 +1142,19 @@ mod tests {
         meshes.extend((0..40).map(|seed| random_mesh(seed, 9, 7)));
         let (mut plain, mut general) = (0, 0);
         for m in &meshes {
-            assert_eq!(bits(&generate_with(m, true)), bits(&generate_with(m, false)));
+            assert_eq!(
+                bits(&generate_with(m, true)),
+                bits(&generate_with(m, false))
+            );
             let (p, g) = plain_count(m);
             plain += p;
             general += g;
         }
         // Both paths ran, and the plain one carried most fans.
-        assert!(general > 0 && plain > 10 * general, "{plain} plain, {general} general");
+        assert!(
+            general > 0 && plain > 10 * general,
+            "{plain} plain, {general} general"
+        );
     }
 
     #[test]

@@ -67,7 +67,8 @@ pub fn uv_sphere(sectors: u32, stacks: u32) -> Mesh {
     }
     let row = |j: u32| ring0 + (j - 1) * (sectors + 1);
     for i in 0..sectors {
-        m.indices.extend_from_slice(&[i, row(1) + i + 1, row(1) + i]);
+        m.indices
+            .extend_from_slice(&[i, row(1) + i + 1, row(1) + i]);
     }
     for j in 1..stacks - 1 {
         for i in 0..sectors {
@@ -148,7 +149,11 @@ pub fn torus(sectors: u32, rings: u32, mirrored: bool) -> Mesh {
             let n = [phi.cos() * theta.cos(), phi.sin(), -phi.cos() * theta.sin()];
             let c = [big * theta.cos(), 0.0, -big * theta.sin()];
             let p = [0, 1, 2].map(|k| c[k] + small * n[k]);
-            let tu = if mirrored && 2 * i > sectors { 1.0 - u } else { u };
+            let tu = if mirrored && 2 * i > sectors {
+                1.0 - u
+            } else {
+                u
+            };
             push(&mut m, p, n, [tu, v]);
         }
     }

@@ -14,7 +14,11 @@ impl<'a> Oracle<'a> {
     fn new(mesh: &'a Mesh) -> Self {
         let mut starts = Vec::new();
         mesh.for_each_face(|_, s, n| starts.push((s, n)));
-        Self { mesh, starts, out: vec![None; mesh.indices.len()] }
+        Self {
+            mesh,
+            starts,
+            out: vec![None; mesh.indices.len()],
+        }
     }
     fn v(&self, face: usize, vert: usize) -> usize {
         self.mesh.indices[self.starts[face].0 + vert] as usize
@@ -47,7 +51,10 @@ impl bevy_mikktspace::Geometry for Oracle<'_> {
 pub(crate) fn oracle(mesh: &Mesh) -> Vec<Option<[f32; 4]>> {
     let mut o = Oracle::new(mesh);
     bevy_mikktspace::generate_tangents(&mut o).unwrap();
-    o.out.into_iter().map(|t| t.filter(|t| usable(*t))).collect()
+    o.out
+        .into_iter()
+        .map(|t| t.filter(|t| usable(*t)))
+        .collect()
 }
 
 fn angle_deg(a: [f32; 4], b: [f32; 4]) -> f64 {
@@ -66,13 +73,20 @@ fn assert_matches(name: &str, mesh: &Mesh) -> (f64, usize) {
         match b {
             Some(b) => {
                 let d = angle_deg(*a, *b);
-                assert!(d < 0.01, "{name}: corner {k}: ours {a:?} vs bevy {b:?} ({d} deg)");
+                assert!(
+                    d < 0.01,
+                    "{name}: corner {k}: ours {a:?} vs bevy {b:?} ({d} deg)"
+                );
                 assert_eq!(a[3], b[3], "{name}: corner {k}: handedness differs");
                 worst = worst.max(d);
             }
             None => {
                 none += 1;
-                assert_eq!(*a, fallback_tangent(mesh.normals[mesh.indices[k] as usize]), "{name}: corner {k}");
+                assert_eq!(
+                    *a,
+                    fallback_tangent(mesh.normals[mesh.indices[k] as usize]),
+                    "{name}: corner {k}"
+                );
             }
         }
     }
@@ -138,10 +152,12 @@ pub(crate) fn random_mesh(seed: u64, cols: u32, rows: u32) -> Mesh {
                 m.indices.extend_from_slice(&q);
                 sizes.push(4);
             } else if rnd() < 0.5 {
-                m.indices.extend_from_slice(&[q[0], q[1], q[2], q[0], q[2], q[3]]);
+                m.indices
+                    .extend_from_slice(&[q[0], q[1], q[2], q[0], q[2], q[3]]);
                 sizes.extend([3, 3]);
             } else {
-                m.indices.extend_from_slice(&[q[0], q[1], q[3], q[1], q[2], q[3]]);
+                m.indices
+                    .extend_from_slice(&[q[0], q[1], q[3], q[1], q[2], q[3]]);
                 sizes.extend([3, 3]);
             }
         }
@@ -170,7 +186,13 @@ fn matches_bevy_on_shapes() {
 /// Two triangles of different UV directions touching at one vertex: two umbrellas there.
 pub(crate) fn bowtie() -> Mesh {
     Mesh {
-        positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, -1.0, 0.0]],
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [-1.0, -1.0, 0.0],
+        ],
         normals: vec![[0.0, 0.0, 1.0]; 5],
         uvs: vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 1.0]],
         indices: vec![0, 1, 2, 0, 3, 4],
@@ -181,7 +203,13 @@ pub(crate) fn bowtie() -> Mesh {
 /// Three triangles on one edge (a non-manifold fin).
 pub(crate) fn fin() -> Mesh {
     Mesh {
-        positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 1.0, 0.0], [0.5, -1.0, 0.0], [0.5, 0.0, 1.0]],
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.5, 1.0, 0.0],
+            [0.5, -1.0, 0.0],
+            [0.5, 0.0, 1.0],
+        ],
         normals: vec![[0.0, 0.0, 1.0]; 5],
         uvs: vec![[0.0, 0.0], [1.0, 0.0], [0.5, 1.0], [0.5, -1.0], [0.2, 0.7]],
         indices: vec![0, 1, 2, 1, 0, 3, 1, 0, 4],
@@ -203,7 +231,11 @@ fn matches_bevy_where_fans_are_not_one_umbrella() {
 #[test]
 fn matches_bevy_on_triangulated_shapes() {
     for mesh in [cube(), torus(12, 6, true), cylinder(8, 2)] {
-        let tri = Mesh { indices: mesh.triangulated(), faces: Faces::Triangles, ..mesh.clone() };
+        let tri = Mesh {
+            indices: mesh.triangulated(),
+            faces: Faces::Triangles,
+            ..mesh.clone()
+        };
         assert_matches("triangulated", &tri);
     }
 }
@@ -233,7 +265,15 @@ fn matches_bevy_on_non_indexed_mesh() {
         faces: Faces::Triangles,
     };
     assert_matches("soup", &soup);
-    let indexed = generate(&Mesh { indices: tris, faces: Faces::Triangles, ..m }, Method::MikkTSpace).unwrap();
+    let indexed = generate(
+        &Mesh {
+            indices: tris,
+            faces: Faces::Triangles,
+            ..m
+        },
+        Method::MikkTSpace,
+    )
+    .unwrap();
     let soup_t = generate(&soup, Method::MikkTSpace).unwrap();
     assert_eq!(indexed.corners, soup_t.corners);
 }
@@ -264,15 +304,24 @@ fn mirrored_torus_splits_at_mirror_lines_only() {
     let plain = tangent_mesh(&torus(sectors, rings, false), Method::MikkTSpace).unwrap();
     assert_eq!(plain.mesh.positions.len(), plain.tangents.len());
     // Unmirrored: the hard seam vertices are already separate; nothing splits.
-    assert_eq!(plain.mesh.positions.len(), ((sectors + 1) * (rings + 1)) as usize);
+    assert_eq!(
+        plain.mesh.positions.len(),
+        ((sectors + 1) * (rings + 1)) as usize
+    );
     let m = tangent_mesh(&torus(sectors, rings, true), Method::MikkTSpace).unwrap();
     // The vertex column on the mirror line u = 0.5 gets a second frame per ring vertex.
-    assert_eq!(m.mesh.positions.len(), ((sectors + 1) * (rings + 1) + (rings + 1)) as usize);
+    assert_eq!(
+        m.mesh.positions.len(),
+        ((sectors + 1) * (rings + 1) + (rings + 1)) as usize
+    );
     // Every corner of the split mesh reads its own corner's tangent.
     let t = generate(&torus(sectors, rings, true), Method::MikkTSpace).unwrap();
     for (k, &v) in m.mesh.indices.iter().enumerate() {
         assert_eq!(m.tangents[v as usize], t.corners[k]);
-        assert_eq!(m.mesh.positions[v as usize], m.mesh.positions[m.source[v as usize] as usize]);
+        assert_eq!(
+            m.mesh.positions[v as usize],
+            m.mesh.positions[m.source[v as usize] as usize]
+        );
     }
 }
 
@@ -283,7 +332,12 @@ fn fast_is_close_on_smooth_shapes_and_never_splits() {
     assert_eq!(f.mesh.positions.len(), mesh.positions.len());
     let fast = generate(&mesh, Method::Fast).unwrap();
     let mikk = generate(&mesh, Method::MikkTSpace).unwrap();
-    let worst = fast.corners.iter().zip(&mikk.corners).map(|(a, b)| angle_deg(*a, *b)).fold(0.0, f64::max);
+    let worst = fast
+        .corners
+        .iter()
+        .zip(&mikk.corners)
+        .map(|(a, b)| angle_deg(*a, *b))
+        .fold(0.0, f64::max);
     // A smooth sphere: the two agree within a few degrees (measured: see the bench report).
     assert!(worst < 5.0, "{worst}");
     for (a, b) in fast.corners.iter().zip(&mikk.corners) {
@@ -292,20 +346,42 @@ fn fast_is_close_on_smooth_shapes_and_never_splits() {
 }
 
 fn tri_mesh(p: [[f32; 3]; 3], uv: [[f32; 2]; 3], n: [f32; 3]) -> Mesh {
-    Mesh { positions: p.to_vec(), normals: vec![n; 3], uvs: uv.to_vec(), indices: vec![0, 1, 2], faces: Faces::Triangles }
+    Mesh {
+        positions: p.to_vec(),
+        normals: vec![n; 3],
+        uvs: uv.to_vec(),
+        indices: vec![0, 1, 2],
+        faces: Faces::Triangles,
+    }
 }
 
 #[test]
 fn isolated_bad_triangles_fall_back() {
     let cases = [
         // zero UV area
-        tri_mesh([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], [[0.5, 0.5]; 3], [0.0, 0.0, 1.0]),
+        tri_mesh(
+            [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            [[0.5, 0.5]; 3],
+            [0.0, 0.0, 1.0],
+        ),
         // collinear positions
-        tri_mesh([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]], [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], [0.0, 0.0, 1.0]),
+        tri_mesh(
+            [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]],
+            [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+            [0.0, 0.0, 1.0],
+        ),
         // zero area: two positions equal
-        tri_mesh([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]], [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], [1.0, 0.0, 0.0]),
+        tri_mesh(
+            [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+            [1.0, 0.0, 0.0],
+        ),
         // all positions equal, zero normal
-        tri_mesh([[1.0, 2.0, 3.0]; 3], [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], [0.0, 0.0, 0.0]),
+        tri_mesh(
+            [[1.0, 2.0, 3.0]; 3],
+            [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+            [0.0, 0.0, 0.0],
+        ),
     ];
     for (i, m) in cases.iter().enumerate() {
         let t = generate(m, Method::MikkTSpace).unwrap();
@@ -328,7 +404,14 @@ pub(crate) fn check_frame(t: [f32; 4], n: [f32; 3]) {
 
 #[test]
 fn fallback_frames_are_perpendicular() {
-    for n in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [0.6, 0.8, 0.0], [0.0, 0.0, 0.0], [1e-30, 0.0, 0.0]] {
+    for n in [
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, -1.0],
+        [0.6, 0.8, 0.0],
+        [0.0, 0.0, 0.0],
+        [1e-30, 0.0, 0.0],
+    ] {
         let t = fallback_tangent(n);
         let nn = glam::Vec3::from(n).normalize_or_zero();
         check_frame(t, nn.to_array());
@@ -352,32 +435,65 @@ fn errors_on_bad_input() {
     let good = plane(1, 1);
     let mut m = good.clone();
     m.positions[2][1] = f32::NAN;
-    assert_eq!(generate(&m, Method::MikkTSpace), Err(TangentError::NonFinite { attribute: "position", vertex: 2 }));
+    assert_eq!(
+        generate(&m, Method::MikkTSpace),
+        Err(TangentError::NonFinite {
+            attribute: "position",
+            vertex: 2
+        })
+    );
     let mut m = good.clone();
     m.positions[0][0] = f32::INFINITY;
-    assert!(matches!(generate(&m, Method::Fast), Err(TangentError::NonFinite { .. })));
+    assert!(matches!(
+        generate(&m, Method::Fast),
+        Err(TangentError::NonFinite { .. })
+    ));
     let mut m = good.clone();
     m.uvs[1][0] = f32::NEG_INFINITY;
-    assert!(matches!(generate(&m, Method::MikkTSpace), Err(TangentError::NonFinite { attribute: "uv", .. })));
+    assert!(matches!(
+        generate(&m, Method::MikkTSpace),
+        Err(TangentError::NonFinite {
+            attribute: "uv",
+            ..
+        })
+    ));
     let mut m = good.clone();
     m.indices[3] = 99;
-    assert!(matches!(generate(&m, Method::MikkTSpace), Err(TangentError::IndexOutOfRange { corner: 3, .. })));
+    assert!(matches!(
+        generate(&m, Method::MikkTSpace),
+        Err(TangentError::IndexOutOfRange { corner: 3, .. })
+    ));
     let mut m = good.clone();
     m.indices.pop();
-    assert!(matches!(generate(&m, Method::MikkTSpace), Err(TangentError::IndexCount { .. })));
+    assert!(matches!(
+        generate(&m, Method::MikkTSpace),
+        Err(TangentError::IndexCount { .. })
+    ));
     let mut m = good.clone();
     m.faces = Faces::Mixed(vec![2, 2]);
-    assert!(matches!(generate(&m, Method::MikkTSpace), Err(TangentError::FaceSize { face: 0, size: 2 })));
+    assert!(matches!(
+        generate(&m, Method::MikkTSpace),
+        Err(TangentError::FaceSize { face: 0, size: 2 })
+    ));
     let mut m = good.clone();
     m.uvs.pop();
-    assert!(matches!(generate(&m, Method::MikkTSpace), Err(TangentError::LengthMismatch { .. })));
+    assert!(matches!(
+        generate(&m, Method::MikkTSpace),
+        Err(TangentError::LengthMismatch { .. })
+    ));
 }
 
 #[test]
 fn empty_and_tiny_meshes() {
     let empty = Mesh::default();
-    assert_eq!(generate(&empty, Method::MikkTSpace).unwrap().corners.len(), 0);
-    assert_eq!(tangent_mesh(&empty, Method::Fast).unwrap().tangents.len(), 0);
+    assert_eq!(
+        generate(&empty, Method::MikkTSpace).unwrap().corners.len(),
+        0
+    );
+    assert_eq!(
+        tangent_mesh(&empty, Method::Fast).unwrap().tangents.len(),
+        0
+    );
     // A vertex nobody uses still gets a valid tangent.
     let mut m = plane(1, 1);
     m.positions.push([9.0, 9.0, 9.0]);
@@ -391,7 +507,9 @@ fn empty_and_tiny_meshes() {
 fn huge_and_tiny_scales_stay_finite() {
     for scale in [1e-18f32, 1e-6, 1e6, 1e18] {
         let mut m = torus(8, 4, true);
-        m.positions.iter_mut().for_each(|p| p.iter_mut().for_each(|x| *x *= scale));
+        m.positions
+            .iter_mut()
+            .for_each(|p| p.iter_mut().for_each(|x| *x *= scale));
         for method in [Method::MikkTSpace, Method::Fast] {
             let t = generate(&m, method).unwrap();
             for (k, c) in t.corners.iter().enumerate() {

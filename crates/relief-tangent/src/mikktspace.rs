@@ -117,11 +117,9 @@ fn corner(
 #[inline(always)]
 fn nz_lane([x, y, z]: [f32; 3]) -> [f32; 3] {
     let r = (x * x + y * y + z * z).sqrt().recip();
-    if not_zero(x) || not_zero(y) || not_zero(z) {
-        [x * r, y * r, z * r]
-    } else {
-        [x, y, z]
-    }
+    // `not_zero(x) || not_zero(y) || not_zero(z)`; NaN compares false either way.
+    let keep = !(x.abs().max(y.abs()).max(z.abs()) > f32::MIN_POSITIVE);
+    if keep { [x, y, z] } else { [x * r, y * r, z * r] }
 }
 
 /// The two halves of quad `c` (its four vertex indices) as local corner numbers: the shorter UV
@@ -137,16 +135,11 @@ fn quad_diagonal(mesh: &Mesh, c: &[u32]) -> u8 {
         let d = [tx[a][0] - tx[b][0], tx[a][1] - tx[b][1]];
         d[0] * d[0] + d[1] * d[1]
     });
-    let diag02 = match l[0].partial_cmp(&l[1]) {
-        Some(std::cmp::Ordering::Less) => true,
-        Some(std::cmp::Ordering::Greater) => false,
-        _ => {
-            let p = [0, 1, 2, 3].map(|i| Vec3::from(mesh.positions[c[i] as usize]));
-            let d = [(2, 0), (3, 1)].map(|(a, b): (usize, usize)| (p[a] - p[b]).length_squared());
-            d[1] >= d[0]
-        }
-    };
-    if diag02 { 0 } else { 1 }
+    // Both rules evaluated, no branch: the UV comparison is a coin toss on regular grids.
+    let p = [0, 1, 2, 3].map(|i| Vec3::from(mesh.positions[c[i] as usize]));
+    let d = [(2, 0), (3, 1)].map(|(a, b): (usize, usize)| (p[a] - p[b]).length_squared());
+    let diag02 = (l[0] < l[1]) | (!(l[0] > l[1]) & (d[1] >= d[0]));
+    (!diag02) as u8
 }
 
 /// Welds vertices with bit-identical position, normal and UV (-0 counts as +0, as `==` does):
@@ -171,34 +164,36 @@ fn weld(mesh: &Mesh) -> Vec<u32> {
     };
     let cap = (2 * n).next_power_of_two().max(16);
     let mask = cap - 1;
-    // Open addressing; stores vertex index + 1 (0 = empty).
-    let mut table = vec![0u32; cap];
+    // Open addressing; a slot holds the hash's high half over vertex index + 1 (0 = empty), so
+    // probing past other vertices rarely has to fetch their attributes.
+    let mut table = vec![0u64; cap];
     let mut out = Vec::with_capacity(n);
     // Hash a batch ahead and touch its slots first, so the cache misses of a batch overlap.
     const AHEAD: usize = 16;
-    let mut slots = [0usize; AHEAD];
+    let mut hashes = [0u64; AHEAD];
     let mut v0 = 0;
     while v0 < n {
         let m = AHEAD.min(n - v0);
-        let mut touch = 0u32;
+        let mut touch = 0u64;
         for i in 0..m {
-            slots[i] = (hash(&key(v0 + i)) as usize) & mask;
-            touch |= table[slots[i]];
+            hashes[i] = hash(&key(v0 + i));
+            touch |= table[hashes[i] as usize & mask];
         }
         std::hint::black_box(touch);
-        for (i, &start) in slots[..m].iter().enumerate() {
+        for (i, &h) in hashes[..m].iter().enumerate() {
             let v = v0 + i;
-            let k = key(v);
-            let mut slot = start;
+            let tag = h >> 32 << 32;
+            let mut slot = h as usize & mask;
             loop {
                 let e = table[slot];
                 if e == 0 {
-                    table[slot] = v as u32 + 1;
+                    table[slot] = tag | (v as u64 + 1);
                     out.push(v as u32);
                     break;
                 }
-                if key(e as usize - 1) == k {
-                    out.push(e - 1);
+                let other = (e as u32 - 1) as usize;
+                if e >> 32 << 32 == tag && key(other) == key(v) {
+                    out.push(other as u32);
                     break;
                 }
                 slot = (slot + 1) & mask;
@@ -223,19 +218,8 @@ impl Layout {
     fn new(mesh: &Mesh) -> Self {
         match &mesh.faces {
             Faces::Triangles => Layout::Triangles,
-            Faces::Quads => {
-                let quads = mesh.indices.len() / 4;
-                let diag = |q: usize| quad_diagonal(mesh, &mesh.indices[4 * q..4 * q + 4]);
-                Layout::Quads(if quads >= PARALLEL_MIN / 2 {
-                    (0..quads)
-                        .into_par_iter()
-                        .with_min_len(4096)
-                        .map(diag)
-                        .collect()
-                } else {
-                    (0..quads).map(diag).collect()
-                })
-            }
+            // The triangle pass fills in the diagonals (it reads the quads anyway).
+            Faces::Quads => Layout::Quads(vec![0; mesh.indices.len() / 4]),
             Faces::Mixed(_) => {
                 let mut tris = Vec::with_capacity(mesh.indices.len() / 2);
                 mesh.for_each_face(|_, start, size| {
@@ -296,7 +280,7 @@ struct Tris {
     w: Vec<[u32; 3]>,
     flags: Vec<u8>,
     /// Normalised first-order tangent and bitangent, signed by orientation.
-    st: Vec<[Vec3; 2]>,
+    st: Vec<[f32; 6]>,
 }
 
 impl Tris {
@@ -341,21 +325,38 @@ fn triangle_frame(p: [[f32; 3]; 3], tx: [[f32; 2]; 3]) -> (u32, [f32; 6]) {
 
 /// Splits faces into triangles and computes each triangle's welded corners, flags and frame.
 fn triangles(mesh: &Mesh, weld: &[u32]) -> Tris {
-    let layout = Layout::new(mesh);
+    let mut layout = Layout::new(mesh);
     let count = layout.triangle_count(mesh);
     let mut w = vec![[0u32; 3]; count];
     let mut flags = vec![0u8; count];
-    let mut st = vec![[Vec3::ZERO; 2]; count];
-    let per_chunk = |first: usize, w: &mut [[u32; 3]], f: &mut [u8], st: &mut [[Vec3; 2]]| {
+    let mut st = vec![[0.0f32; 6]; count];
+    // Quads: this pass chooses each quad's diagonal, into `diag` (half a chunk per chunk).
+    let mut diag = match &mut layout {
+        Layout::Quads(d) => std::mem::take(d),
+        _ => Vec::new(),
+    };
+    let quads = !diag.is_empty();
+    let per_chunk = |first: usize, w: &mut [[u32; 3]], f: &mut [u8], st: &mut [[f32; 6]], diag: &mut [u8]| {
         // Lanes of triangles: gather, compute side by side, store.
         const L: usize = 8;
         for g in (0..w.len()).step_by(L) {
             let m = L.min(w.len() - g);
             let mut lane_p = [[[0.0f32; L]; 3]; 3];
             let mut lane_tx = [[[0.0f32; L]; 2]; 3];
+            let mut code = [WHOLE; L];
             for i in 0..m {
                 let t = first + g + i;
-                let c = layout.corners(t);
+                let c = if quads {
+                    let (q, local) = (t / 2, (g + i) / 2);
+                    if t % 2 == 0 {
+                        diag[local] = quad_diagonal(mesh, &mesh.indices[4 * q..4 * q + 4]);
+                    }
+                    code[i] = diag[local] * 2 + (t % 2) as u8;
+                    HALVES[diag[local] as usize][t % 2].map(|k| 4 * q as u32 + k as u32)
+                } else {
+                    code[i] = layout.shape(t).1;
+                    layout.corners(t)
+                };
                 let ix = c.map(|c| mesh.indices[c as usize] as usize);
                 w[g + i] = ix.map(|i| weld[i]);
                 for k in 0..3 {
@@ -376,27 +377,35 @@ fn triangles(mesh: &Mesh, weld: &[u32]) -> Tris {
                 }
             }
             for i in 0..m {
-                let code = layout.shape(first + g + i).1;
-                let quad = match code {
+                let quad = match code[i] {
                     WHOLE => 0,
-                    _ if code & 1 == 0 => QUAD_FIRST,
+                    c if c & 1 == 0 => QUAD_FIRST,
                     _ => QUAD_SECOND,
                 };
                 f[g + i] = lane_f[i] as u8 | quad;
-                let x = |c: usize| lane_st[c][i];
-                st[g + i] = [Vec3::new(x(0), x(1), x(2)), Vec3::new(x(3), x(4), x(5))];
+                st[g + i] = [0, 1, 2, 3, 4, 5].map(|c| lane_st[c][i]);
             }
         }
     };
+    // Even, so no quad straddles two chunks.
     const CHUNK: usize = 4096;
     if count >= PARALLEL_MIN {
+        let diag_chunks: Vec<&mut [u8]> = if quads {
+            diag.chunks_mut(CHUNK / 2).collect()
+        } else {
+            (0..count.div_ceil(CHUNK)).map(|_| &mut [][..]).collect()
+        };
         w.par_chunks_mut(CHUNK)
             .zip(flags.par_chunks_mut(CHUNK))
             .zip(st.par_chunks_mut(CHUNK))
+            .zip(diag_chunks)
             .enumerate()
-            .for_each(|(i, ((w, f), st))| per_chunk(i * CHUNK, w, f, st));
+            .for_each(|(i, (((w, f), st), d))| per_chunk(i * CHUNK, w, f, st, d));
     } else {
-        per_chunk(0, &mut w, &mut flags, &mut st);
+        per_chunk(0, &mut w, &mut flags, &mut st, &mut diag);
+    }
+    if quads {
+        layout = Layout::Quads(diag);
     }
     let mut tris = Tris {
         layout,
@@ -580,16 +589,16 @@ fn plain_fan_lanes<const N: usize>(ctx: &Ctx, v: usize, entries: &[u32]) -> Opti
     let n = ctx.mesh.normals[v];
     let mut src = [[0.0f32; N]; 12];
     for (i, &e) in entries.iter().enumerate() {
-        let [a, b] = tris.st[(e / 3) as usize];
+        let [a0, a1, a2, b0, b1, b2] = tris.st[(e / 3) as usize];
         let p0 = ctx.mesh.positions[nx[i] as usize];
         let p2 = ctx.mesh.positions[pv[i] as usize];
         let lane = [
-            a.x,
-            a.y,
-            a.z,
-            b.x,
-            b.y,
-            b.z,
+            a0,
+            a1,
+            a2,
+            b0,
+            b1,
+            b2,
             p0[0] - p1[0],
             p0[1] - p1[1],
             p0[2] - p1[2],
@@ -823,9 +832,10 @@ fn general_fan(
     fan.t.clear();
     fan.angle.clear();
     for b in 0..k {
-        let [ts, tt] = ctx.tris.st[fan.tri[b] as usize];
+        let [a0, a1, a2, b0, b1, b2] = ctx.tris.st[fan.tri[b] as usize];
+        let (ts, tt) = ([a0, a1, a2], [b0, b1, b2]);
         let e = [fan.nx[b], fan.pv[b]].map(|u| (ctx.position(u) - p1).to_array());
-        let (s, t, a) = corner(n.to_array(), ts.to_array(), tt.to_array(), e[0], e[1]);
+        let (s, t, a) = corner(n.to_array(), ts, tt, e[0], e[1]);
         fan.s.push(Vec3::from(s));
         fan.t.push(Vec3::from(t));
         fan.angle.push(a);

@@ -973,17 +973,12 @@ pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
 /// [`generate`]; `plain` = false sends every fan down the general path (for tests).
 pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
     let nv = mesh.positions.len();
-    let t0 = std::time::Instant::now();
     let weld = weld(mesh);
-    let t1 = std::time::Instant::now();
     let mut tris = triangles(mesh, &weld);
     drop(weld);
-    let t2 = std::time::Instant::now();
     let fans = fans(&tris, nv);
-    let t3 = std::time::Instant::now();
     let parallel = tris.len() >= PARALLEL_MIN;
     let (assigned, grouped_here) = group_with_any(&mut tris, &fans, nv);
-    let t4 = std::time::Instant::now();
     let ctx = Ctx { mesh, tris: &tris };
 
     // Per vertex: the plain fan's frame, or zero (no fan, or see `general`).
@@ -1021,7 +1016,6 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
         frame.chunks_mut(BLOCK).enumerate().map(block).collect()
     };
 
-    let t5 = std::time::Instant::now();
     // Every corner of a good triangle reads its vertex's frame.
     let mut out = vec![[0.0f32; 4]; mesh.indices.len()];
     let write = |t: usize, face: &mut [[f32; 4]], first: u32| {
@@ -1051,7 +1045,6 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
         out[c as usize] = f;
     }
 
-    let t6 = std::time::Instant::now();
     // Degenerate triangles copy the frame of the first good corner at the same welded vertex.
     for t in 0..tris.len() {
         if tris.flags[t] & (DEGENERATE | QUAD_ONE_DEGENERATE) != DEGENERATE {
@@ -1079,19 +1072,6 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
         {
             out[m as usize] = out[src as usize];
         }
-    }
-    let t7 = std::time::Instant::now();
-    if std::env::var_os("MIKK_T").is_some() {
-        eprintln!(
-            "weld {:?} tris {:?} fans {:?} gwa {:?} fanpass {:?} out {:?} post {:?}",
-            t1 - t0,
-            t2 - t1,
-            t3 - t2,
-            t4 - t3,
-            t5 - t4,
-            t6 - t5,
-            t7 - t6
-        );
     }
     out
 }

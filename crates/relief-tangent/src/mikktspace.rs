@@ -6,7 +6,7 @@
 //!
 //! Almost every fan is *plain*: one manifold umbrella (every edge into the vertex shared by at
 //! most one other fan triangle), all triangles of one handedness, no frames exactly opposite.
-//! Then the reference makes the whole fan one group, and [`plain_fan`] computes its frame from
+//! Then the reference makes the whole fan one group, and [`PlainBatch`] computes its frame from
 //! flat lane arrays with no graph search. Every other fan takes the general path
 //! ([`general_fan`]), a literal per-fan transcription of the reference's grouping. Both sum in
 //! fan order with the same operations, so a plain fan gets the same bits either way (tested).
@@ -502,25 +502,17 @@ impl Ctx<'_> {
     }
 }
 
-/// A plain fan's frame `[x, y, z, w]` (see the module docs), or `None` when the fan is not
-/// plain and needs [`general_fan`].
-fn plain_fan(ctx: &Ctx, v: usize, entries: &[u32]) -> Option<[f32; 4]> {
-    match entries.len() {
-        0..=8 => plain_fan_lanes::<8>(ctx, v, entries),
-        9..=LANES => plain_fan_lanes::<LANES>(ctx, v, entries),
-        _ => None,
-    }
-}
-
-/// [`plain_fan`] with `N` lanes (at least the fan's size). The arithmetic is [`general_fan`]'s,
-/// operation for operation, laid out so the compiler can run the lanes side by side.
-#[inline(always)]
-fn plain_fan_lanes<const N: usize>(ctx: &Ctx, v: usize, entries: &[u32]) -> Option<[f32; 4]> {
+/// Whether the fan `entries` is plain in shape (see the module docs): one manifold umbrella of
+/// triangles of one handedness, none group-with-any. Returns its handedness `w`, or `None`
+/// when the fan needs [`general_fan`].
+fn plain_umbrella(tris: &Tris, entries: &[u32]) -> Option<f32> {
     let k = entries.len();
-    let tris = ctx.tris;
+    if k > LANES {
+        return None;
+    }
     // Rim vertices after and before the fan's vertex in each triangle; padding never matches.
-    let mut nx = [NONE; N];
-    let mut pv = [NONE; N];
+    let mut nx = [NONE; LANES];
+    let mut pv = [NONE; LANES];
     let mut all = 0xFFu8;
     let mut any = 0u8;
     for (i, &e) in entries.iter().enumerate() {
@@ -536,17 +528,13 @@ fn plain_fan_lanes<const N: usize>(ctx: &Ctx, v: usize, entries: &[u32]) -> Opti
     }
     // The triangle across edge (v -> nx) runs it the other way: its previous vertex is nx.
     // Plain means each such edge has at most one partner, so the reference's pairing is this one.
-    // Per corner: how many partners after and before it, and (when one) which. Always
-    // `LANES` wide: the compiler runs this loop on vectors only at that width.
+    // Per corner: how many partners after and before it, and (when one) which.
     let (mut n_after, mut after) = ([0u32; LANES], [0u32; LANES]);
     let (mut n_before, mut before) = ([0u32; LANES], [0u32; LANES]);
-    let (mut rim_nx, mut rim_pv) = ([NONE; LANES], [NONE; LANES]);
-    rim_nx[..N].copy_from_slice(&nx);
-    rim_pv[..N].copy_from_slice(&pv);
     for b in 0..k {
         let (p, q) = (pv[b], nx[b]);
         for a in 0..LANES {
-            let (ea, eb) = (rim_nx[a] == p, rim_pv[a] == q);
+            let (ea, eb) = (nx[a] == p, pv[a] == q);
             n_after[a] += ea as u32;
             after[a] += if ea { b as u32 } else { 0 };
             n_before[a] += eb as u32;
@@ -569,7 +557,7 @@ fn plain_fan_lanes<const N: usize>(ctx: &Ctx, v: usize, entries: &[u32]) -> Opti
                 return true;
             }
             *reached += 1;
-            if *reached > N {
+            if *reached > LANES {
                 return false;
             }
         }
@@ -582,68 +570,115 @@ fn plain_fan_lanes<const N: usize>(ctx: &Ctx, v: usize, entries: &[u32]) -> Opti
     if reached != k {
         return None;
     }
+    Some(if all & ORIENT != 0 { 1.0 } else { -1.0 })
+}
 
-    // The vertex's own position and normal (all fan corners weld to it); per lane the
-    // triangle's frame and the two edges leaving the vertex, one array per coordinate.
-    let p1 = ctx.mesh.positions[v];
-    let n = ctx.mesh.normals[v];
-    let mut src = [[0.0f32; N]; 12];
-    for (i, &e) in entries.iter().enumerate() {
-        let [a0, a1, a2, b0, b1, b2] = tris.st[(e / 3) as usize];
-        let p0 = ctx.mesh.positions[nx[i] as usize];
-        let p2 = ctx.mesh.positions[pv[i] as usize];
-        let lane = [
-            a0,
-            a1,
-            a2,
-            b0,
-            b1,
-            b2,
-            p0[0] - p1[0],
-            p0[1] - p1[1],
-            p0[2] - p1[2],
-            p2[0] - p1[0],
-            p2[1] - p1[1],
-            p2[2] - p1[2],
-        ];
-        for (c, x) in lane.into_iter().enumerate() {
-            src[c][i] = x;
+/// Corners the plain path evaluates side by side.
+const BATCH: usize = 64;
+
+/// The plain fans of a block, evaluated a batch of corners at a time: one long loop over the
+/// corners of many fans (no padding, no branches between fans), then the per-fan sums.
+struct PlainBatch {
+    /// Per corner: the vertex normal, the triangle's frame and the two edges leaving the vertex.
+    src: [[f32; BATCH]; 15],
+    s: [[f32; BATCH]; 3],
+    t: [[f32; BATCH]; 3],
+    angle: [f32; BATCH],
+}
+
+impl PlainBatch {
+    fn new() -> Box<Self> {
+        Box::new(PlainBatch {
+            src: [[0.0; BATCH]; 15],
+            s: [[0.0; BATCH]; 3],
+            t: [[0.0; BATCH]; 3],
+            angle: [0.0; BATCH],
+        })
+    }
+
+    /// Writes the frames of the plain fans `fans` (vertex, handedness) into `frame`, indexed
+    /// from vertex `first`; a fan whose frames turn out exactly opposite goes to `general`.
+    fn run(
+        &mut self,
+        ctx: &Ctx,
+        all: &Fans,
+        fans: &[(u32, f32)],
+        frame: &mut [[f32; 4]],
+        first: usize,
+        general: &mut Vec<u32>,
+    ) {
+        let mut next = 0;
+        while next < fans.len() {
+            // Fill the batch with whole fans (a plain fan has at most LANES corners).
+            let (from, mut used) = (next, 0);
+            while next < fans.len() {
+                let v = fans[next].0 as usize;
+                let entries = all.of(v);
+                if used + entries.len() > BATCH {
+                    break;
+                }
+                let p1 = ctx.mesh.positions[v];
+                let n = ctx.mesh.normals[v];
+                for &e in entries {
+                    let (t, j) = ((e / 3) as usize, (e % 3) as usize);
+                    let w = ctx.tris.w[t];
+                    let p0 = ctx.mesh.positions[w[(j + 1) % 3] as usize];
+                    let p2 = ctx.mesh.positions[w[(j + 2) % 3] as usize];
+                    let st = ctx.tris.st[t];
+                    let lane = [
+                        n[0],
+                        n[1],
+                        n[2],
+                        st[0],
+                        st[1],
+                        st[2],
+                        st[3],
+                        st[4],
+                        st[5],
+                        p0[0] - p1[0],
+                        p0[1] - p1[1],
+                        p0[2] - p1[2],
+                        p2[0] - p1[0],
+                        p2[1] - p1[1],
+                        p2[2] - p1[2],
+                    ];
+                    for (c, x) in lane.into_iter().enumerate() {
+                        self.src[c][used] = x;
+                    }
+                    used += 1;
+                }
+                next += 1;
+            }
+            // The corners, side by side.
+            let lanes = used.next_multiple_of(4).min(BATCH);
+            for i in 0..lanes {
+                let lane = |c: usize| [self.src[c][i], self.src[c + 1][i], self.src[c + 2][i]];
+                let (s, t, a) = corner(lane(0), lane(3), lane(6), lane(9), lane(12));
+                (self.s[0][i], self.s[1][i], self.s[2][i]) = (s[0], s[1], s[2]);
+                (self.t[0][i], self.t[1][i], self.t[2][i]) = (t[0], t[1], t[2]);
+                self.angle[i] = a;
+            }
+            // Per fan: the sums, in fan order as the general path takes them.
+            let lane = |a: &[[f32; BATCH]; 3], i: usize| Vec3::new(a[0][i], a[1][i], a[2][i]);
+            let mut lo = 0;
+            for &(v, w) in &fans[from..next] {
+                let hi = lo + all.of(v as usize).len();
+                let (mut ms, mut mt, mut sum) = (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO);
+                for i in lo..hi {
+                    ms += lane(&self.s, i);
+                    mt += lane(&self.t, i);
+                    sum += self.angle[i] * lane(&self.s, i);
+                }
+                if (lo..hi).all(|i| inside(lane(&self.s, i), ms) && inside(lane(&self.t, i), mt)) {
+                    let tangent = nz(sum);
+                    frame[v as usize - first] = [tangent.x, tangent.y, tangent.z, w];
+                } else {
+                    general.push(v);
+                }
+                lo = hi;
+            }
         }
     }
-    let mut s = [[0.0f32; N]; 3];
-    let mut t = [[0.0f32; N]; 3];
-    let mut angle = [0.0f32; N];
-    for i in 0..N {
-        let lane = |c: usize| [src[c][i], src[c + 1][i], src[c + 2][i]];
-        let (ls, lt, a) = corner(n, lane(0), lane(3), lane(6), lane(9));
-        (s[0][i], s[1][i], s[2][i]) = (ls[0], ls[1], ls[2]);
-        (t[0][i], t[1][i], t[2][i]) = (lt[0], lt[1], lt[2]);
-        angle[i] = a;
-    }
-    let lane = |a: &[[f32; N]; 3], i: usize| Vec3::new(a[0][i], a[1][i], a[2][i]);
-    let (mut ms, mut mt, mut sum) = (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO);
-    for i in 0..k {
-        ms += lane(&s, i);
-        mt += lane(&t, i);
-        sum += angle[i] * lane(&s, i);
-    }
-    let (ls, lt) = (ms.length_squared(), mt.length_squared());
-    let mut outside = false;
-    for i in 0..N {
-        // `inside`, on lanes; padding lanes do not count.
-        let ds = s[0][i] * ms.x + s[1][i] * ms.y + s[2][i] * ms.z;
-        let xs = s[0][i] * s[0][i] + s[1][i] * s[1][i] + s[2][i] * s[2][i];
-        let dt = t[0][i] * mt.x + t[1][i] * mt.y + t[2][i] * mt.z;
-        let xt = t[0][i] * t[0][i] + t[1][i] * t[1][i] + t[2][i] * t[2][i];
-        let ok = (ds > 0.0) & (ds * ds > 1e-6 * xs * ls) & (dt > 0.0) & (dt * dt > 1e-6 * xt * lt);
-        outside |= (i < k) & !ok;
-    }
-    if outside {
-        return None;
-    }
-    let tangent = nz(sum);
-    let w = if all & ORIENT != 0 { 1.0 } else { -1.0 };
-    Some([tangent.x, tangent.y, tangent.z, w])
 }
 
 /// Whether `x` lies strictly inside the half-space around `m` (a margin of ~0.06 degree).
@@ -748,7 +783,7 @@ fn same_face(a: u32, b: u32, tris: &Tris) -> bool {
 }
 
 /// Angle-weighted average of the projected first-order tangents of `members` at the fan's
-/// vertex (normal `n`). The same operations in the same order as [`plain_fan`].
+/// vertex. The same operations in the same order as [`PlainBatch`].
 fn evaluate(fan: &Fan, members: &[u32]) -> Vec3 {
     let mut sum = Vec3::ZERO;
     for &m in members {
@@ -985,27 +1020,27 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
     let mut frame = vec![[0.0f32; 4]; nv];
     // (corner, frame) of the fans that took the general path.
     let block = |(b, frame): (usize, &mut [[f32; 4]])| -> Vec<(u32, [f32; 4])> {
-        let mut general = Vec::new();
-        let mut fan = Fan::default();
-        for (i, f) in frame.iter_mut().enumerate() {
-            let v = b * BLOCK + i;
+        let first = b * BLOCK;
+        let mut plain_fans = Vec::with_capacity(frame.len());
+        let mut others = Vec::new();
+        for v in first..first + frame.len() {
             let entries = fans.of(v);
             if entries.is_empty() {
                 continue;
             }
-            if plain && grouped_here[v] {
-                if let Some(p) = plain_fan(&ctx, v, entries) {
-                    *f = p;
-                    continue;
-                }
+            match (plain && grouped_here[v]).then(|| plain_umbrella(&tris, entries)).flatten() {
+                Some(w) => plain_fans.push((v as u32, w)),
+                None => others.push(v as u32),
             }
+        }
+        PlainBatch::new().run(&ctx, &fans, &plain_fans, frame, first, &mut others);
+        let mut general = Vec::new();
+        let mut fan = Fan::default();
+        for v in others {
+            let v = v as usize;
             let (lo, hi) = (fans.start[v] as usize, fans.start[v + 1] as usize);
-            let a = if grouped_here[v] {
-                &[][..]
-            } else {
-                &assigned[lo..hi]
-            };
-            general_fan(&ctx, v, entries, grouped_here[v], a, &mut fan);
+            let a = if grouped_here[v] { &[][..] } else { &assigned[lo..hi] };
+            general_fan(&ctx, v, fans.of(v), grouped_here[v], a, &mut fan);
             general.extend(fan.corner.iter().copied().zip(fan.out.iter().copied()));
         }
         general
@@ -1108,14 +1143,17 @@ mod tests {
         let fans = fans(&tris, nv);
         let (_, grouped_here) = group_with_any(&mut tris, &fans, nv);
         let ctx = Ctx { mesh, tris: &tris };
-        let (mut plain, mut general) = (0, 0);
+        let (mut candidates, mut general) = (Vec::new(), Vec::new());
         for v in (0..nv).filter(|&v| !fans.of(v).is_empty()) {
-            if grouped_here[v] && plain_fan(&ctx, v, fans.of(v)).is_some() {
-                plain += 1;
-            } else {
-                general += 1;
+            match grouped_here[v].then(|| plain_umbrella(&tris, fans.of(v))).flatten() {
+                Some(w) => candidates.push((v as u32, w)),
+                None => general.push(v as u32),
             }
         }
+        let mut frame = vec![[0.0; 4]; nv];
+        PlainBatch::new().run(&ctx, &fans, &candidates, &mut frame, 0, &mut general);
+        let plain = candidates.iter().filter(|(v, _)| !general.contains(v)).count();
+        let general = general.len();
         (plain, general)
     }
 

@@ -50,18 +50,10 @@ fn mesh(i: usize) -> Mesh {
     shapes::torus(s, r, true)
 }
 
-fn one_thread<T: Send>(f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(f)
-}
-
-fn best(reps: usize, mut f: impl FnMut()) -> f64 {
-    (0..reps)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
+fn seconds(f: &dyn Fn()) -> f64 {
+    let t = Instant::now();
+    f();
+    t.elapsed().as_secs_f64()
 }
 
 fn angle_deg(a: [f32; 4], b: [f32; 4]) -> f64 {
@@ -72,27 +64,39 @@ fn angle_deg(a: [f32; 4], b: [f32; 4]) -> f64 {
 
 fn tables() {
     let threads = rayon::current_num_threads();
-    println!("\nTangent generation, million triangles per second (best of runs, this run; {threads} threads)");
+    println!("\nTangent generation, million triangles per second (best of interleaved runs, this run; {threads} threads)");
     println!("{:>6} {:>12} {:>12} {:>12} {:>12} {:>12} {:>10} {:>10}", "tris", "bevy 1.0", "mikk 1 thr", "mikk all", "fast 1 thr", "fast all", "1thr/bevy", "all/bevy");
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     for (i, (label, _, _)) in SIZES.iter().enumerate() {
         let m = mesh(i);
         let tris = (m.indices.len() / 2) as f64;
-        let reps = if i == 2 { 2 } else { 5 };
-        let bevy = best(if i == 2 { 1 } else { 3 }, || {
-            std::hint::black_box(peer(&m));
-        });
-        let mikk1 = one_thread(|| best(reps, || {
-            std::hint::black_box(generate(&m, Method::MikkTSpace).unwrap());
-        }));
-        let mikk = best(reps, || {
-            std::hint::black_box(generate(&m, Method::MikkTSpace).unwrap());
-        });
-        let fast1 = one_thread(|| best(reps, || {
-            std::hint::black_box(generate(&m, Method::Fast).unwrap());
-        }));
-        let fast = best(reps, || {
-            std::hint::black_box(generate(&m, Method::Fast).unwrap());
-        });
+        // Interleaved, so a noisy spell on this shared machine hits every column alike; the
+        // best of each column counts.
+        let reps = [15, 7, 3][i];
+        let mut t = [f64::INFINITY; 5];
+        for _ in 0..reps {
+            let runs: [&dyn Fn(); 5] = [
+                &|| {
+                    std::hint::black_box(peer(&m));
+                },
+                &|| {
+                    pool.install(|| std::hint::black_box(generate(&m, Method::MikkTSpace).unwrap()));
+                },
+                &|| {
+                    std::hint::black_box(generate(&m, Method::MikkTSpace).unwrap());
+                },
+                &|| {
+                    pool.install(|| std::hint::black_box(generate(&m, Method::Fast).unwrap()));
+                },
+                &|| {
+                    std::hint::black_box(generate(&m, Method::Fast).unwrap());
+                },
+            ];
+            for (best, run) in t.iter_mut().zip(runs) {
+                *best = best.min(seconds(run));
+            }
+        }
+        let [bevy, mikk1, mikk, fast1, fast] = t;
         let mt = |s: f64| tris / s / 1e6;
         println!(
             "{:>6} {:>12.2} {:>12.2} {:>12.2} {:>12.2} {:>12.2} {:>9.1}x {:>9.1}x",

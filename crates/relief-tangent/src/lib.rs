@@ -291,7 +291,7 @@ pub fn generate(mesh: &Mesh, method: Method) -> Result<Tangents, TangentError> {
     };
     // w = 0 marks a corner the algorithm gave no frame.
     let fall_back = |(k, t): (usize, &mut [f32; 4])| -> usize {
-        if t[3] != 0.0 && usable(*t) {
+        if usable(*t) {
             return 0;
         }
         *t = fallback_tangent_v(Vec3::from(mesh.normals[mesh.indices[k] as usize]));
@@ -320,10 +320,11 @@ pub fn tangent_mesh(mesh: &Mesh, method: Method) -> Result<SplitMesh, TangentErr
     Ok(split(mesh, &t))
 }
 
-/// Whether a produced tangent is usable as it is: finite, unit length, w = ±1.
+/// Whether a produced tangent is usable as it is: finite, unit length, w = ±1 (a NaN or
+/// infinite component fails the length test).
 fn usable(t: [f32; 4]) -> bool {
     let v = Vec3::new(t[0], t[1], t[2]);
-    v.is_finite() && (v.length_squared() - 1.0).abs() < 1e-3 && (t[3] == 1.0 || t[3] == -1.0)
+    (v.length_squared() - 1.0).abs() < 1e-3 && (t[3] == 1.0 || t[3] == -1.0)
 }
 
 /// The documented fallback frame for normal `n`: the world axis least aligned with it, made

@@ -526,9 +526,24 @@ fn plain_umbrella(tris: &Tris, entries: &[u32]) -> Option<f32> {
     if any & GROUP_WITH_ANY != 0 || (all ^ any) & ORIENT != 0 {
         return None;
     }
+    let w = if all & ORIENT != 0 { 1.0 } else { -1.0 };
     // The triangle across edge (v -> nx) runs it the other way: its previous vertex is nx.
-    // Plain means each such edge has at most one partner, so the reference's pairing is this one.
-    // Per corner: how many partners after and before it, and (when one) which.
+    // A closed umbrella first: from corner 0, step to the first corner whose previous vertex is
+    // this one's next. Coming back to 0 after exactly k steps makes that step a bijection, so
+    // every edge has exactly one partner and the reference pairs them the same way.
+    let first_with = |x: u32| pv[..k].iter().position(|&p| p == x).unwrap_or(LANES);
+    let mut a = 0;
+    for step in 1..=k {
+        a = first_with(nx[a]);
+        if a >= k || (a == 0) != (step == k) {
+            break;
+        }
+        if step == k {
+            return Some(w);
+        }
+    }
+    // Otherwise (an open umbrella, or not one at all) plain means each such edge has at most
+    // one partner. Per corner: how many partners after and before it, and (when one) which.
     let (mut n_after, mut after) = ([0u32; LANES], [0u32; LANES]);
     let (mut n_before, mut before) = ([0u32; LANES], [0u32; LANES]);
     for b in 0..k {
@@ -570,7 +585,7 @@ fn plain_umbrella(tris: &Tris, entries: &[u32]) -> Option<f32> {
     if reached != k {
         return None;
     }
-    Some(if all & ORIENT != 0 { 1.0 } else { -1.0 })
+    Some(w)
 }
 
 /// Corners the plain path evaluates side by side.
@@ -1053,28 +1068,46 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
 
     // Every corner of a good triangle reads its vertex's frame.
     let mut out = vec![[0.0f32; 4]; mesh.indices.len()];
-    let write = |t: usize, face: &mut [[f32; 4]], first: u32| {
-        if tris.flags[t] & DEGENERATE == 0 {
-            for (j, c) in tris.layout.corners(t).into_iter().enumerate() {
-                face[(c - first) as usize] = frame[tris.w[t][j] as usize];
+    let good = |t: usize| tris.flags[t] & DEGENERATE == 0;
+    let read = |t: usize, j: usize| frame[tris.w[t][j] as usize];
+    // Faces `first..` of a triangle or quad mesh, whose corners are `out`.
+    let write = |first: usize, out: &mut [[f32; 4]]| match &tris.layout {
+        Layout::Triangles => {
+            for (i, face) in out.chunks_exact_mut(3).enumerate() {
+                let t = first + i;
+                if good(t) {
+                    face.copy_from_slice(&[read(t, 0), read(t, 1), read(t, 2)]);
+                }
+            }
+        }
+        Layout::Quads(diag) => {
+            for (i, face) in out.chunks_exact_mut(4).enumerate() {
+                let q = first + i;
+                for (h, half) in HALVES[diag[q] as usize].iter().enumerate() {
+                    let t = 2 * q + h;
+                    if good(t) {
+                        for (j, &c) in half.iter().enumerate() {
+                            face[c as usize] = read(t, j);
+                        }
+                    }
+                }
+            }
+        }
+        Layout::Mixed(_) => {
+            for t in (0..tris.len()).filter(|&t| good(t)) {
+                for (j, c) in tris.layout.corners(t).into_iter().enumerate() {
+                    out[c as usize] = read(t, j);
+                }
             }
         }
     };
+    const FACES: usize = 4096;
     match &tris.layout {
-        Layout::Triangles if parallel => out
-            .par_chunks_mut(3)
-            .enumerate()
-            .with_min_len(4096)
-            .for_each(|(t, face)| write(t, face, 3 * t as u32)),
-        Layout::Quads(_) if parallel => out
-            .par_chunks_mut(4)
-            .enumerate()
-            .with_min_len(4096)
-            .for_each(|(q, face)| {
-                write(2 * q, face, 4 * q as u32);
-                write(2 * q + 1, face, 4 * q as u32);
-            }),
-        _ => (0..tris.len()).for_each(|t| write(t, &mut out, 0)),
+        Layout::Triangles | Layout::Quads(_) if parallel => {
+            let size = if matches!(tris.layout, Layout::Triangles) { 3 } else { 4 };
+            out.par_chunks_mut(FACES * size).enumerate().for_each(|(i, out)| write(i * FACES, out));
+        }
+        _ => write(0, &mut out),
     }
     for (c, f) in general.into_iter().flatten() {
         out[c as usize] = f;

@@ -287,6 +287,16 @@ impl Tris {
     fn len(&self) -> usize {
         self.flags.len()
     }
+
+    /// The first-order frame of triangle `t`: kept, or (after a pass that did not keep them)
+    /// computed again from the same inputs, so the same bits.
+    fn frame(&self, mesh: &Mesh, t: usize) -> [f32; 6] {
+        if let Some(st) = self.st.get(t) {
+            return *st;
+        }
+        let w = self.w[t].map(|v| v as usize);
+        triangle_frame(w.map(|v| mesh.positions[v]), w.map(|v| mesh.uvs[v])).1
+    }
 }
 
 /// The flags and first-order frame (normalised tangent and bitangent, signed by orientation)
@@ -324,25 +334,33 @@ fn triangle_frame(p: [[f32; 3]; 3], tx: [[f32; 2]; 3]) -> (u32, [f32; 6]) {
 }
 
 /// Splits faces into triangles and computes each triangle's welded corners, flags and frame.
-fn triangles(mesh: &Mesh, weld: &[u32]) -> Tris {
+fn triangles(mesh: &Mesh, weld: &[u32], mut sums: Option<&mut [FanSums]>) -> Tris {
     let mut layout = Layout::new(mesh);
     let count = layout.triangle_count(mesh);
     let mut w = vec![[0u32; 3]; count];
     let mut flags = vec![0u8; count];
-    let mut st = vec![[0.0f32; 6]; count];
+    // With `sums` the frames go straight into the fan sums and are not kept.
+    let mut st = vec![[0.0f32; 6]; if sums.is_some() { 0 } else { count }];
     // Quads: this pass chooses each quad's diagonal, into `diag` (half a chunk per chunk).
     let mut diag = match &mut layout {
         Layout::Quads(d) => std::mem::take(d),
         _ => Vec::new(),
     };
     let quads = !diag.is_empty();
-    let per_chunk = |first: usize, w: &mut [[u32; 3]], f: &mut [u8], st: &mut [[f32; 6]], diag: &mut [u8]| {
+    let per_chunk = |first: usize,
+                     w: &mut [[u32; 3]],
+                     f: &mut [u8],
+                     st: &mut [[f32; 6]],
+                     diag: &mut [u8],
+                     mut sums: Option<&mut [FanSums]>| {
         // Lanes of triangles: gather, compute side by side, store.
         const L: usize = 8;
         for g in (0..w.len()).step_by(L) {
             let m = L.min(w.len() - g);
+            // Per corner k: position, UV and normal, of the welded vertex (as the reference).
             let mut lane_p = [[[0.0f32; L]; 3]; 3];
             let mut lane_tx = [[[0.0f32; L]; 2]; 3];
+            let mut lane_n = [[[0.0f32; L]; 3]; 3];
             let mut code = [WHOLE; L];
             for i in 0..m {
                 let t = first + g + i;
@@ -357,18 +375,24 @@ fn triangles(mesh: &Mesh, weld: &[u32]) -> Tris {
                     code[i] = layout.shape(t).1;
                     layout.corners(t)
                 };
-                let ix = c.map(|c| mesh.indices[c as usize] as usize);
-                w[g + i] = ix.map(|i| weld[i]);
+                let wt = c.map(|c| weld[mesh.indices[c as usize] as usize]);
+                w[g + i] = wt;
                 for k in 0..3 {
-                    let (p, tx) = (mesh.positions[ix[k]], mesh.uvs[ix[k]]);
+                    let v = wt[k] as usize;
+                    let (p, tx) = (mesh.positions[v], mesh.uvs[v]);
                     (lane_p[k][0][i], lane_p[k][1][i], lane_p[k][2][i]) = (p[0], p[1], p[2]);
                     (lane_tx[k][0][i], lane_tx[k][1][i]) = (tx[0], tx[1]);
+                    if sums.is_some() {
+                        let n = mesh.normals[v];
+                        (lane_n[k][0][i], lane_n[k][1][i], lane_n[k][2][i]) = (n[0], n[1], n[2]);
+                    }
                 }
             }
             let mut lane_f = [0u32; L];
             let mut lane_st = [[0.0f32; L]; 6];
+            let at = |a: &[[f32; L]; 3], i: usize| [a[0][i], a[1][i], a[2][i]];
             for i in 0..L {
-                let p = [0, 1, 2].map(|k| [lane_p[k][0][i], lane_p[k][1][i], lane_p[k][2][i]]);
+                let p = [0, 1, 2].map(|k| at(&lane_p[k], i));
                 let tx = [0, 1, 2].map(|k| [lane_tx[k][0][i], lane_tx[k][1][i]]);
                 let (fl, frame) = triangle_frame(p, tx);
                 lane_f[i] = fl;
@@ -383,13 +407,40 @@ fn triangles(mesh: &Mesh, weld: &[u32]) -> Tris {
                     _ => QUAD_SECOND,
                 };
                 f[g + i] = lane_f[i] as u8 | quad;
-                st[g + i] = [0, 1, 2, 3, 4, 5].map(|c| lane_st[c][i]);
+            }
+            let Some(sums) = sums.as_deref_mut() else {
+                for i in 0..m {
+                    st[g + i] = [0, 1, 2, 3, 4, 5].map(|c| lane_st[c][i]);
+                }
+                continue;
+            };
+            // Each corner's share, then added to its fan's sums in triangle order, which is the
+            // fan order of `Fans`.
+            let mut share = [[[0.0f32; L]; 7]; 3];
+            for (j, share) in share.iter_mut().enumerate() {
+                for i in 0..L {
+                    let [p1, p0, p2] = [j, (j + 1) % 3, (j + 2) % 3].map(|k| at(&lane_p[k], i));
+                    let sub = |a: [f32; 3], b: [f32; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+                    let s = [lane_st[0][i], lane_st[1][i], lane_st[2][i]];
+                    let t = [lane_st[3][i], lane_st[4][i], lane_st[5][i]];
+                    let (s, t, a) = corner(at(&lane_n[j], i), s, t, sub(p0, p1), sub(p2, p1));
+                    let t = nz_lane(t);
+                    for (c, x) in [s[0], s[1], s[2], t[0], t[1], t[2], a].into_iter().enumerate() {
+                        share[c][i] = x;
+                    }
+                }
+            }
+            for i in (0..m).filter(|&i| lane_f[i] & DEGENERATE as u32 == 0) {
+                for j in 0..3 {
+                    let x = |c: usize| share[j][c][i];
+                    sums[w[g + i][j] as usize].add([x(0), x(1), x(2)], [x(3), x(4), x(5)], x(6));
+                }
             }
         }
     };
     // Even, so no quad straddles two chunks.
     const CHUNK: usize = 4096;
-    if count >= PARALLEL_MIN {
+    if count >= PARALLEL_MIN && sums.is_none() {
         let diag_chunks: Vec<&mut [u8]> = if quads {
             diag.chunks_mut(CHUNK / 2).collect()
         } else {
@@ -400,9 +451,9 @@ fn triangles(mesh: &Mesh, weld: &[u32]) -> Tris {
             .zip(st.par_chunks_mut(CHUNK))
             .zip(diag_chunks)
             .enumerate()
-            .for_each(|(i, (((w, f), st), d))| per_chunk(i * CHUNK, w, f, st, d));
+            .for_each(|(i, (((w, f), st), d))| per_chunk(i * CHUNK, w, f, st, d, None));
     } else {
-        per_chunk(0, &mut w, &mut flags, &mut st, &mut diag);
+        per_chunk(0, &mut w, &mut flags, &mut st, &mut diag, sums.as_deref_mut());
     }
     if quads {
         layout = Layout::Quads(diag);
@@ -417,6 +468,35 @@ fn triangles(mesh: &Mesh, weld: &[u32]) -> Tris {
         orient_quads(mesh, &mut tris);
     }
     tris
+}
+
+/// A fan's running sums, added in fan order by the sequential triangle pass: the projected
+/// tangents `s` (for the frame and the sub-group bound), the normalised projected bitangents
+/// `t` (for the bound) and the angle-weighted tangent.
+#[derive(Clone, Copy, Default)]
+struct FanSums {
+    s: Vec3,
+    t: Vec3,
+    weighted: Vec3,
+}
+
+impl FanSums {
+    #[inline(always)]
+    fn add(&mut self, s: [f32; 3], t: [f32; 3], angle: f32) {
+        let s = Vec3::from(s);
+        self.s += s;
+        self.t += Vec3::from(t);
+        self.weighted += angle * s;
+    }
+
+    /// Whether no two of the fan's `k` frames can be exactly opposite, the only way the
+    /// reference's sub-group test (threshold cos = -1) splits a group. Two opposite unit
+    /// vectors cancel, so then the sum of all `k` is at most `k - 2` long (plus rounding, far
+    /// below the margin); zero vectors only shorten it.
+    fn no_opposites(&self, k: usize) -> bool {
+        let bound = k as f32 - 2.0 + 0.01;
+        bound < 0.0 || (self.s.length_squared() > bound * bound && self.t.length_squared() > bound * bound)
+    }
 }
 
 /// The reference's quad rules: a quad with one degenerate half is marked, and a quad whose
@@ -882,7 +962,7 @@ fn general_fan(
     fan.t.clear();
     fan.angle.clear();
     for b in 0..k {
-        let [a0, a1, a2, b0, b1, b2] = ctx.tris.st[fan.tri[b] as usize];
+        let [a0, a1, a2, b0, b1, b2] = ctx.tris.frame(ctx.mesh, fan.tri[b] as usize);
         let (ts, tt) = ([a0, a1, a2], [b0, b1, b2]);
         let e = [fan.nx[b], fan.pv[b]].map(|u| (ctx.position(u) - p1).to_array());
         let (s, t, a) = corner(n.to_array(), ts, tt, e[0], e[1]);
@@ -1017,17 +1097,23 @@ fn group_with_any(tris: &mut Tris, fans: &Fans, nv: usize) -> (Vec<u32>, Vec<boo
 
 /// Runs MikkTSpace; returns per-corner `[x, y, z, w]`, w = 0 where a corner got no frame.
 pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
-    generate_with(mesh, true)
+    generate_with(mesh, true, None)
 }
 
-/// [`generate`]; `plain` = false sends every fan down the general path (for tests).
-pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
+/// [`generate`]; `plain` = false sends every fan down the general path, and `sequential`
+/// overrides the choice between the sequential pass (fan sums added as the triangles go) and
+/// the parallel one (fans gathered afterwards). For tests: every choice gives the same bits.
+pub(crate) fn generate_with(mesh: &Mesh, plain: bool, sequential: Option<bool>) -> Vec<[f32; 4]> {
     let nv = mesh.positions.len();
+    let parallel = match sequential {
+        Some(s) => !s,
+        None => mesh.indices.len() / 3 >= PARALLEL_MIN && rayon::current_num_threads() > 1,
+    };
     let weld = weld(mesh);
-    let mut tris = triangles(mesh, &weld);
+    let mut sums = if parallel { Vec::new() } else { vec![FanSums::default(); nv] };
+    let mut tris = triangles(mesh, &weld, (!parallel).then_some(&mut sums[..]));
     drop(weld);
     let fans = fans(&tris, nv);
-    let parallel = tris.len() >= PARALLEL_MIN;
     let (assigned, grouped_here) = group_with_any(&mut tris, &fans, nv);
     let ctx = Ctx { mesh, tris: &tris };
 
@@ -1044,11 +1130,22 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool) -> Vec<[f32; 4]> {
                 continue;
             }
             match (plain && grouped_here[v]).then(|| plain_umbrella(&tris, entries)).flatten() {
+                // Sequential: the sums are ready.
+                Some(w) if !parallel => {
+                    if sums[v].no_opposites(entries.len()) {
+                        let tangent = nz(sums[v].weighted);
+                        frame[v - first] = [tangent.x, tangent.y, tangent.z, w];
+                    } else {
+                        others.push(v as u32);
+                    }
+                }
                 Some(w) => plain_fans.push((v as u32, w)),
                 None => others.push(v as u32),
             }
         }
-        PlainBatch::new().run(&ctx, &fans, &plain_fans, frame, first, &mut others);
+        if !plain_fans.is_empty() {
+            PlainBatch::new().run(&ctx, &fans, &plain_fans, frame, first, &mut others);
+        }
         let mut general = Vec::new();
         let mut fan = Fan::default();
         for v in others {
@@ -1171,7 +1268,7 @@ mod tests {
     /// (fans that took the plain path, fans that did not).
     fn plain_count(mesh: &Mesh) -> (usize, usize) {
         let weld = weld(mesh);
-        let mut tris = triangles(mesh, &weld);
+        let mut tris = triangles(mesh, &weld, None);
         let nv = mesh.positions.len();
         let fans = fans(&tris, nv);
         let (_, grouped_here) = group_with_any(&mut tris, &fans, nv);
@@ -1191,7 +1288,7 @@ mod tests {
     }
 
     #[test]
-    fn plain_fans_get_the_general_paths_bits() {
+    fn plain_fans_get_the_general_paths_bits_sequential_or_parallel() {
         let mut meshes = vec![
             uv_sphere(24, 12),
             cube(),
@@ -1203,10 +1300,9 @@ mod tests {
         meshes.extend((0..40).map(|seed| random_mesh(seed, 9, 7)));
         let (mut plain, mut general) = (0, 0);
         for m in &meshes {
-            assert_eq!(
-                bits(&generate_with(m, true)),
-                bits(&generate_with(m, false))
-            );
+            let reference = bits(&generate_with(m, false, None));
+            assert_eq!(bits(&generate_with(m, true, Some(true))), reference);
+            assert_eq!(bits(&generate_with(m, true, Some(false))), reference);
             let (p, g) = plain_count(m);
             plain += p;
             general += g;

@@ -290,23 +290,26 @@ pub fn generate(mesh: &Mesh, method: Method) -> Result<Tangents, TangentError> {
         Method::Fast => fast::generate(mesh),
     };
     // w = 0 marks a corner the algorithm gave no frame.
-    let fall_back = |(k, t): (usize, &mut [f32; 4])| -> usize {
-        if usable(*t) {
-            return 0;
+    let fall_back = |corners: &mut [[f32; 4]], indices: &[u32]| -> usize {
+        let mut count = 0;
+        for (t, &v) in corners.iter_mut().zip(indices) {
+            if !usable(*t) {
+                *t = fallback_tangent_v(Vec3::from(mesh.normals[v as usize]));
+                count += 1;
+            }
         }
-        *t = fallback_tangent_v(Vec3::from(mesh.normals[mesh.indices[k] as usize]));
-        1
+        count
     };
     let fallback_corners = if corners.len() >= 1 << 16 {
         use rayon::prelude::*;
+        const CHUNK: usize = 1 << 14;
         corners
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(1 << 14)
-            .map(fall_back)
+            .par_chunks_mut(CHUNK)
+            .zip(mesh.indices.par_chunks(CHUNK))
+            .map(|(c, i)| fall_back(c, i))
             .sum()
     } else {
-        corners.iter_mut().enumerate().map(fall_back).sum()
+        fall_back(&mut corners, &mesh.indices)
     };
     Ok(Tangents {
         corners,

@@ -595,13 +595,18 @@ fn plain_umbrella(tris: &Tris, entries: &[u32]) -> Option<f32> {
     let mut pv = [NONE; LANES];
     let mut all = 0xFFu8;
     let mut any = 0u8;
-    for (i, &e) in entries.iter().enumerate() {
-        let (t, j) = ((e / 3) as usize, (e % 3) as usize);
+    for ((nx, pv), &e) in nx.iter_mut().zip(&mut pv).zip(entries) {
+        let t = (e / 3) as usize;
         let f = tris.flags[t];
         all &= f;
         any |= f;
-        nx[i] = tris.w[t][(j + 1) % 3];
-        pv[i] = tris.w[t][(j + 2) % 3];
+        // The corner's successor and predecessor in its triangle.
+        let w = tris.w[t];
+        (*nx, *pv) = match e - 3 * t as u32 {
+            0 => (w[1], w[2]),
+            1 => (w[2], w[0]),
+            _ => (w[0], w[1]),
+        };
     }
     if any & GROUP_WITH_ANY != 0 || (all ^ any) & ORIENT != 0 {
         return None;

@@ -113,13 +113,12 @@ fn corner(
     (s, t, acos(cos.clamp(-1.0, 1.0)))
 }
 
-/// [`nz`] on lanes, without branches.
+/// [`nz`] on lanes, without branches: a kept vector is scaled by exactly 1.
 #[inline(always)]
 fn nz_lane([x, y, z]: [f32; 3]) -> [f32; 3] {
     let r = (x * x + y * y + z * z).sqrt().recip();
-    // `not_zero(x) || not_zero(y) || not_zero(z)`; NaN compares false either way.
-    let keep = !(x.abs().max(y.abs()).max(z.abs()) > f32::MIN_POSITIVE);
-    if keep { [x, y, z] } else { [x * r, y * r, z * r] }
+    let r = if not_zero(x) | not_zero(y) | not_zero(z) { r } else { 1.0 };
+    [x * r, y * r, z * r]
 }
 
 /// The two halves of quad `c` (its four vertex indices) as local corner numbers: the shorter UV
@@ -321,9 +320,8 @@ fn triangle_frame(p: [[f32; 3]; 3], tx: [[f32; 2]; 3]) -> (u32, [f32; 6]) {
     let sign = if signed > 0.0 { 1.0f32 } else { -1.0 };
     // `nz(x) * sign`, sharing the length.
     let unit = |x: [f32; 3], l: f32| {
-        let r = l.recip();
-        let keep = !(not_zero(x[0]) | not_zero(x[1]) | not_zero(x[2]));
-        x.map(|x| if keep { x } else { x * r } * sign)
+        let r = if not_zero(x[0]) | not_zero(x[1]) | not_zero(x[2]) { l.recip() } else { 1.0 };
+        x.map(|x| x * r * sign)
     };
     let (us, ut) = (unit(s, ls), unit(t, lt));
     let good = not_zero(area) & !degenerate;

@@ -1,9 +1,10 @@
 //! Tangent generation speed: this crate's MikkTSpace (all threads and one thread), the fast
 //! method, and bevy_mikktspace 1.0 as the peer, on tori of about 10k, 100k and 1M triangles.
 //!
-//! Before divan runs, `main` prints one table measured in this run (best of a few runs each), with
-//! the speed ratio to bevy_mikktspace, and the angular difference of the fast method from
-//! MikkTSpace on the test shapes.
+//! Before divan runs, `main` prints one table measured in this run (the best of interleaved runs
+//! per column), with the speed ratio to bevy_mikktspace and the worst angle between this crate's
+//! MikkTSpace and bevy_mikktspace's per corner, and the angular difference of the fast method
+//! from MikkTSpace on the test shapes.
 
 use std::time::Instant;
 
@@ -65,7 +66,7 @@ fn angle_deg(a: [f32; 4], b: [f32; 4]) -> f64 {
 fn tables() {
     let threads = rayon::current_num_threads();
     println!("\nTangent generation, million triangles per second (best of interleaved runs, this run; {threads} threads)");
-    println!("{:>6} {:>12} {:>12} {:>12} {:>12} {:>12} {:>10} {:>10}", "tris", "bevy 1.0", "mikk 1 thr", "mikk all", "fast 1 thr", "fast all", "1thr/bevy", "all/bevy");
+    println!("{:>6} {:>12} {:>12} {:>12} {:>12} {:>12} {:>10} {:>10} {:>14}", "tris", "bevy 1.0", "mikk 1 thr", "mikk all", "fast 1 thr", "fast all", "1thr/bevy", "all/bevy", "max ° vs bevy");
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     for (i, (label, _, _)) in SIZES.iter().enumerate() {
         let m = mesh(i);
@@ -74,33 +75,43 @@ fn tables() {
         // best of each column counts.
         let reps = [15, 7, 3][i];
         let mut t = [f64::INFINITY; 5];
+        // One-thread runs are timed inside the one-thread pool, so the hand-over to it is not
+        // counted against them.
+        let single = |f: &(dyn Fn() + Sync)| pool.install(|| seconds(f));
         for _ in 0..reps {
-            let runs: [&dyn Fn(); 5] = [
-                &|| {
+            let runs: [&dyn Fn() -> f64; 5] = [
+                &|| seconds(&|| {
                     std::hint::black_box(peer(&m));
-                },
-                &|| {
-                    pool.install(|| std::hint::black_box(generate(&m, Method::MikkTSpace).unwrap()));
-                },
-                &|| {
+                }),
+                &|| single(&|| {
                     std::hint::black_box(generate(&m, Method::MikkTSpace).unwrap());
-                },
-                &|| {
-                    pool.install(|| std::hint::black_box(generate(&m, Method::Fast).unwrap()));
-                },
-                &|| {
+                }),
+                &|| seconds(&|| {
+                    std::hint::black_box(generate(&m, Method::MikkTSpace).unwrap());
+                }),
+                &|| single(&|| {
                     std::hint::black_box(generate(&m, Method::Fast).unwrap());
-                },
+                }),
+                &|| seconds(&|| {
+                    std::hint::black_box(generate(&m, Method::Fast).unwrap());
+                }),
             ];
             for (best, run) in t.iter_mut().zip(runs) {
-                *best = best.min(seconds(run));
+                *best = best.min(run());
             }
         }
         let [bevy, mikk1, mikk, fast1, fast] = t;
         let mt = |s: f64| tris / s / 1e6;
+        // What the timed runs computed, compared: the worst angle per corner, both thread
+        // counts, and handedness mismatches (there should be none).
+        let theirs = peer(&m);
+        let ours = [pool.install(|| generate(&m, Method::MikkTSpace).unwrap()), generate(&m, Method::MikkTSpace).unwrap()];
+        let worst = ours.iter().flat_map(|o| o.corners.iter().zip(&theirs)).map(|(a, b)| angle_deg(*a, *b)).fold(0.0, f64::max);
+        let flips = ours.iter().flat_map(|o| o.corners.iter().zip(&theirs)).filter(|(a, b)| a[3] != b[3]).count();
         println!(
-            "{:>6} {:>12.2} {:>12.2} {:>12.2} {:>12.2} {:>12.2} {:>9.1}x {:>9.1}x",
-            label, mt(bevy), mt(mikk1), mt(mikk), mt(fast1), mt(fast), bevy / mikk1, bevy / mikk
+            "{:>6} {:>12.2} {:>12.2} {:>12.2} {:>12.2} {:>12.2} {:>9.1}x {:>9.1}x {:>10.1e} {}",
+            label, mt(bevy), mt(mikk1), mt(mikk), mt(fast1), mt(fast), bevy / mikk1, bevy / mikk, worst,
+            if flips == 0 { "same w".to_string() } else { format!("{flips} w differ") }
         );
     }
 

@@ -2,14 +2,24 @@
 //!
 //! The reference finds neighbours with one global edge sort and builds groups by recursion over
 //! the whole mesh. Here, every group lives around one welded vertex, so the work is done per
-//! vertex *fan* (the good triangles around it, in triangle order), in parallel.
+//! vertex *fan* (the good triangles around it, in triangle order).
 //!
 //! Almost every fan is *plain*: one manifold umbrella (every edge into the vertex shared by at
-//! most one other fan triangle), all triangles of one handedness, no frames exactly opposite.
-//! Then the reference makes the whole fan one group, and [`PlainBatch`] computes its frame from
-//! flat lane arrays with no graph search. Every other fan takes the general path
-//! ([`general_fan`]), a literal per-fan transcription of the reference's grouping. Both sum in
-//! fan order with the same operations, so a plain fan gets the same bits either way (tested).
+//! most one other fan triangle, checked by [`plain_umbrella`]), all triangles of one
+//! handedness, no frames exactly opposite. Then the reference makes the whole fan one group,
+//! and its frame is the normalised angle-weighted sum of its corners' projected tangents, with
+//! no graph search. Every other fan takes the general path ([`general_fan`]), a literal per-fan
+//! transcription of the reference's grouping.
+//!
+//! Plain fans are summed one of two ways:
+//! - sequentially (one thread, or a small mesh): the triangle pass computes every corner's
+//!   share as it goes and adds it to its vertex's [`FanSums`]. Triangle order is fan order.
+//! - in parallel: the triangle pass keeps each triangle's frame, and [`PlainBatch`] gathers each
+//!   fan's corners afterwards, vertex blocks side by side.
+//!
+//! Both, and the general path, evaluate a corner with the same [`corner`] and sum in fan order,
+//! so every path gives a plain fan the same bits (tested): the result does not depend on the
+//! thread count.
 //!
 //! The one global order dependency of the reference (the first group to reach a "group with
 //! any" triangle fixes its handedness) is kept by a sequential pass, in the reference's seed

@@ -75,6 +75,8 @@ fn not_zero(x: f32) -> bool {
 /// cosine; the corner weights differ by about 1e-7 relative, far below 0.01 degree.
 #[inline(always)]
 pub(crate) fn acos(x: f32) -> f32 {
+    // The book's digits, more than f32 holds.
+    #[allow(clippy::excessive_precision)]
     const C: [f32; 8] = [
         1.570_796_305_0,
         -0.214_598_801_6,
@@ -342,7 +344,7 @@ fn triangle_frame(p: [[f32; 3]; 3], tx: [[f32; 2]; 3]) -> (u32, [f32; 6]) {
 }
 
 /// Splits faces into triangles and computes each triangle's welded corners, flags and frame.
-fn triangles(mesh: &Mesh, weld: &[u32], mut sums: Option<&mut [FanSums]>) -> Tris {
+fn triangles(mesh: &Mesh, weld: &[u32], sums: Option<&mut [FanSums]>) -> Tris {
     let mut layout = Layout::new(mesh);
     let count = layout.triangle_count(mesh);
     let mut w = vec![[0u32; 3]; count];
@@ -374,7 +376,7 @@ fn triangles(mesh: &Mesh, weld: &[u32], mut sums: Option<&mut [FanSums]>) -> Tri
                 let t = first + g + i;
                 let c = if quads {
                     let (q, local) = (t / 2, (g + i) / 2);
-                    if t % 2 == 0 {
+                    if t.is_multiple_of(2) {
                         diag[local] = quad_diagonal(mesh, &mesh.indices[4 * q..4 * q + 4]);
                     }
                     code[i] = diag[local] * 2 + (t % 2) as u8;
@@ -461,7 +463,7 @@ fn triangles(mesh: &Mesh, weld: &[u32], mut sums: Option<&mut [FanSums]>) -> Tri
             .enumerate()
             .for_each(|(i, (((w, f), st), d))| per_chunk(i * CHUNK, w, f, st, d, None));
     } else {
-        per_chunk(0, &mut w, &mut flags, &mut st, &mut diag, sums.as_deref_mut());
+        per_chunk(0, &mut w, &mut flags, &mut st, &mut diag, sums);
     }
     if quads {
         layout = Layout::Quads(diag);

@@ -28,6 +28,9 @@
 //! Memory is the other half of speed: fresh pages cost more than the arithmetic here, so the
 //! per-triangle data is a few flat arrays (no per-corner copies) and the output is written once.
 
+use std::sync::atomic::AtomicU32;
+use std::sync::atomic::Ordering::Relaxed;
+
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -344,25 +347,56 @@ fn triangle_frame(p: [[f32; 3]; 3], tx: [[f32; 2]; 3]) -> (u32, [f32; 6]) {
 }
 
 /// Splits faces into triangles and computes each triangle's welded corners, flags and frame.
-fn triangles(mesh: &Mesh, weld: &[u32], sums: Option<&mut [FanSums]>) -> Tris {
+/// How the triangle pass is cut and where the corners' shares go (see [`generate_with`]).
+#[derive(Clone, Copy)]
+struct Shares<'a> {
+    /// Triangles per chunk (even, so no quad straddles two); chunks run side by side.
+    chunk: usize,
+    parallel: bool,
+    /// The fan sums to add shares to; none: keep the triangle frames for [`PlainBatch`].
+    sums: Option<&'a [FanSums]>,
+    /// Per welded vertex, the one chunk holding all its triangles (or [`SHARED`]); none: one
+    /// chunk holds everything.
+    owner: Option<&'a [u32]>,
+}
+
+/// [`Shares::owner`] of a vertex whose triangles lie in more than one chunk.
+const SHARED: u32 = NONE - 1;
+
+/// [`Shares::owner`] for chunks of `chunk` triangles (a quad split over two chunks shares its
+/// vertices).
+fn owners(mesh: &Mesh, weld: &[u32], chunk: usize) -> Vec<u32> {
+    let mut owner = vec![NONE; mesh.positions.len()];
+    let mut t = 0;
+    mesh.for_each_face(|_, start, size| {
+        let (first, last) = (t / chunk, (t + size - 3) / chunk);
+        let c = if first == last { first as u32 } else { SHARED };
+        for &i in &mesh.indices[start..start + size] {
+            let o = &mut owner[weld[i as usize] as usize];
+            *o = if *o == NONE || *o == c { c } else { SHARED };
+        }
+        t += size - 2;
+    });
+    owner
+}
+
+fn triangles(mesh: &Mesh, weld: &[u32], shares: Shares) -> Tris {
     let mut layout = Layout::new(mesh);
     let count = layout.triangle_count(mesh);
     let mut w = vec![[0u32; 3]; count];
     let mut flags = vec![0u8; count];
-    // With `sums` the frames go straight into the fan sums and are not kept.
-    let mut st = vec![[0.0f32; 6]; if sums.is_some() { 0 } else { count }];
+    // Kept only when no fan is summed here: the few fans that are gathered otherwise (shared
+    // between chunks, or general) compute their triangles' frames again.
+    let keep = shares.sums.is_none();
+    let mut st = vec![[0.0f32; 6]; if keep { count } else { 0 }];
     // Quads: this pass chooses each quad's diagonal, into `diag` (half a chunk per chunk).
     let mut diag = match &mut layout {
         Layout::Quads(d) => std::mem::take(d),
         _ => Vec::new(),
     };
     let quads = !diag.is_empty();
-    let per_chunk = |first: usize,
-                     w: &mut [[u32; 3]],
-                     f: &mut [u8],
-                     st: &mut [[f32; 6]],
-                     diag: &mut [u8],
-                     mut sums: Option<&mut [FanSums]>| {
+    let per_chunk = |chunk: usize, w: &mut [[u32; 3]], f: &mut [u8], st: &mut [[f32; 6]], diag: &mut [u8]| {
+        let first = chunk * shares.chunk;
         // Lanes of triangles: gather, compute side by side, store.
         const L: usize = 8;
         for g in (0..w.len()).step_by(L) {
@@ -392,7 +426,7 @@ fn triangles(mesh: &Mesh, weld: &[u32], sums: Option<&mut [FanSums]>) -> Tris {
                     let (p, tx) = (mesh.positions[v], mesh.uvs[v]);
                     (lane_p[k][0][i], lane_p[k][1][i], lane_p[k][2][i]) = (p[0], p[1], p[2]);
                     (lane_tx[k][0][i], lane_tx[k][1][i]) = (tx[0], tx[1]);
-                    if sums.is_some() {
+                    if shares.sums.is_some() {
                         let n = mesh.normals[v];
                         (lane_n[k][0][i], lane_n[k][1][i], lane_n[k][2][i]) = (n[0], n[1], n[2]);
                     }
@@ -418,10 +452,12 @@ fn triangles(mesh: &Mesh, weld: &[u32], sums: Option<&mut [FanSums]>) -> Tris {
                 };
                 f[g + i] = lane_f[i] as u8 | quad;
             }
-            let Some(sums) = sums.as_deref_mut() else {
+            if keep {
                 for i in 0..m {
                     st[g + i] = [0, 1, 2, 3, 4, 5].map(|c| lane_st[c][i]);
                 }
+            }
+            let Some(sums) = shares.sums else {
                 continue;
             };
             // Each corner's share, then added to its fan's sums in triangle order, which is the
@@ -442,28 +478,33 @@ fn triangles(mesh: &Mesh, weld: &[u32], sums: Option<&mut [FanSums]>) -> Tris {
             }
             for i in (0..m).filter(|&i| lane_f[i] & DEGENERATE as u32 == 0) {
                 for j in 0..3 {
-                    let x = |c: usize| share[j][c][i];
-                    sums[w[g + i][j] as usize].add([x(0), x(1), x(2)], [x(3), x(4), x(5)], x(6));
+                    let v = w[g + i][j] as usize;
+                    // Only this chunk adds to a vertex it owns.
+                    if shares.owner.is_none_or(|o| o[v] == chunk as u32) {
+                        let x = |c: usize| share[j][c][i];
+                        sums[v].add([x(0), x(1), x(2)], [x(3), x(4), x(5)], x(6));
+                    }
                 }
             }
         }
     };
-    // Even, so no quad straddles two chunks.
-    const CHUNK: usize = 4096;
-    if count >= PARALLEL_MIN && sums.is_none() {
-        let diag_chunks: Vec<&mut [u8]> = if quads {
-            diag.chunks_mut(CHUNK / 2).collect()
-        } else {
-            (0..count.div_ceil(CHUNK)).map(|_| &mut [][..]).collect()
-        };
-        w.par_chunks_mut(CHUNK)
-            .zip(flags.par_chunks_mut(CHUNK))
-            .zip(st.par_chunks_mut(CHUNK))
-            .zip(diag_chunks)
-            .enumerate()
-            .for_each(|(i, (((w, f), st), d))| per_chunk(i * CHUNK, w, f, st, d, None));
+    let size = shares.chunk;
+    let diag_chunks: Vec<&mut [u8]> = if quads {
+        diag.chunks_mut(size / 2).collect()
     } else {
-        per_chunk(0, &mut w, &mut flags, &mut st, &mut diag, sums);
+        (0..count.div_ceil(size)).map(|_| &mut [][..]).collect()
+    };
+    let st_chunks: Vec<&mut [[f32; 6]]> = if keep {
+        st.chunks_mut(size).collect()
+    } else {
+        (0..count.div_ceil(size)).map(|_| &mut [][..]).collect()
+    };
+    let chunks = w.chunks_mut(size).zip(flags.chunks_mut(size)).zip(st_chunks).zip(diag_chunks).enumerate();
+    let run = |(i, (((w, f), st), d)): (usize, _)| per_chunk(i, w, f, st, d);
+    if shares.parallel {
+        chunks.collect::<Vec<_>>().into_par_iter().for_each(run);
+    } else {
+        chunks.for_each(run);
     }
     if quads {
         layout = Layout::Quads(diag);
@@ -480,23 +521,35 @@ fn triangles(mesh: &Mesh, weld: &[u32], sums: Option<&mut [FanSums]>) -> Tris {
     tris
 }
 
-/// A fan's running sums, added in fan order by the sequential triangle pass: the projected
-/// tangents `s` (for the frame and the sub-group bound), the normalised projected bitangents
-/// `t` (for the bound) and the angle-weighted tangent.
-#[derive(Clone, Copy, Default)]
-struct FanSums {
-    s: Vec3,
-    t: Vec3,
-    weighted: Vec3,
-}
+/// A fan's running sums, added in fan order by the triangle pass: the projected tangents `s`
+/// (for the frame and the sub-group bound), the normalised projected bitangents `t` (for the
+/// bound) and the angle-weighted tangent. Atomics only so chunks can run side by side: each
+/// vertex is added to by one chunk only (its owner), so relaxed loads and stores, plain moves,
+/// do; the order of the additions is triangle order, as in one thread.
+#[derive(Default)]
+struct FanSums([AtomicU32; 9]);
 
 impl FanSums {
     #[inline(always)]
-    fn add(&mut self, s: [f32; 3], t: [f32; 3], angle: f32) {
-        let s = Vec3::from(s);
-        self.s += s;
-        self.t += Vec3::from(t);
-        self.weighted += angle * s;
+    fn add(&self, s: [f32; 3], t: [f32; 3], angle: f32) {
+        let add = |i: usize, x: f32| {
+            let a = &self.0[i];
+            a.store((f32::from_bits(a.load(Relaxed)) + x).to_bits(), Relaxed);
+        };
+        for c in 0..3 {
+            add(c, s[c]);
+            add(3 + c, t[c]);
+            add(6 + c, angle * s[c]);
+        }
+    }
+
+    fn get(&self, i: usize) -> Vec3 {
+        Vec3::from([0, 1, 2].map(|c| f32::from_bits(self.0[i + c].load(Relaxed))))
+    }
+
+    /// The angle-weighted sum of the projected tangents.
+    fn weighted(&self) -> Vec3 {
+        self.get(6)
     }
 
     /// Whether no two of the fan's `k` frames can be exactly opposite, the only way the
@@ -505,7 +558,8 @@ impl FanSums {
     /// below the margin); zero vectors only shorten it.
     fn no_opposites(&self, k: usize) -> bool {
         let bound = k as f32 - 2.0 + 0.01;
-        bound < 0.0 || (self.s.length_squared() > bound * bound && self.t.length_squared() > bound * bound)
+        let long = |v: Vec3| v.length_squared() > bound * bound;
+        bound < 0.0 || (long(self.get(0)) && long(self.get(3)))
     }
 }
 
@@ -734,7 +788,7 @@ impl PlainBatch {
                     let w = ctx.tris.w[t];
                     let p0 = ctx.mesh.positions[w[(j + 1) % 3] as usize];
                     let p2 = ctx.mesh.positions[w[(j + 2) % 3] as usize];
-                    let st = ctx.tris.st[t];
+                    let st = ctx.tris.frame(ctx.mesh, t);
                     let lane = [
                         n[0],
                         n[1],
@@ -1115,18 +1169,35 @@ pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
     generate_with(mesh, true, None)
 }
 
-/// [`generate`]; `plain` = false sends every fan down the general path, and `sequential`
-/// overrides the choice between the sequential pass (fan sums added as the triangles go) and
-/// the parallel one (fans gathered afterwards). For tests: every choice gives the same bits.
-pub(crate) fn generate_with(mesh: &Mesh, plain: bool, sequential: Option<bool>) -> Vec<[f32; 4]> {
+/// [`generate`]; `plain` = false sends every fan down the general path, and `chunk` overrides
+/// how the triangle pass is cut: `Some(0)` adds no shares (every plain fan is gathered by
+/// [`PlainBatch`]), `Some(n)` chunks of about n triangles, whose own fans are summed in the
+/// pass. `None`: one chunk on one thread or for a small mesh, else a few per thread. For
+/// tests: every choice gives the same bits.
+pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> Vec<[f32; 4]> {
     let nv = mesh.positions.len();
-    let parallel = match sequential {
-        Some(s) => !s,
-        None => mesh.indices.len() / 3 >= PARALLEL_MIN && rayon::current_num_threads() > 1,
+    let count = match &mesh.faces {
+        Faces::Triangles => mesh.indices.len() / 3,
+        Faces::Quads => mesh.indices.len() / 4 * 2,
+        Faces::Mixed(sizes) => sizes.iter().map(|&k| k as usize - 2).sum(),
     };
+    let threads = rayon::current_num_threads();
+    let parallel = count >= PARALLEL_MIN && threads > 1;
+    // Even, so no quad of a quad mesh straddles two chunks.
+    let chunk = chunk
+        .unwrap_or(if parallel { count.div_ceil(4 * threads).max(4096) } else { count })
+        .next_multiple_of(2);
     let weld = weld(mesh);
-    let mut sums = if parallel { Vec::new() } else { vec![FanSums::default(); nv] };
-    let mut tris = triangles(mesh, &weld, (!parallel).then_some(&mut sums[..]));
+    let sums: Vec<FanSums> =
+        if chunk == 0 { Vec::new() } else { (0..nv).map(|_| FanSums::default()).collect() };
+    let owner = (chunk > 0 && count > chunk).then(|| owners(mesh, &weld, chunk));
+    let shares = Shares {
+        chunk: chunk.max(2),
+        parallel,
+        sums: (chunk > 0).then_some(&sums[..]),
+        owner: owner.as_deref(),
+    };
+    let mut tris = triangles(mesh, &weld, shares);
     drop(weld);
     let fans = fans(&tris, nv);
     let (assigned, grouped_here) = group_with_any(&mut tris, &fans, nv);
@@ -1145,10 +1216,10 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool, sequential: Option<bool>) 
                 continue;
             }
             match (plain && grouped_here[v]).then(|| plain_umbrella(&tris, entries)).flatten() {
-                // Sequential: the sums are ready.
-                Some(w) if !parallel => {
+                // The triangle pass summed this fan.
+                Some(w) if shares.sums.is_some() && owner.as_ref().is_none_or(|o| o[v] != SHARED) => {
                     if sums[v].no_opposites(entries.len()) {
-                        let tangent = nz(sums[v].weighted);
+                        let tangent = nz(sums[v].weighted());
                         frame[v - first] = [tangent.x, tangent.y, tangent.z, w];
                     } else {
                         others.push(v as u32);
@@ -1283,7 +1354,8 @@ mod tests {
     /// (fans that took the plain path, fans that did not).
     fn plain_count(mesh: &Mesh) -> (usize, usize) {
         let weld = weld(mesh);
-        let mut tris = triangles(mesh, &weld, None);
+        let shares = Shares { chunk: 2, parallel: false, sums: None, owner: None };
+        let mut tris = triangles(mesh, &weld, shares);
         let nv = mesh.positions.len();
         let fans = fans(&tris, nv);
         let (_, grouped_here) = group_with_any(&mut tris, &fans, nv);
@@ -1316,8 +1388,10 @@ mod tests {
         let (mut plain, mut general) = (0, 0);
         for m in &meshes {
             let reference = bits(&generate_with(m, false, None));
-            assert_eq!(bits(&generate_with(m, true, Some(true))), reference);
-            assert_eq!(bits(&generate_with(m, true, Some(false))), reference);
+            // Gathered, summed in one chunk, in small chunks (many shared fans), and as chosen.
+            for chunk in [Some(0), Some(usize::MAX / 2), Some(8), Some(50), None] {
+                assert_eq!(bits(&generate_with(m, true, chunk)), reference, "{chunk:?}");
+            }
             let (p, g) = plain_count(m);
             plain += p;
             general += g;

@@ -11,15 +11,14 @@
 //! no graph search. Every other fan takes the general path ([`general_fan`]), a literal per-fan
 //! transcription of the reference's grouping.
 //!
-//! Plain fans are summed one of two ways:
-//! - sequentially (one thread, or a small mesh): the triangle pass computes every corner's
-//!   share as it goes and adds it to its vertex's [`FanSums`]. Triangle order is fan order.
-//! - in parallel: the triangle pass keeps each triangle's frame, and [`PlainBatch`] gathers each
-//!   fan's corners afterwards, vertex blocks side by side.
+//! A plain fan is summed as the triangle pass goes: the pass computes every corner's share and
+//! adds it to its vertex's [`FanSums`], in triangle order, which is fan order. With threads the
+//! pass runs in chunks, and a vertex whose triangles all lie in one chunk is summed by that
+//! chunk alone; the few fans two chunks share are gathered afterwards by [`PlainBatch`].
 //!
-//! Both, and the general path, evaluate a corner with the same [`corner`] and sum in fan order,
-//! so every path gives a plain fan the same bits (tested): the result does not depend on the
-//! thread count.
+//! Every path (one chunk, many, gathered, general) evaluates a corner with the same [`corner`]
+//! and sums in fan order, so a plain fan gets the same bits on each (tested): the result does
+//! not depend on the thread count.
 //!
 //! The one global order dependency of the reference (the first group to reach a "group with
 //! any" triangle fixes its handedness) is kept by a sequential pass, in the reference's seed
@@ -30,9 +29,6 @@
 //!
 //! In order: [`mod@weld`], [`mod@triangles`] (the triangle pass and the fan sums), the fan index
 //! ([`Fans`]), [`plain`] and [`general`] fans, and the output in [`generate_with`].
-
-use std::sync::atomic::AtomicU32;
-use std::sync::atomic::Ordering::Relaxed;
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -169,6 +165,15 @@ fn quad_diagonal(mesh: &Mesh, c: &[u32]) -> u8 {
     (!diag02) as u8
 }
 
+/// How many triangles the faces of `mesh` split into.
+fn triangle_count(mesh: &Mesh) -> usize {
+    match &mesh.faces {
+        Faces::Triangles => mesh.indices.len() / 3,
+        Faces::Quads => mesh.indices.len() / 4 * 2,
+        Faces::Mixed(sizes) => sizes.iter().map(|&k| k as usize - 2).sum(),
+    }
+}
+
 /// Per welded vertex, the good-triangle corners around it (`t * 3 + j`), in triangle order.
 struct Fans {
     start: Vec<u32>,
@@ -242,11 +247,7 @@ pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
 /// tests: every choice gives the same bits.
 pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> Vec<[f32; 4]> {
     let nv = mesh.positions.len();
-    let count = match &mesh.faces {
-        Faces::Triangles => mesh.indices.len() / 3,
-        Faces::Quads => mesh.indices.len() / 4 * 2,
-        Faces::Mixed(sizes) => sizes.iter().map(|&k| k as usize - 2).sum(),
-    };
+    let count = triangle_count(mesh);
     let threads = rayon::current_num_threads();
     let parallel = count >= PARALLEL_MIN && threads > 1;
     // Even, so no quad of a quad mesh straddles two chunks.

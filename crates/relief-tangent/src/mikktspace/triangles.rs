@@ -1,6 +1,9 @@
 //! The triangle pass: quads split as the reference splits them, each triangle's welded corners,
 //! flags and first-order frame, and each corner's share added to its fan's sums.
 
+use std::sync::atomic::AtomicU32;
+use std::sync::atomic::Ordering::Relaxed;
+
 use super::*;
 
 /// Which mesh corners make up each triangle of the quad-split mesh.
@@ -33,14 +36,6 @@ impl Layout {
                 });
                 Layout::Mixed(tris)
             }
-        }
-    }
-
-    pub(super) fn triangle_count(&self, mesh: &Mesh) -> usize {
-        match self {
-            Layout::Triangles => mesh.indices.len() / 3,
-            Layout::Quads(d) => 2 * d.len(),
-            Layout::Mixed(t) => t.len(),
         }
     }
 
@@ -168,7 +163,7 @@ pub(super) fn owners(mesh: &Mesh, weld: &[u32], chunk: usize) -> Vec<u32> {
 /// and adds corner shares to fan sums as `shares` says.
 pub(super) fn triangles(mesh: &Mesh, weld: &[u32], shares: Shares) -> Tris {
     let mut layout = Layout::new(mesh);
-    let count = layout.triangle_count(mesh);
+    let count = triangle_count(mesh);
     let mut w = vec![[0u32; 3]; count];
     let mut flags = vec![0u8; count];
     // Kept only when no fan is summed here: the few fans that are gathered otherwise (shared

@@ -1,5 +1,8 @@
 //! Welding: vertices with bit-identical attributes become one, the lowest index.
 
+use std::sync::atomic::AtomicU32;
+use std::sync::atomic::Ordering::Relaxed;
+
 use super::*;
 
 /// Welds vertices with bit-identical position, normal and UV (-0 counts as +0, as `==` does):

@@ -31,8 +31,13 @@ const TECHNIQUES: [Technique; 10] = [
     Technique::Exact,
 ];
 
+/// 256 cases, or `PROPTEST_CASES` for a long soak.
+fn cases() -> u32 {
+    std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(256)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(), ..ProptestConfig::default() })]
 
     #[test]
     fn every_technique_is_finite_and_in_range(

@@ -39,9 +39,16 @@ pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
     }
     let per_vertex = |i: usize| -> [f32; 4] {
         let nrm = Vec3::from(mesh.normals[i]);
-        let s = sacc[i] - nrm * nrm.dot(sacc[i]);
+        // Gram-Schmidt against the unit normal, twice: where the sum lies close to the normal,
+        // one pass leaves rounding that is large next to what remains; the second removes it.
+        let unit = nrm.normalize_or_zero();
+        let mut s = sacc[i];
+        for _ in 0..2 {
+            s -= unit * unit.dot(s);
+        }
         let len = s.length();
-        if !(len > 1e-30) || !len.is_finite() {
+        // Less than a millionth of the sum left: no direction worth trusting.
+        if !(len > 1e-6 * sacc[i].length()) || !(len > 0.0) || !len.is_finite() {
             return [0.0; 4];
         }
         let s = s / len;

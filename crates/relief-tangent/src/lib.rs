@@ -12,7 +12,8 @@
 //!   averaging projected onto the normal, degenerate triangles inheriting from neighbours). Per
 //!   face corner it agrees with the reference implementation (checked against
 //!   `bevy_mikktspace` 1.0 in this crate's tests) to well under 0.01 degree, with the same
-//!   handedness.
+//!   handedness, and bit for bit once both take the corner angles from the same `acos`. The
+//!   reference is MikkTSpace with the C original's edge-sort bug fixed (see below).
 //! - [`Method::Fast`] accumulates per-vertex tangents and orthogonalises them (Gram-Schmidt). It
 //!   never splits a vertex, so it is wrong at mirrored UV seams; use it when speed matters more
 //!   than matching a baker.
@@ -23,8 +24,24 @@
 //! points the way a normal map's green channel does. Files whose UV origin is the top-left corner
 //! (glTF) must be converted with `v = 1 - v` before they come here (relief-io does this).
 //!
-//! Normals are used as given and should be unit length (glTF requires it); the tangent is made
-//! perpendicular to the normal by projection, as MikkTSpace does.
+//! Normals are used as given and should be unit length (glTF requires it). MikkTSpace projects
+//! every corner's tangent onto the normal's plane and then averages; [`Method::MikkTSpace`]
+//! keeps that answer as it is, so a renderer rebuilds the very basis a baker used. It is
+//! perpendicular to the normal except where the reference itself leaves the plane: where the
+//! projected tangents around a vertex nearly cancel (their rounding then outweighs the sum), at
+//! the lone corner of a quad whose other half is degenerate (it copies a neighbour's frame, whose
+//! normal may differ), and where a normal is not unit length. A shader should make the tangent
+//! perpendicular to its interpolated normal anyway. [`Method::Fast`] and the fallback are
+//! always perpendicular.
+//!
+//! # Against the C original
+//! The C original (and `bevy_mikktspace` without its `corrected-edge-sorting` feature) sorts the
+//! mesh's edges with a quicksort that leaves the edges of the last vertex in sort order out of
+//! order (mmikk/MikkTSpace issue 5), so some of them find no partner and a group there may split.
+//! This crate pairs every edge as the algorithm means to: the triangles on an edge pair in
+//! triangle order, each with the first later one that runs the edge the other way and is not yet
+//! paired, so on an edge shared by three or more triangles some stay unpaired, as in the
+//! reference. The two agree everywhere except where the C bug splits a group at that one vertex.
 //!
 //! # Fallbacks
 //! Where MikkTSpace gives no usable frame (a zero-UV-area or collinear triangle with no good
@@ -144,8 +161,9 @@ pub enum TangentError {
 /// Tangents per face corner, as the algorithm produced them.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Tangents {
-    /// One `[x, y, z, w]` per corner (parallel to [`Mesh::indices`]): xyz unit and perpendicular
-    /// to the corner's normal, `w` = +1 or -1, the handedness (bitangent =
+    /// One `[x, y, z, w]` per corner (parallel to [`Mesh::indices`]): xyz unit length and
+    /// perpendicular to the corner's normal (for [`Method::MikkTSpace`], as far as the reference
+    /// is: see the crate docs), `w` = +1 or -1, the handedness (bitangent =
     /// `cross(normal, xyz) * w`).
     pub corners: Vec<[f32; 4]>,
     /// How many corners got the documented fallback because the algorithm gave no frame.

@@ -25,7 +25,7 @@ impl<'a> Oracle<'a> {
     }
 }
 
-impl bevy_mikktspace::Geometry for Oracle<'_> {
+impl<O: bevy_mikktspace::Ops> bevy_mikktspace::Geometry<O> for Oracle<'_> {
     fn num_faces(&self) -> usize {
         self.starts.len()
     }
@@ -49,8 +49,24 @@ impl bevy_mikktspace::Geometry for Oracle<'_> {
 
 /// bevy_mikktspace's answer per corner (None where it gives no usable frame).
 pub(crate) fn oracle(mesh: &Mesh) -> Vec<Option<[f32; 4]>> {
+    oracle_with::<bevy_mikktspace::StdOps>(mesh)
+}
+
+/// bevy_mikktspace with this crate's corner-angle `acos` (its one arithmetic difference).
+struct OurAcos;
+
+impl bevy_mikktspace::Ops for OurAcos {
+    fn sqrt(x: f32) -> f32 {
+        x.sqrt()
+    }
+    fn acos(x: f32) -> f32 {
+        crate::mikktspace::acos(x)
+    }
+}
+
+fn oracle_with<O: bevy_mikktspace::Ops>(mesh: &Mesh) -> Vec<Option<[f32; 4]>> {
     let mut o = Oracle::new(mesh);
-    bevy_mikktspace::generate_tangents(&mut o).unwrap();
+    bevy_mikktspace::generate_tangents::<_, O>(&mut o).unwrap();
     o.out
         .into_iter()
         .map(|t| t.filter(|t| usable(*t)))
@@ -63,18 +79,31 @@ fn angle_deg(a: [f32; 4], b: [f32; 4]) -> f64 {
     a.cross(b).length().atan2(a.dot(b)).to_degrees()
 }
 
-/// Checks agreement; returns (worst angle in degrees, corners where the oracle gave nothing).
+/// Checks agreement with bevy_mikktspace: within 0.01 degree of its stock arithmetic, and bit
+/// for bit with this crate's `acos` put in (see [`assert_exact`]). Returns (worst angle in
+/// degrees against the stock arithmetic, corners where it gave nothing).
 fn assert_matches(name: &str, mesh: &Mesh) -> (f64, usize) {
+    assert_exact(name, mesh);
+    compare(name, mesh, &oracle(mesh), 0.01)
+}
+
+/// Checks that ours is bevy_mikktspace's answer bit for bit once both take the corner angles
+/// from the same `acos`. Rounding cannot hide a difference in grouping, pairing or handedness
+/// here, even where a group's tangents nearly cancel and 1e-7 in a weight turns the sum.
+fn assert_exact(name: &str, mesh: &Mesh) {
+    compare(name, mesh, &oracle_with::<OurAcos>(mesh), 0.0);
+}
+
+fn compare(name: &str, mesh: &Mesh, theirs: &[Option<[f32; 4]>], tolerance: f64) -> (f64, usize) {
     let ours = generate(mesh, Method::MikkTSpace).unwrap();
-    let theirs = oracle(mesh);
     let mut worst = 0.0f64;
     let mut none = 0;
-    for (k, (a, b)) in ours.corners.iter().zip(&theirs).enumerate() {
+    for (k, (a, b)) in ours.corners.iter().zip(theirs).enumerate() {
         match b {
             Some(b) => {
                 let d = angle_deg(*a, *b);
                 assert!(
-                    d < 0.01,
+                    if tolerance == 0.0 { a == b } else { d < tolerance },
                     "{name}: corner {k}: ours {a:?} vs bevy {b:?} ({d} deg)"
                 );
                 assert_eq!(a[3], b[3], "{name}: corner {k}: handedness differs");
@@ -519,22 +548,128 @@ fn huge_and_tiny_scales_stay_finite() {
     }
 }
 
+/// Every corner is a usable frame: finite, unit length, w = ±1.
+fn check_unit(t: [f32; 4]) {
+    let v = glam::Vec3::new(t[0], t[1], t[2]);
+    assert!(v.is_finite() && (v.length() - 1.0).abs() < 1e-4, "{t:?}");
+    assert!(t[3] == 1.0 || t[3] == -1.0, "{t:?}");
+}
+
+/// The reference itself leaves the normal's plane in two places, and MikkTSpace keeps its
+/// answer there (the crate docs say why): where a vertex's projected tangents nearly cancel,
+/// and at the lone corner of a quad whose other half is degenerate.
+#[test]
+fn keeps_the_references_frame_where_it_leaves_the_plane() {
+    // Found by `random_soups_never_fail`: vertex 1's two triangles nearly cancel.
+    let pts = [
+        [0.46565422, 0.4989653, 0.69602686, -0.9262839, -0.09261555],
+        [0.046964172, -0.783695, 0.3393225, -0.3568255, 0.5875539],
+        [0.01290963, -0.9261314, -0.38199282, -0.26598525, 0.93379545],
+        [0.071988724, -0.5713936, -0.22238557, 0.0, 0.56995755],
+    ];
+    let soup = soup(&pts, &[2, 1, 3, 1, 0, 3, 0, 1, 2]);
+    // A random grid where a vertex moved onto its neighbour keeps its own normal.
+    let grid = random_mesh(0, 9, 7);
+    for (name, mesh, off) in [("soup", &soup, 1e-4), ("grid", &grid, 1e-2)] {
+        assert_matches(name, mesh);
+        let theirs = oracle(mesh);
+        let worst = theirs
+            .iter()
+            .zip(&mesh.indices)
+            .filter_map(|(t, &v)| {
+                let t = (*t)?;
+                Some(glam::Vec3::new(t[0], t[1], t[2]).dot(glam::Vec3::from(mesh.normals[v as usize])).abs())
+            })
+            .fold(0.0f32, f32::max);
+        assert!(worst > off, "{name}: the reference stays on the plane ({worst})");
+        // The fast method is Gram-Schmidt: on the plane everywhere.
+        let fast = generate(mesh, Method::Fast).unwrap();
+        for (t, &v) in fast.corners.iter().zip(&mesh.indices) {
+            check_frame(*t, mesh.normals[v as usize]);
+        }
+    }
+}
+
+#[test]
+fn non_manifold_edges_pair_in_triangle_order() {
+    // Found by `random_soups_never_fail`: edge {2, 4} is run 4 -> 2 by triangles 3 and 6 and
+    // 2 -> 4 by triangle 7. Triangle 3 pairs with 7 and 6 stays unpaired there, so the
+    // zero-UV-area triangle 6 joins its groups only through its other edges.
+    let pts = [
+        [0.0, 0.0, 0.0, 0.34484193, 0.0],
+        [0.0, 0.0, 0.0, 0.49472243, 0.0],
+        [0.0, 0.0, -0.60927284, 0.0, 0.0],
+        [0.0, 0.0, -0.73189265, 0.0, 0.29266268],
+        [0.0, 0.44087872, 0.0, -0.8294555, 0.0],
+    ];
+    let idx = [
+        0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 4, 2, 4, 4, 0, 3, 4, 2, 1, 4, 4, 3, 2, 1, 0, 4, 3, 2, 4,
+    ];
+    let mesh = soup(&pts, &idx);
+    let (_, none) = assert_matches("non-manifold", &mesh);
+    assert!(none < mesh.indices.len() / 2, "{none}");
+    // The fin: three triangles on one edge.
+    assert_matches("fin", &fin());
+}
+
+#[test]
+fn fast_stays_on_the_plane_when_the_sum_lies_near_the_normal() {
+    // The UV tangent is +X and the normal leans `lean` rad off +X, so one Gram-Schmidt pass
+    // keeps only that fraction of the sum, and the sum's rounding with it.
+    for lean in [1e-3f32, 1e-4, 3e-5, 1e-7] {
+        let n = glam::Vec3::new(1.0, lean, 0.0).normalize().to_array();
+        let mesh = tri_mesh(
+            [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+            n,
+        );
+        let t = generate(&mesh, Method::Fast).unwrap();
+        // Under a millionth of the sum left is no direction: the fallback.
+        assert_eq!(t.fallback_corners, if lean < 1e-6 { 3 } else { 0 }, "lean {lean}");
+        for c in &t.corners {
+            check_frame(*c, n);
+            let d = glam::Vec3::new(c[0], c[1], c[2]).dot(glam::Vec3::from(n));
+            assert!(d.abs() < 1e-6, "lean {lean}: {c:?} leaves the plane by {d}");
+        }
+    }
+}
+
+/// A triangle soup: `pts` are position xyz and uv; normals lean off +Z through the position.
+fn soup(pts: &[[f32; 5]], idx: &[u32]) -> Mesh {
+    Mesh {
+        positions: pts.iter().map(|p| [p[0], p[1], p[2]]).collect(),
+        normals: pts
+            .iter()
+            .map(|p| glam::Vec3::new(p[0], p[1], p[2] + 3.0).normalize().to_array())
+            .collect(),
+        uvs: pts.iter().map(|p| [p[3], p[4]]).collect(),
+        indices: idx.to_vec(),
+        faces: Faces::Triangles,
+    }
+}
+
 mod prop {
     use super::*;
     use proptest::prelude::*;
 
+    /// 48 cases, or `PROPTEST_CASES` for a long soak.
+    fn cases() -> u32 {
+        std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(48)
+    }
+
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(48))]
+        #![proptest_config(ProptestConfig::with_cases(cases()))]
         #[test]
-        fn tangents_are_unit_and_perpendicular(
+        fn random_meshes_match_the_reference_and_fast_is_perpendicular(
             seed in any::<u64>(),
             cols in 1u32..6,
             rows in 1u32..6,
-            fast in any::<bool>(),
         ) {
             let m = random_mesh(seed, cols, rows);
-            let method = if fast { Method::Fast } else { Method::MikkTSpace };
-            let s = tangent_mesh(&m, method).unwrap();
+            let s = tangent_mesh(&m, Method::MikkTSpace).unwrap();
+            s.tangents.iter().for_each(|t| check_unit(*t));
+            assert_exact("random", &m);
+            let s = tangent_mesh(&m, Method::Fast).unwrap();
             for (t, n) in s.tangents.iter().zip(&s.mesh.normals) {
                 check_frame(*t, *n);
             }
@@ -542,22 +677,18 @@ mod prop {
 
         #[test]
         fn random_soups_never_fail(
-            pts in proptest::collection::vec((-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0), 3..12),
-            idx in proptest::collection::vec(0usize..100, 3..60),
+            pts in proptest::collection::vec(proptest::array::uniform5(-1.0f32..1.0), 3..12),
+            idx in proptest::collection::vec(0u32..100, 3..60),
         ) {
-            let n = pts.len();
-            let m = Mesh {
-                positions: pts.iter().map(|p| [p.0, p.1, p.2]).collect(),
-                normals: pts.iter().map(|p| glam::Vec3::new(p.0, p.1, p.2 + 3.0).normalize().to_array()).collect(),
-                uvs: pts.iter().map(|p| [p.3, p.4]).collect(),
-                indices: idx.iter().take(idx.len() / 3 * 3).map(|&i| (i % n) as u32).collect(),
-                faces: Faces::Triangles,
-            };
-            for method in [Method::MikkTSpace, Method::Fast] {
-                let s = tangent_mesh(&m, method).unwrap();
-                for (t, nn) in s.tangents.iter().zip(&s.mesh.normals) {
-                    check_frame(*t, *nn);
-                }
+            let n = pts.len() as u32;
+            let idx: Vec<u32> = idx.iter().take(idx.len() / 3 * 3).map(|&i| i % n).collect();
+            let m = soup(&pts, &idx);
+            let s = tangent_mesh(&m, Method::MikkTSpace).unwrap();
+            s.tangents.iter().for_each(|t| check_unit(*t));
+            assert_exact("soup", &m);
+            let s = tangent_mesh(&m, Method::Fast).unwrap();
+            for (t, n) in s.tangents.iter().zip(&s.mesh.normals) {
+                check_frame(*t, *n);
             }
         }
     }

@@ -48,16 +48,25 @@ impl Fan {
         self.next.clear();
         self.prev.resize(k, NONE);
         self.next.resize(k, NONE);
-        // The triangle across edge (v -> nx) runs it the other way: its previous vertex is nx.
-        // First match in triangle order, as the reference's sorted edge list pairs them.
+        // The reference pairs the triangles on each edge {v, x} in triangle order (fan order):
+        // each one not yet paired takes the first later one that runs the edge the other way
+        // and is not yet paired. The pairing is mutual, so on a non-manifold edge (three or more
+        // triangles) some stay unpaired. Edges {v, nx} and {v, pv} of one triangle differ, so
+        // handling both slots of each position in order is that greedy, edge by edge.
         for a in 0..k {
-            let (nx, pv) = (self.nx[a], self.pv[a]);
-            for b in 0..k {
-                if self.next[a] == NONE && self.pv[b] == nx && b != a {
+            if self.next[a] == NONE {
+                // Across v -> nx: a later triangle running nx -> v (its previous vertex is nx).
+                let x = self.nx[a];
+                if let Some(b) = (a + 1..k).find(|&b| self.pv[b] == x && self.prev[b] == NONE) {
                     self.next[a] = b as u32;
+                    self.prev[b] = a as u32;
                 }
-                if self.prev[a] == NONE && self.nx[b] == pv && b != a {
+            }
+            if self.prev[a] == NONE {
+                let x = self.pv[a];
+                if let Some(b) = (a + 1..k).find(|&b| self.nx[b] == x && self.next[b] == NONE) {
                     self.prev[a] = b as u32;
+                    self.next[b] = a as u32;
                 }
             }
         }

@@ -10,10 +10,12 @@
 //! - [`Method::MikkTSpace`] is the algorithm itself (welding, per-triangle tangents from UV
 //!   derivatives, per-vertex groups that never join across a handedness flip, angle-weighted
 //!   averaging projected onto the normal, degenerate triangles inheriting from neighbours). Per
-//!   face corner it agrees with the reference implementation (checked against
-//!   `bevy_mikktspace` 1.0 in this crate's tests) to well under 0.01 degree, with the same
-//!   handedness, and bit for bit once both take the corner angles from the same `acos`. The
-//!   reference is MikkTSpace with the C original's edge-sort bug fixed (see below).
+//!   face corner it gives the reference implementation's answer (checked against
+//!   `bevy_mikktspace` 1.0 in this crate's tests): bit for bit once both take the corner angles
+//!   from the same `acos`, well within 0.01 degree of its stock arithmetic, with the same
+//!   handedness; where the reference's tangent leaves the normal's plane it is laid back on it
+//!   (see Conventions). The reference is MikkTSpace with the C original's edge-sort bug fixed
+//!   (see below).
 //! - [`Method::Fast`] accumulates per-vertex tangents and orthogonalises them (Gram-Schmidt). It
 //!   never splits a vertex, so it is wrong at mirrored UV seams; use it when speed matters more
 //!   than matching a baker.
@@ -24,15 +26,16 @@
 //! points the way a normal map's green channel does. Files whose UV origin is the top-left corner
 //! (glTF) must be converted with `v = 1 - v` before they come here (relief-io does this).
 //!
-//! Normals are used as given and should be unit length (glTF requires it). MikkTSpace projects
-//! every corner's tangent onto the normal's plane and then averages; [`Method::MikkTSpace`]
-//! keeps that answer as it is, so a renderer rebuilds the very basis a baker used. It is
-//! perpendicular to the normal except where the reference itself leaves the plane: where the
-//! projected tangents around a vertex nearly cancel (their rounding then outweighs the sum), at
+//! Normals are used as given and should be unit length (glTF requires it). Every tangent is
+//! perpendicular to its corner's normal (within 1e-5 of the plane). MikkTSpace projects each
+//! corner's tangent onto the normal's plane and then averages, and its answer is kept bit for bit
+//! wherever it is on that plane; it leaves it in three places, and there [`Method::MikkTSpace`]
+//! lays it back (projects again and renormalises): where the projected tangents around a vertex
+//! nearly cancel (their rounding then outweighs the sum; 0.016 degrees off in a random soup), at
 //! the lone corner of a quad whose other half is degenerate (it copies a neighbour's frame, whose
-//! normal may differ), and where a normal is not unit length. A shader should make the tangent
-//! perpendicular to its interpolated normal anyway. [`Method::Fast`] and the fallback are
-//! always perpendicular.
+//! normal may differ; 7.5 degrees off in a random grid), and where a normal is not unit length.
+//! There, and only there, the result differs from the reference's by the reference's own angle
+//! to the plane.
 //!
 //! # Against the C original
 //! The C original (and `bevy_mikktspace` without its `corrected-edge-sorting` feature) sorts the
@@ -162,8 +165,7 @@ pub enum TangentError {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Tangents {
     /// One `[x, y, z, w]` per corner (parallel to [`Mesh::indices`]): xyz unit length and
-    /// perpendicular to the corner's normal (for [`Method::MikkTSpace`], as far as the reference
-    /// is: see the crate docs), `w` = +1 or -1, the handedness (bitangent =
+    /// perpendicular to the corner's normal, `w` = +1 or -1, the handedness (bitangent =
     /// `cross(normal, xyz) * w`).
     pub corners: Vec<[f32; 4]>,
     /// How many corners got the documented fallback because the algorithm gave no frame.
@@ -346,6 +348,39 @@ pub fn tangent_mesh(mesh: &Mesh, method: Method) -> Result<SplitMesh, TangentErr
 fn usable(t: [f32; 4]) -> bool {
     let v = Vec3::new(t[0], t[1], t[2]);
     (v.length_squared() - 1.0).abs() < 1e-3 && (t[3] == 1.0 || t[3] == -1.0)
+}
+
+/// `t` (unit length, or zero) laid on the plane of the normal `n`: returned bit for bit when it
+/// is within 1e-5 of the plane (where the reference's answer is a frame, it stands), else
+/// projected again, at most twice (the second pass removes what rounding left of the first),
+/// and renormalised. Zero where no direction is left (the caller then falls back). A zero
+/// normal has no plane: `t` stands.
+#[inline(always)]
+pub(crate) fn onto_plane(t: Vec3, n: Vec3) -> Vec3 {
+    let d = t.dot(n);
+    if d * d <= 1e-10 * n.length_squared() {
+        return t;
+    }
+    project_again(t, n)
+}
+
+#[cold]
+#[inline(never)]
+fn project_again(mut t: Vec3, n: Vec3) -> Vec3 {
+    let nn = n.length_squared();
+    for _ in 0..2 {
+        t -= n * (t.dot(n) / nn);
+        let len = t.length();
+        if !(len > 1e-6) || !len.is_finite() {
+            return Vec3::ZERO;
+        }
+        t /= len;
+        let d = t.dot(n);
+        if d * d <= 1e-10 * nn {
+            return t;
+        }
+    }
+    Vec3::ZERO
 }
 
 /// The documented fallback frame for normal `n`: the world axis least aligned with it, made

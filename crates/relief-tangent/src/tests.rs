@@ -84,27 +84,36 @@ fn angle_deg(a: [f32; 4], b: [f32; 4]) -> f64 {
 /// degrees against the stock arithmetic, corners where it gave nothing).
 fn assert_matches(name: &str, mesh: &Mesh) -> (f64, usize) {
     assert_exact(name, mesh);
-    compare(name, mesh, &oracle(mesh), 0.01)
+    compare(name, mesh, &oracle(mesh), false)
 }
 
 /// Checks that ours is bevy_mikktspace's answer bit for bit once both take the corner angles
 /// from the same `acos`. Rounding cannot hide a difference in grouping, pairing or handedness
 /// here, even where a group's tangents nearly cancel and 1e-7 in a weight turns the sum.
 fn assert_exact(name: &str, mesh: &Mesh) {
-    compare(name, mesh, &oracle_with::<OurAcos>(mesh), 0.0);
+    compare(name, mesh, &oracle_with::<OurAcos>(mesh), true);
 }
 
-fn compare(name: &str, mesh: &Mesh, theirs: &[Option<[f32; 4]>], tolerance: f64) -> (f64, usize) {
+/// Compares per corner with the reference's answer laid on the corner's plane, as ours is
+/// (`onto_plane`; it changes nothing where the reference is a frame). Where the reference left
+/// the plane, a lone quad corner may be laid twice here (on its source's plane, then its own),
+/// so there the bound is 0.01 degree even when `exact`.
+fn compare(name: &str, mesh: &Mesh, theirs: &[Option<[f32; 4]>], exact: bool) -> (f64, usize) {
     let ours = generate(mesh, Method::MikkTSpace).unwrap();
     let mut worst = 0.0f64;
     let mut none = 0;
     for (k, (a, b)) in ours.corners.iter().zip(theirs).enumerate() {
-        match b {
-            Some(b) => {
-                let d = angle_deg(*a, *b);
+        let n = glam::Vec3::from(mesh.normals[mesh.indices[k] as usize]);
+        let laid = b.and_then(|b| {
+            let t = crate::onto_plane(glam::Vec3::new(b[0], b[1], b[2]), n);
+            (t != glam::Vec3::ZERO).then_some((b, [t.x, t.y, t.z, b[3]]))
+        });
+        match laid {
+            Some((b, l)) => {
+                let d = angle_deg(*a, l);
                 assert!(
-                    if tolerance == 0.0 { a == b } else { d < tolerance },
-                    "{name}: corner {k}: ours {a:?} vs bevy {b:?} ({d} deg)"
+                    if exact && l == b { *a == l } else { d < 0.01 },
+                    "{name}: corner {k}: ours {a:?} vs bevy {b:?} laid {l:?} ({d} deg)"
                 );
                 assert_eq!(a[3], b[3], "{name}: corner {k}: handedness differs");
                 worst = worst.max(d);
@@ -548,18 +557,11 @@ fn huge_and_tiny_scales_stay_finite() {
     }
 }
 
-/// Every corner is a usable frame: finite, unit length, w = ±1.
-fn check_unit(t: [f32; 4]) {
-    let v = glam::Vec3::new(t[0], t[1], t[2]);
-    assert!(v.is_finite() && (v.length() - 1.0).abs() < 1e-4, "{t:?}");
-    assert!(t[3] == 1.0 || t[3] == -1.0, "{t:?}");
-}
-
-/// The reference itself leaves the normal's plane in two places, and MikkTSpace keeps its
-/// answer there (the crate docs say why): where a vertex's projected tangents nearly cancel,
-/// and at the lone corner of a quad whose other half is degenerate.
+/// The reference itself leaves the normal's plane in two places, and MikkTSpace lays its answer
+/// back on the plane there (the crate docs say why): where a vertex's projected tangents nearly
+/// cancel, and at the lone corner of a quad whose other half is degenerate.
 #[test]
-fn keeps_the_references_frame_where_it_leaves_the_plane() {
+fn lays_the_references_frame_on_the_plane_where_it_leaves_it() {
     // Found by `random_soups_never_fail`: vertex 1's two triangles nearly cancel.
     let pts = [
         [0.46565422, 0.4989653, 0.69602686, -0.9262839, -0.09261555],
@@ -571,21 +573,24 @@ fn keeps_the_references_frame_where_it_leaves_the_plane() {
     // A random grid where a vertex moved onto its neighbour keeps its own normal.
     let grid = random_mesh(0, 9, 7);
     for (name, mesh, off) in [("soup", &soup, 1e-4), ("grid", &grid, 1e-2)] {
-        assert_matches(name, mesh);
+        let off_plane = |t: &[f32; 4], v: u32| {
+            glam::Vec3::new(t[0], t[1], t[2]).dot(glam::Vec3::from(mesh.normals[v as usize])).abs()
+        };
         let theirs = oracle(mesh);
         let worst = theirs
             .iter()
             .zip(&mesh.indices)
-            .filter_map(|(t, &v)| {
-                let t = (*t)?;
-                Some(glam::Vec3::new(t[0], t[1], t[2]).dot(glam::Vec3::from(mesh.normals[v as usize])).abs())
-            })
+            .filter_map(|(t, &v)| Some(off_plane(&(*t)?, v)))
             .fold(0.0f32, f32::max);
         assert!(worst > off, "{name}: the reference stays on the plane ({worst})");
-        // The fast method is Gram-Schmidt: on the plane everywhere.
-        let fast = generate(mesh, Method::Fast).unwrap();
-        for (t, &v) in fast.corners.iter().zip(&mesh.indices) {
-            check_frame(*t, mesh.normals[v as usize]);
+        // Ours is the reference's answer, laid on the plane.
+        assert_matches(name, mesh);
+        for method in [Method::MikkTSpace, Method::Fast] {
+            let t = generate(mesh, method).unwrap();
+            for (t, &v) in t.corners.iter().zip(&mesh.indices) {
+                check_frame(*t, mesh.normals[v as usize]);
+                assert!(off_plane(t, v) < 1e-5, "{name} {method:?}: {t:?} off by {}", off_plane(t, v));
+            }
         }
     }
 }
@@ -660,18 +665,18 @@ mod prop {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(cases()))]
         #[test]
-        fn random_meshes_match_the_reference_and_fast_is_perpendicular(
+        fn random_meshes_match_the_reference_and_are_perpendicular(
             seed in any::<u64>(),
             cols in 1u32..6,
             rows in 1u32..6,
         ) {
             let m = random_mesh(seed, cols, rows);
-            let s = tangent_mesh(&m, Method::MikkTSpace).unwrap();
-            s.tangents.iter().for_each(|t| check_unit(*t));
             assert_exact("random", &m);
-            let s = tangent_mesh(&m, Method::Fast).unwrap();
-            for (t, n) in s.tangents.iter().zip(&s.mesh.normals) {
-                check_frame(*t, *n);
+            for method in [Method::MikkTSpace, Method::Fast] {
+                let s = tangent_mesh(&m, method).unwrap();
+                for (t, n) in s.tangents.iter().zip(&s.mesh.normals) {
+                    check_frame(*t, *n);
+                }
             }
         }
 
@@ -683,12 +688,12 @@ mod prop {
             let n = pts.len() as u32;
             let idx: Vec<u32> = idx.iter().take(idx.len() / 3 * 3).map(|&i| i % n).collect();
             let m = soup(&pts, &idx);
-            let s = tangent_mesh(&m, Method::MikkTSpace).unwrap();
-            s.tangents.iter().for_each(|t| check_unit(*t));
             assert_exact("soup", &m);
-            let s = tangent_mesh(&m, Method::Fast).unwrap();
-            for (t, n) in s.tangents.iter().zip(&s.mesh.normals) {
-                check_frame(*t, *n);
+            for method in [Method::MikkTSpace, Method::Fast] {
+                let s = tangent_mesh(&m, method).unwrap();
+                for (t, n) in s.tangents.iter().zip(&s.mesh.normals) {
+                    check_frame(*t, *n);
+                }
             }
         }
     }

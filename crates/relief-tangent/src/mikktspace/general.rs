@@ -103,8 +103,8 @@ fn same_face(a: u32, b: u32, tris: &Tris) -> bool {
 }
 
 /// Angle-weighted average of the projected first-order tangents of `members` at the fan's
-/// vertex. The same operations in the same order as [`PlainBatch`].
-fn evaluate(fan: &Fan, members: &[u32]) -> Vec3 {
+/// vertex, laid on the normal's plane. The same operations in the same order as [`PlainBatch`].
+fn evaluate(fan: &Fan, members: &[u32], n: Vec3) -> Vec3 {
     let mut sum = Vec3::ZERO;
     for &m in members {
         let m = m as usize;
@@ -113,7 +113,7 @@ fn evaluate(fan: &Fan, members: &[u32]) -> Vec3 {
         }
         sum += fan.angle[m] * fan.s[m];
     }
-    nz(sum)
+    onto_plane(nz(sum), n)
 }
 
 /// Whether no two members' projected frames are exactly opposite (see [`inside`]); the exact
@@ -211,7 +211,7 @@ pub(super) fn general_fan(
         }
         let w = if label & 1 != 0 { 1.0 } else { -1.0 };
         if no_subgroups(ctx, fan, &members) {
-            let s = evaluate(fan, &members);
+            let s = evaluate(fan, &members, n);
             for &m in &members {
                 out[m as usize] = [s.x, s.y, s.z, w];
             }
@@ -220,7 +220,7 @@ pub(super) fn general_fan(
             for &a in &members {
                 sub.clear();
                 sub.extend(members.iter().copied().filter(|&b| joins(ctx, fan, a, b)));
-                let s = evaluate(fan, &sub);
+                let s = evaluate(fan, &sub, n);
                 out[a as usize] = [s.x, s.y, s.z, w];
             }
         }
@@ -237,7 +237,7 @@ pub(super) fn general_fan(
         let z = match (x[3] != 0.0, y[3] != 0.0) {
             (true, true) => {
                 let (sx, sy) = (Vec3::new(x[0], x[1], x[2]), Vec3::new(y[0], y[1], y[2]));
-                let s = if sx == sy { sx } else { nz(sx + sy) };
+                let s = if sx == sy { sx } else { onto_plane(nz(sx + sy), n) };
                 // The later group's handedness wins, as in the reference.
                 let w = if fan.assigned[b] >> 1 >= fan.assigned[b - 1] >> 1 {
                     y[3]

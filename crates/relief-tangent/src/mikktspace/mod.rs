@@ -33,7 +33,7 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::{Faces, Mesh};
+use crate::{Faces, Mesh, onto_plane};
 
 mod general;
 mod plain;
@@ -286,7 +286,8 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> V
                 // The triangle pass summed this fan.
                 Some(w) if shares.sums.is_some() && owner.as_ref().is_none_or(|o| o[v] != SHARED) => {
                     if sums[v].no_opposites(entries.len()) {
-                        let tangent = nz(sums[v].weighted());
+                        let n = Vec3::from(mesh.normals[v]);
+                        let tangent = onto_plane(nz(sums[v].weighted()), n);
                         frame[v - first] = [tangent.x, tangent.y, tangent.z, w];
                     } else {
                         others.push(v as u32);
@@ -388,7 +389,11 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> V
             .iter()
             .find(|&&c| mesh.positions[mesh.indices[c as usize] as usize] == pm)
         {
-            out[m as usize] = out[src as usize];
+            // The good half's frame, laid on this corner's plane (its normal may differ).
+            let [x, y, z, w] = out[src as usize];
+            let n = Vec3::from(mesh.normals[mesh.indices[m as usize] as usize]);
+            let t = onto_plane(Vec3::new(x, y, z), n);
+            out[m as usize] = [t.x, t.y, t.z, w];
         }
     }
     out

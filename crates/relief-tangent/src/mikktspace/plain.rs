@@ -190,7 +190,8 @@ impl PlainBatch {
                     sum += self.angle[i] * lane(&self.s, i);
                 }
                 if (lo..hi).all(|i| inside(lane(&self.s, i), ms) && inside(lane(&self.t, i), mt)) {
-                    let tangent = nz(sum);
+                    let n = Vec3::from(ctx.mesh.normals[v as usize]);
+                    let tangent = onto_plane(nz(sum), n);
                     frame[v as usize - first] = [tangent.x, tangent.y, tangent.z, w];
                 } else {
                     general.push(v);

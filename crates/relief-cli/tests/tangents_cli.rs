@@ -42,14 +42,24 @@ fn adds_tangents_and_reports_splits() {
         assert_eq!(lines.len(), 2, "{stdout}");
         let n = torus.positions.len();
         let after = if method == "mikktspace" { n + 5 } else { n };
-        assert_eq!(lines[0], format!("mesh 0 \"relief\" primitive 0: {n} -> {after} vertices, 0 corners fell back"));
+        // The fallback counts the library gives for the meshes as the program reads them (the
+        // fast method falls back at the mirror seam's vertex whose tangents cancel in the plane).
+        let lib_method = if method == "fast" { Method::Fast } else { Method::MikkTSpace };
+        let fell_back = |p| {
+            let (m, _) = GltfFile::read(&input).unwrap().primitive_mesh(0, p).unwrap();
+            relief_tangent::generate(&m, lib_method).unwrap().fallback_corners
+        };
+        let (torus_fell, cube_fell) = (fell_back(0), fell_back(1));
+        assert_eq!(torus_fell, if method == "fast" { 2 } else { 0 });
+        assert_eq!(cube_fell, 0);
+        assert_eq!(lines[0], format!("mesh 0 \"relief\" primitive 0: {n} -> {after} vertices, {torus_fell} corners fell back"));
         assert_eq!(lines[1], "mesh 0 \"relief\" primitive 1: 24 -> 24 vertices, 0 corners fell back");
         let back = GltfFile::read(&output).unwrap();
         let (mesh, _) = back.primitive_mesh(0, 0).unwrap();
         let t = back.primitive_tangents(0, 0).unwrap().unwrap();
         assert_eq!(t.len(), after);
         // The same tangents the library gives for the mesh as read back.
-        let lib = relief_tangent::tangent_mesh(&mesh, if method == "fast" { Method::Fast } else { Method::MikkTSpace }).unwrap();
+        let lib = relief_tangent::tangent_mesh(&mesh, lib_method).unwrap();
         assert_eq!(lib.tangents, t);
     }
     std::fs::remove_dir_all(&d).unwrap();

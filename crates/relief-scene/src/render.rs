@@ -214,6 +214,22 @@ fn supplied_normal_map(path: &Path, y_down: bool) -> Result<NormalMap, RenderSce
     Ok(NormalMap::from_encoded(r.width, r.height, &rgb)?)
 }
 
+/// `map` (one level) with its mip chain, so a minified normal map is filtered, not aliased: each
+/// level holds the unnormalised mean of the level-0 normals it covers (relief-normal's
+/// `mip_chain`), whose shortening below 1 where they disagree is what the renderer's Toksvig
+/// gloss correction reads.
+fn with_mips(map: NormalMap) -> Result<NormalMap, RenderSceneError> {
+    let (w, h) = map.size();
+    let level0 = relief_normal::NormalMap::new(w, h, map.levels()[0].clone())
+        .map_err(|e| map_error("normal map", e))?;
+    let levels = level0
+        .mip_chain()
+        .iter()
+        .map(|l| l.normals.as_slice().iter().zip(&l.length).map(|(&n, &len)| n * len).collect())
+        .collect();
+    Ok(NormalMap::with_mips(w, h, levels)?)
+}
+
 /// The renderer's material for one planned scene, from the maps of `run`.
 ///
 /// # Errors
@@ -241,13 +257,16 @@ pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<RMateria
         out.height = Some(Surface::new(field, m.amplitude, m.edge).map_err(|e| map_error("height field", e))?);
     }
     if scene.technique.uses_normal_map() {
-        if let Some(file) = &m.normal_map {
-            out.normal_map = Some(supplied_normal_map(&file.path, file.y_down)?);
+        let level0 = if let Some(file) = &m.normal_map {
+            Some(supplied_normal_map(&file.path, file.y_down)?)
         } else if let Some(nm) = baked(run, maps.normal, "normal map")? {
             let n = first(nm, "normal map", 3)?;
             let normals = n.data.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
-            out.normal_map = Some(NormalMap::new(n.width, n.height, normals)?);
-        }
+            Some(NormalMap::new(n.width, n.height, normals)?)
+        } else {
+            None
+        };
+        out.normal_map = level0.map(with_mips).transpose()?;
     }
     if let Some(cm) = baked(run, maps.cone, "cone map")? {
         if scene.technique == Technique::RelaxedCone {

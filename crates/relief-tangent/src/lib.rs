@@ -14,8 +14,8 @@
 //!   `bevy_mikktspace` 1.0 in this crate's tests): bit for bit once both take the corner angles
 //!   from the same `acos`, well within 0.01 degree of its stock arithmetic, with the same
 //!   handedness; where the reference's tangent leaves the normal's plane it is laid back on it
-//!   (see Conventions). The reference is MikkTSpace with the C original's edge-sort bug fixed
-//!   (see below).
+//!   (see Conventions); and, at the one vertex whose edges the C original's sort leaves out of
+//!   order, as that sort means to be (see below).
 //! - [`Method::Fast`] accumulates per-vertex tangents and orthogonalises them (Gram-Schmidt). It
 //!   never splits a vertex, so it is wrong at mirrored UV seams; use it when speed matters more
 //!   than matching a baker.
@@ -38,13 +38,15 @@
 //! to the plane.
 //!
 //! # Against the C original
-//! The C original (and `bevy_mikktspace` without its `corrected-edge-sorting` feature) sorts the
-//! mesh's edges with a quicksort that leaves the edges of the last vertex in sort order out of
-//! order (mmikk/MikkTSpace issue 5), so some of them find no partner and a group there may split.
-//! This crate pairs every edge as the algorithm means to: the triangles on an edge pair in
-//! triangle order, each with the first later one that runs the edge the other way and is not yet
-//! paired, so on an edge shared by three or more triangles some stay unpaired, as in the
-//! reference. The two agree everywhere except where the C bug splits a group at that one vertex.
+//! The C original (and `bevy_mikktspace`, unless its `corrected-edge-sorting` feature is on)
+//! sorts the mesh's edges with a quicksort that leaves the edges whose lower welded vertex comes
+//! last out of order (mmikk/MikkTSpace issue 5), so some of them miss their partner and a group
+//! at that one vertex may split. This crate pairs every edge as the algorithm means to: the
+//! triangles on an edge pair in triangle order, each with the first later one that runs the edge
+//! the other way and is not yet paired, so on an edge shared by three or more triangles some stay
+//! unpaired, as in the reference. Everywhere but at that last vertex the result is the C
+//! original's; the tests show it by giving the reference a far-away guard triangle that takes
+//! the last place.
 //!
 //! # Fallbacks
 //! Where MikkTSpace gives no usable frame (a zero-UV-area or collinear triangle with no good

@@ -64,11 +64,38 @@ impl bevy_mikktspace::Ops for OurAcos {
     }
 }
 
+/// bevy_mikktspace's answer as it is byte for byte the C original's, with a guard face added
+/// last and its corners dropped again.
+///
+/// The C original's edge sort leaves the edges whose lower welded vertex comes last out of
+/// order, so some of them miss their partner (mmikk/MikkTSpace issue 5; this crate pairs them).
+/// The guard, a lone triangle (or quad) of its own vertices far away, holds the last vertices,
+/// so the only edge out of order is one of its own, which has no partner anyway: the rest of the
+/// mesh is compared with the C original exactly.
 fn oracle_with<O: bevy_mikktspace::Ops>(mesh: &Mesh) -> Vec<Option<[f32; 4]>> {
-    let mut o = Oracle::new(mesh);
+    let mut guarded = mesh.clone();
+    let first = guarded.positions.len() as u32;
+    let corners: &[([f32; 3], [f32; 2])] = &[
+        ([1e6, 1e6, 1e6], [0.0, 0.0]),
+        ([1e6 + 1.0, 1e6, 1e6], [1.0, 0.0]),
+        ([1e6 + 1.0, 1e6 + 1.0, 1e6], [1.0, 1.0]),
+        ([1e6, 1e6 + 1.0, 1e6], [0.0, 1.0]),
+    ];
+    let size = if guarded.faces == Faces::Quads { 4 } else { 3 };
+    for (k, &(p, uv)) in corners[..size].iter().enumerate() {
+        guarded.positions.push(p);
+        guarded.normals.push([0.0, 0.0, 1.0]);
+        guarded.uvs.push(uv);
+        guarded.indices.push(first + k as u32);
+    }
+    if let Faces::Mixed(sizes) = &mut guarded.faces {
+        sizes.push(3);
+    }
+    let mut o = Oracle::new(&guarded);
     bevy_mikktspace::generate_tangents::<_, O>(&mut o).unwrap();
     o.out
         .into_iter()
+        .take(mesh.indices.len())
         .map(|t| t.filter(|t| usable(*t)))
         .collect()
 }

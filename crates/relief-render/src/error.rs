@@ -31,13 +31,22 @@ pub enum RenderError {
         /// The validation message from wgpu.
         message: String,
     },
-    /// A GPU operation failed (out of memory, validation, lost device).
+    /// A GPU operation failed (out of memory, validation).
     #[error("GPU error during {during}: {message}")]
     Gpu {
         /// What was being done.
         during: &'static str,
         /// The message from wgpu.
         message: String,
+    },
+    /// The device was lost (a driver reset, or [`wgpu::Device::destroy`]). Every later call on
+    /// this renderer fails the same way at once; a new [`crate::Renderer`] is the way on.
+    #[error("the device was lost during {during} ({reason})")]
+    DeviceLost {
+        /// What was being done.
+        during: &'static str,
+        /// wgpu's reason and message.
+        reason: String,
     },
     /// The render size is zero or larger than the device allows.
     #[error("render size {width}x{height} is outside 1x1..={max}x{max} on this device")]

@@ -87,8 +87,8 @@ impl AdapterSummary {
 /// ([`Renderer::for_surface`], [`Renderer::render_to_view`]).
 ///
 /// A lost device (a driver reset, or [`wgpu::Device::destroy`]) is noticed through wgpu's
-/// device-lost callback: from then on every call returns [`RenderError::Gpu`] with a message
-/// starting `the device was lost`, at once, instead of waiting on a device that will never answer.
+/// device-lost callback: from then on every call returns [`RenderError::DeviceLost`] at once,
+/// instead of waiting on a device that will never answer.
 pub struct Renderer {
     pub(crate) adapter: wgpu::Adapter,
     pub(crate) lost: Arc<Mutex<Option<String>>>,
@@ -316,7 +316,7 @@ impl Renderer {
         // A non-blocking poll lets wgpu notice a destroyed or lost device and call back now.
         let _ = self.device.poll(wgpu::PollType::Poll);
         match self.lost_reason() {
-            Some(why) => Err(RenderError::Gpu { during, message: format!("the device was lost ({why})") }),
+            Some(reason) => Err(RenderError::DeviceLost { during, reason }),
             None => Ok(()),
         }
     }

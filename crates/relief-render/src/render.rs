@@ -275,7 +275,8 @@ impl Renderer {
     ///
     /// # Errors
     /// [`RenderError::Invalid`] for a mesh larger than the device's largest buffer;
-    /// [`RenderError::Gpu`] when the device runs out of memory or is lost.
+    /// [`RenderError::Gpu`] when the device runs out of memory; [`RenderError::DeviceLost`] when it
+    /// is lost.
     pub fn upload_mesh(&self, mesh: &Mesh) -> Result<GpuMesh, RenderError> {
         use wgpu::util::DeviceExt;
         // wgpu panics when it cannot map a buffer it refused to create, so a mesh larger than the
@@ -308,7 +309,8 @@ impl Renderer {
     ///
     /// # Errors
     /// [`RenderError::Invalid`] from [`Material::validate`] or for a map larger than the device
-    /// allows; [`RenderError::Gpu`] when the device runs out of memory.
+    /// allows; [`RenderError::Gpu`] when the device runs out of memory; [`RenderError::DeviceLost`]
+    /// when it is lost.
     pub fn upload_material(&self, m: &Material) -> Result<GpuMaterial, RenderError> {
         m.validate()?;
         let dev = &self.device;
@@ -766,7 +768,8 @@ impl Renderer {
     ///
     /// # Errors
     /// [`RenderError::BadSize`] outside `1..=max_render_size()`; [`RenderError::Pipeline`] when a
-    /// variant cannot be built on this device; [`RenderError::Gpu`] for device failures.
+    /// variant cannot be built on this device; [`RenderError::Gpu`] for device failures;
+    /// [`RenderError::DeviceLost`] when the device is lost.
     pub fn render(&self, scene: &Scene, width: u32, height: u32) -> Result<RgbaImage, RenderError> {
         self.check_size(width, height)?;
         let target = self.target(COLOR_FORMAT, width, height);

@@ -95,7 +95,8 @@ fn a_lost_device_gives_an_error_promptly_not_a_hang() {
         rx.recv_timeout(GPU_WAIT + Duration::from_secs(30)).expect("the renderer hung on a destroyed device");
     for (what, res) in [("render", render), ("second render", again), ("upload", upload)] {
         let err = res.expect_err(what);
-        assert!(matches!(err, RenderError::Gpu { .. }), "{what}: {err}");
+        assert!(matches!(err, RenderError::DeviceLost { .. }), "{what}: {err}");
+        assert!(err.to_string().starts_with("the device was lost during "), "{what}: {err}");
     }
     let reason = reason.expect("the device-lost callback ran");
     assert!(reason.contains("destroyed"), "{reason}");

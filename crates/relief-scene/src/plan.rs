@@ -386,8 +386,9 @@ impl Plan {
                     let hz = b.derived(scene, hi, Product::HorizonMaps { directions }, "horizon shadows".into());
                     maps.horizon = Some(hz);
                     let key = KeyHasher::new("ao", Product::AmbientOcclusion.version()).key("horizon", b.plan.bakes[hz].key).finish();
+                    let why = "ambient occlusion from the horizon maps (exports carry it; renders leave it out)";
                     maps.ambient_occlusion =
-                        Some(b.add(Product::AmbientOcclusion, Recipe::FromHorizon { input: hz }, key, "ambient term of horizon shadows".into()));
+                        Some(b.add(Product::AmbientOcclusion, Recipe::FromHorizon { input: hz }, key, why.into()));
                 }
             }
             let tangent_frame = t.is_tangent_space() || scene.shadows != Shadows::None;

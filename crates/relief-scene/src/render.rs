@@ -7,7 +7,8 @@
 //! `+y`), so the mapping to the renderer's shapes is made here, once.
 //!
 //! Mesh tangents are not taken from the plan's bakes: the renderer computes MikkTSpace tangents
-//! itself for a glTF primitive without them (see [`skip_for_render`]).
+//! itself for a glTF primitive without them; nor is the ambient-occlusion map, which only exports
+//! carry (see [`skip_for_render`]).
 
 use std::path::Path;
 
@@ -51,12 +52,13 @@ fn map_error(what: impl Into<String>, message: impl ToString) -> RenderSceneErro
     RenderSceneError::Map { what: what.into(), message: message.to_string() }
 }
 
-/// Whether a bake of the plan is left out when rendering: mesh tangents, which the renderer
-/// computes itself (MikkTSpace) when it loads a glTF primitive without them. Pass it to
-/// [`crate::execute_except`].
+/// Whether a bake of the plan is left out when rendering, so that a render pays only for what it
+/// draws: mesh tangents, which the renderer computes itself (MikkTSpace) when it loads a glTF
+/// primitive without them, and the ambient-occlusion map, which only exports carry (the renderer
+/// reads the horizon maps themselves). Pass it to [`crate::execute_except`].
 #[must_use]
 pub fn skip_for_render(bake: &Bake) -> bool {
-    bake.product == Product::Tangents
+    matches!(bake.product, Product::Tangents | Product::AmbientOcclusion)
 }
 
 /// The renderer's technique for a scene's.

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use relief_render::{RenderError, Renderer, RendererOptions};
 use relief_scene::render::{prepare, skip_for_render};
-use relief_scene::{Cache, Plan, Scene, StageBakers, execute_except};
+use relief_scene::{Cache, Outcome, Plan, Scene, StageBakers, execute_except};
 
 fn scenes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
@@ -88,6 +88,25 @@ fn scene_normal_maps_carry_their_mip_chain() {
     let shortest = levels[1].iter().map(|n| n.length()).fold(1.0f32, f32::min);
     assert!(shortest < 0.999, "the bumps make some level-1 means shorter than 1 ({shortest})");
     assert!(levels.iter().flatten().all(|n| n.is_finite() && n.length() <= 1.0 + 1e-5));
+    let _ = std::fs::remove_dir_all(cache.dir());
+}
+
+#[test]
+fn a_render_bakes_only_what_it_draws() {
+    // The horizon scene plans an ambient-occlusion map (exports carry it); a render skips it and
+    // still prepares, so the renderer reads nothing it was not given.
+    let cache = temp_cache("render-skips");
+    let scene = Scene::load(&scenes_dir().join("rocks-horizon.toml")).unwrap();
+    let plan = Plan::new(&scene, &cache).unwrap();
+    let ao = plan.scenes[0].ambient_occlusion.expect("horizon shadows plan an AO map");
+    assert!(skip_for_render(&plan.bakes[ao]));
+    let skipped: Vec<usize> = (0..plan.bakes.len()).filter(|&i| skip_for_render(&plan.bakes[i])).collect();
+    assert_eq!(skipped, vec![ao], "only the AO map is left out of this scene's render");
+    let run = execute_except(&plan, &cache, &StageBakers, &skip_for_render, &mut |_, _| {}).unwrap();
+    assert_eq!(run.outcomes[ao], Outcome::Skipped);
+    assert!(run.maps[ao].is_empty());
+    let prepared = prepare(&scene, &plan, 0, &run).unwrap();
+    assert!(prepared.material.horizon_maps.is_some());
     let _ = std::fs::remove_dir_all(cache.dir());
 }
 

@@ -11,11 +11,12 @@
 //! [`Plan`] turns scenes into the fewest bakes and pipeline variants that show them: a normal map
 //! only where lighting uses one and the scene supplies none, a cone map only for cone techniques, a
 //! min-max pyramid only for maximum-mipmap tracing, horizon maps (and, for exports, AO) only with
-//! horizon shadows and only the directions asked for, tangents only for meshes that lack them. Each bake
-//! has a stable [`hash::Key`] over its inputs and parameters; [`execute`] takes bakes from the
-//! on-disk [`Cache`] when they are there, so a second run bakes nothing and a changed parameter
-//! rebakes only what depends on it. [`export()`] writes one scene's maps as PNG/EXR files with a
-//! JSON [`Manifest`] that states every file's channels, encoding, range and conventions.
+//! horizon shadows and only the directions asked for, tangents only for meshes that lack them.
+//! Each bake has a stable [`hash::Key`] over its inputs and parameters; [`execute`] takes bakes
+//! from the on-disk [`Cache`] when they are there, so a second run bakes nothing and a changed
+//! parameter rebakes only what depends on it. [`export()`] writes one scene's maps as PNG/EXR
+//! files with a JSON [`Manifest`] that states every file's channels, encoding, range and
+//! conventions.
 //!
 //! Conventions (UV origin, tangent frame, height vs depth, amplitude) are relief-field's.
 //!

@@ -65,49 +65,52 @@ fn every_scene_renders() {
     let _ = std::fs::remove_dir_all(cache.dir());
 }
 
+/// The example scene `file`, planned and baked for a render in a fresh cache (removed after).
+fn baked_for_render(file: &str, f: impl FnOnce(&Scene, &Plan, &relief_scene::Baked)) {
+    let cache = temp_cache(file);
+    let scene = Scene::load(&scenes_dir().join(file)).unwrap();
+    let plan = Plan::new(&scene, &cache).unwrap();
+    let run = execute_except(&plan, &cache, &StageBakers, &skip_for_render, &mut |_, _| {}).unwrap();
+    f(&scene, &plan, &run);
+    let _ = std::fs::remove_dir_all(cache.dir());
+}
+
 #[test]
 fn scene_normal_maps_carry_their_mip_chain() {
     // No adapter needed: the material is built on the CPU. Minified, a normal map without mips
     // aliases; with them each level is the unnormalised mean of the texels below it, shorter
     // than 1 where the bumps disagree, which the renderer's Toksvig correction reads.
-    let cache = temp_cache("normal-mips");
-    let scene = Scene::load(&scenes_dir().join("bumpy-sphere.toml")).unwrap();
-    let plan = Plan::new(&scene, &cache).unwrap();
-    let run = execute_except(&plan, &cache, &StageBakers, &skip_for_render, &mut |_, _| {}).unwrap();
-    let prepared = prepare(&scene, &plan, 0, &run).unwrap();
-    let map = prepared.material.normal_map.as_ref().expect("the normal technique has a normal map");
-    let (w, h) = map.size();
-    let levels = map.levels();
-    assert_eq!(levels.len() as u32, 32 - w.max(h).leading_zeros(), "{w}x{h}: a full chain down to 1x1");
-    assert_eq!(levels.last().unwrap().len(), 1);
-    // Level 1 texel (0, 0) is the mean of level 0's top-left 2x2 block (even sizes: equal weights).
-    assert!(w % 2 == 0 && h % 2 == 0, "{w}x{h}");
-    let l0 = &levels[0];
-    let mean = (l0[0] + l0[1] + l0[w as usize] + l0[w as usize + 1]) / 4.0;
-    assert!((levels[1][0] - mean).length() < 1e-5, "{:?} vs {mean:?}", levels[1][0]);
-    let shortest = levels[1].iter().map(|n| n.length()).fold(1.0f32, f32::min);
-    assert!(shortest < 0.999, "the bumps make some level-1 means shorter than 1 ({shortest})");
-    assert!(levels.iter().flatten().all(|n| n.is_finite() && n.length() <= 1.0 + 1e-5));
-    let _ = std::fs::remove_dir_all(cache.dir());
+    baked_for_render("bumpy-sphere.toml", |scene, plan, run| {
+        let prepared = prepare(scene, plan, 0, run).unwrap();
+        let map = prepared.material.normal_map.as_ref().expect("the normal technique has a normal map");
+        let (w, h) = map.size();
+        let levels = map.levels();
+        assert_eq!(levels.len() as u32, 32 - w.max(h).leading_zeros(), "{w}x{h}: a full chain down to 1x1");
+        assert_eq!(levels.last().unwrap().len(), 1);
+        // Level 1 texel (0, 0) is the mean of level 0's top-left 2x2 block (even sizes: equal weights).
+        assert!(w % 2 == 0 && h % 2 == 0, "{w}x{h}");
+        let l0 = &levels[0];
+        let mean = (l0[0] + l0[1] + l0[w as usize] + l0[w as usize + 1]) / 4.0;
+        assert!((levels[1][0] - mean).length() < 1e-5, "{:?} vs {mean:?}", levels[1][0]);
+        let shortest = levels[1].iter().map(|n| n.length()).fold(1.0f32, f32::min);
+        assert!(shortest < 0.999, "the bumps make some level-1 means shorter than 1 ({shortest})");
+        assert!(levels.iter().flatten().all(|n| n.is_finite() && n.length() <= 1.0 + 1e-5));
+    });
 }
 
 #[test]
 fn a_render_bakes_only_what_it_draws() {
     // The horizon scene plans an ambient-occlusion map (exports carry it); a render skips it and
     // still prepares, so the renderer reads nothing it was not given.
-    let cache = temp_cache("render-skips");
-    let scene = Scene::load(&scenes_dir().join("rocks-horizon.toml")).unwrap();
-    let plan = Plan::new(&scene, &cache).unwrap();
-    let ao = plan.scenes[0].ambient_occlusion.expect("horizon shadows plan an AO map");
-    assert!(skip_for_render(&plan.bakes[ao]));
-    let skipped: Vec<usize> = (0..plan.bakes.len()).filter(|&i| skip_for_render(&plan.bakes[i])).collect();
-    assert_eq!(skipped, vec![ao], "only the AO map is left out of this scene's render");
-    let run = execute_except(&plan, &cache, &StageBakers, &skip_for_render, &mut |_, _| {}).unwrap();
-    assert_eq!(run.outcomes[ao], Outcome::Skipped);
-    assert!(run.maps[ao].is_empty());
-    let prepared = prepare(&scene, &plan, 0, &run).unwrap();
-    assert!(prepared.material.horizon_maps.is_some());
-    let _ = std::fs::remove_dir_all(cache.dir());
+    baked_for_render("rocks-horizon.toml", |scene, plan, run| {
+        let ao = plan.scenes[0].ambient_occlusion.expect("horizon shadows plan an AO map");
+        let skipped: Vec<usize> = (0..plan.bakes.len()).filter(|&i| skip_for_render(&plan.bakes[i])).collect();
+        assert_eq!(skipped, vec![ao], "only the AO map is left out of this scene's render");
+        assert_eq!(run.outcomes[ao], Outcome::Skipped);
+        assert!(run.maps[ao].is_empty());
+        let prepared = prepare(scene, plan, 0, run).unwrap();
+        assert!(prepared.material.horizon_maps.is_some());
+    });
 }
 
 #[test]

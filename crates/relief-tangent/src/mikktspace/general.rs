@@ -113,7 +113,7 @@ fn evaluate(fan: &Fan, members: &[u32], n: Vec3) -> Vec3 {
         }
         sum += fan.angle[m] * fan.s[m];
     }
-    onto_plane(nz(sum), n)
+    group_tangent(sum, n)
 }
 
 /// Whether no two members' projected frames are exactly opposite (see [`inside`]); the exact
@@ -237,7 +237,7 @@ pub(super) fn general_fan(
         let z = match (x[3] != 0.0, y[3] != 0.0) {
             (true, true) => {
                 let (sx, sy) = (Vec3::new(x[0], x[1], x[2]), Vec3::new(y[0], y[1], y[2]));
-                let s = if sx == sy { sx } else { onto_plane(nz(sx + sy), n) };
+                let s = if sx == sy { sx } else { group_tangent(sx + sy, n) };
                 // The later group's handedness wins, as in the reference.
                 let w = if fan.assigned[b] >> 1 >= fan.assigned[b - 1] >> 1 {
                     y[3]

@@ -77,6 +77,14 @@ fn nz(v: Vec3) -> Vec3 {
     }
 }
 
+/// A group's tangent from the sum of its members' shares: the reference's `nz(sum)`, laid on the
+/// plane of the vertex normal `n` where it leaves it ([`onto_plane`]). The last step of every
+/// path (summed in the pass, gathered, general), so they agree bit for bit.
+#[inline]
+fn group_tangent(sum: Vec3, n: Vec3) -> Vec3 {
+    onto_plane(nz(sum), n)
+}
+
 #[inline]
 fn not_zero(x: f32) -> bool {
     x.abs() > f32::MIN_POSITIVE
@@ -286,8 +294,7 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> V
                 // The triangle pass summed this fan.
                 Some(w) if shares.sums.is_some() && owner.as_ref().is_none_or(|o| o[v] != SHARED) => {
                     if sums[v].no_opposites(entries.len()) {
-                        let n = Vec3::from(mesh.normals[v]);
-                        let tangent = onto_plane(nz(sums[v].weighted()), n);
+                        let tangent = group_tangent(sums[v].weighted(), Vec3::from(mesh.normals[v]));
                         frame[v - first] = [tangent.x, tangent.y, tangent.z, w];
                     } else {
                         others.push(v as u32);

@@ -190,8 +190,7 @@ impl PlainBatch {
                     sum += self.angle[i] * lane(&self.s, i);
                 }
                 if (lo..hi).all(|i| inside(lane(&self.s, i), ms) && inside(lane(&self.t, i), mt)) {
-                    let n = Vec3::from(ctx.mesh.normals[v as usize]);
-                    let tangent = onto_plane(nz(sum), n);
+                    let tangent = group_tangent(sum, Vec3::from(ctx.mesh.normals[v as usize]));
                     frame[v as usize - first] = [tangent.x, tangent.y, tangent.z, w];
                 } else {
                     general.push(v);

@@ -33,6 +33,9 @@ fn adds_tangents_and_reports_splits() {
     let torus = shapes::torus(8, 4, true);
     let cube = shapes::cube();
     GltfFile::from_primitives(&[PrimitiveSpec::new(&torus), PrimitiveSpec::new(&cube)]).write(&input).unwrap();
+    // The meshes as the program reads them.
+    let written = GltfFile::read(&input).unwrap();
+    let read = |p| written.primitive_mesh(0, p).unwrap().0;
     for (out_name, method) in [("out.glb", "mikktspace"), ("out.gltf", "fast")] {
         let output = d.join(out_name);
         let o = relief(&[os("tangents"), input.as_os_str(), os("-o"), output.as_os_str(), os("--method"), os(method)]);
@@ -45,10 +48,7 @@ fn adds_tangents_and_reports_splits() {
         // The fallback counts the library gives for the meshes as the program reads them (the
         // fast method falls back at the mirror seam's vertex whose tangents cancel in the plane).
         let lib_method = if method == "fast" { Method::Fast } else { Method::MikkTSpace };
-        let fell_back = |p| {
-            let (m, _) = GltfFile::read(&input).unwrap().primitive_mesh(0, p).unwrap();
-            relief_tangent::generate(&m, lib_method).unwrap().fallback_corners
-        };
+        let fell_back = |p| relief_tangent::generate(&read(p), lib_method).unwrap().fallback_corners;
         let (torus_fell, cube_fell) = (fell_back(0), fell_back(1));
         assert_eq!(torus_fell, if method == "fast" { 2 } else { 0 });
         assert_eq!(cube_fell, 0);

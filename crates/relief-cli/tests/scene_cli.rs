@@ -31,20 +31,31 @@ fn plan_prints_bakes_then_shows_them_cached_after_a_bake() {
     let d = dir("plan");
     let cache = d.join("cache");
     let scene = scenes().join("rocks-horizon.toml");
+    // A render: heights, normal map and its mip chain, horizon maps.
     let o = relief(&["plan", s(&scene), "--cache", s(&cache)]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(out.contains("bakes: 4 (4 to bake, 0 cached)"), "{out}");
-    assert!(out.contains("horizon maps (8 directions)") && out.contains("normal map"), "{out}");
+    assert!(out.contains("horizon maps (8 directions)") && out.contains("normal map mip chain"), "{out}");
+    assert!(!out.contains("ambient occlusion"), "a render reads the horizon maps, not an AO map: {out}");
     assert!(out.contains("pipeline variants: 1") && out.contains("relief+horizon8"), "{out}");
+    // `relief bake`'s files: the AO map instead of the mip chain.
+    let o = relief(&["plan", s(&scene), "--export", "--cache", s(&cache)]);
+    let (out, _) = text(&o);
+    assert!(out.contains("bakes: 4 (4 to bake, 0 cached)") && out.contains("ambient occlusion map"), "{out}");
+    assert!(!out.contains("mip chain"), "{out}");
     // Planning bakes nothing.
     assert!(!cache.exists() || std::fs::read_dir(&cache).unwrap().next().is_none());
 
     let o = relief(&["bake", s(&scene), "-o", s(&d.join("out")), "--cache", s(&cache)]);
     assert!(o.status.success(), "{}", text(&o).1);
-    let o = relief(&["plan", s(&scene), "--cache", s(&cache)]);
+    let o = relief(&["plan", s(&scene), "--export", "--cache", s(&cache)]);
     let (out, _) = text(&o);
     assert!(out.contains("bakes: 4 (0 to bake, 4 cached)"), "{out}");
+    // A render shares the three maps and bakes only the mip chain.
+    let o = relief(&["plan", s(&scene), "--cache", s(&cache)]);
+    let (out, _) = text(&o);
+    assert!(out.contains("bakes: 4 (1 to bake, 3 cached)"), "{out}");
     // A second bake takes everything from the cache.
     let o = relief(&["bake", s(&scene), "-o", s(&d.join("out2")), "--cache", s(&cache)]);
     let (out, _) = text(&o);
@@ -120,8 +131,11 @@ fn bake_of_a_gltf_scene_without_tangents_writes_the_maps_and_points_to_relief_ta
         "[mesh]\ngltf = \"quad.gltf\"\n[material.procedural]\nsize = 16\nwaves = {}\n[technique]\nname = \"pom\"\n",
     )
     .unwrap();
+    // Tangents are no bake: the plan says where they come from.
     let o = relief(&["plan", s(&d.join("scene.toml")), "--cache", s(&d.join("c"))]);
-    assert!(text(&o).0.contains("mesh tangents"), "{}", text(&o).0);
+    let (out, _) = text(&o);
+    assert!(out.contains("tangents: quad.gltf has none") && out.contains("MikkTSpace"), "{out}");
+    assert!(out.contains("bakes: 3 "), "heights, normal map, mip chain: {out}");
     let o = relief(&["bake", s(&d.join("scene.toml")), "-o", s(&d.join("out")), "--cache", s(&d.join("c"))]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");

@@ -424,6 +424,36 @@ impl HorizonMap {
         Ok(out)
     }
 
+    /// Rebuilds a map from its [`TextureRange::Signed`] RGBA textures (as [`HorizonMap::texture`]
+    /// gave them, `directions / 4` of them, each `width * height * 4` values): the inverse of
+    /// packing, so a map stored as textures (a cache, a file) is the same map read back.
+    ///
+    /// # Errors
+    /// [`HorizonError::LengthMismatch`] when the count or a length does not fit, or
+    /// [`HorizonError::BadValue`].
+    pub fn from_textures(width: u32, height: u32, directions: Directions, textures: &[&[f32]]) -> Result<Self, HorizonError> {
+        let n = width as usize * height as usize;
+        let d = directions.count() as usize;
+        let mismatch = |actual: usize| HorizonError::LengthMismatch {
+            width,
+            height,
+            directions: directions.count(),
+            expected: u64::from(width) * u64::from(height) * u64::from(directions.count()),
+            actual,
+        };
+        let total: usize = textures.iter().map(|t| t.len()).sum();
+        if textures.len() != directions.textures() || textures.iter().any(|t| t.len() != n * 4) {
+            return Err(mismatch(total));
+        }
+        let mut sin_alpha = vec![0.0f32; n * d];
+        for (i, t) in textures.iter().enumerate() {
+            for (texel, rgba) in t.chunks_exact(4).enumerate() {
+                sin_alpha[texel * d + 4 * i..texel * d + 4 * i + 4].copy_from_slice(rgba);
+            }
+        }
+        Self::from_sin_alpha(width, height, directions, sin_alpha)
+    }
+
     /// The azimuth in degrees held by channel `channel` (0 = R .. 3 = A) of texture `texture`.
     #[must_use]
     pub fn channel_azimuth_degrees(directions: Directions, texture: usize, channel: usize) -> f32 {

@@ -84,6 +84,16 @@ pub enum NormalError {
         /// Row (from `v = 0`).
         j: u32,
     },
+    /// A stored normal is not of unit length (see [`NormalMap::from_stored`]).
+    #[error("normal at texel ({i}, {j}) has length {length}, not 1")]
+    NotUnit {
+        /// Column.
+        i: u32,
+        /// Row (from `v = 0`).
+        j: u32,
+        /// Its length.
+        length: f32,
+    },
     /// An option is out of its range.
     #[error("{0}")]
     BadOption(String),
@@ -116,6 +126,26 @@ impl NormalMap {
                 return Err(NormalError::NotFinite { i, j });
             }
             *n = safe_normalize(*n);
+        }
+        Ok(Self { width, height, normals })
+    }
+
+    /// Wraps unit normals exactly as given, bit for bit (for a map read back from storage, where
+    /// renormalising would move the last bits of what was stored).
+    ///
+    /// # Errors
+    /// [`NormalError::Shape`], [`NormalError::NotFinite`], or [`NormalError::NotUnit`] for a
+    /// vector whose length is not 1 within `1e-4`.
+    pub fn from_stored(width: u32, height: u32, normals: Vec<Vec3>) -> Result<Self, NormalError> {
+        check_shape(width, height, 3, normals.len() * 3)?;
+        for (k, n) in normals.iter().enumerate() {
+            let (i, j) = ((k % width as usize) as u32, (k / width as usize) as u32);
+            if !n.is_finite() {
+                return Err(NormalError::NotFinite { i, j });
+            }
+            if (n.length() - 1.0).abs() > 1e-4 {
+                return Err(NormalError::NotUnit { i, j, length: n.length() });
+            }
         }
         Ok(Self { width, height, normals })
     }

@@ -368,3 +368,15 @@ fn normal_map_into_equals_normal_map_whatever_the_map_held() {
         }
     }
 }
+
+#[test]
+fn stored_normals_are_kept_bit_for_bit_and_checked() {
+    // Renormalising a unit vector can move its last bits: a map read back from storage keeps them.
+    let n = Vec3::new(0.3, -0.2, 0.9).normalize();
+    let wobble = Vec3::new(n.x, n.y, f32::from_bits(n.z.to_bits() + 1));
+    let map = NormalMap::from_stored(2, 1, vec![n, wobble]).unwrap();
+    assert_eq!(map.as_slice()[1].to_array().map(f32::to_bits), wobble.to_array().map(f32::to_bits));
+    assert!(matches!(NormalMap::from_stored(1, 1, vec![Vec3::new(0.0, 0.0, 2.0)]), Err(NormalError::NotUnit { .. })));
+    assert!(matches!(NormalMap::from_stored(1, 1, vec![Vec3::NAN]), Err(NormalError::NotFinite { .. })));
+    assert!(matches!(NormalMap::from_stored(2, 2, vec![Vec3::Z]), Err(NormalError::Shape { .. })));
+}

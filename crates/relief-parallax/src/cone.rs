@@ -77,7 +77,7 @@ use relief_field::{Edge, HeightField};
 
 use crate::cells::{Axis, CellRay, exit_t, solve_cell};
 use crate::pyramid::{MinMaxPyramid, step_cell};
-use crate::{Estimate, MapKind, RaySetup, Sampler};
+use crate::{Estimate, MapKind, ParallaxError, RaySetup, Sampler};
 
 /// The largest cone ratio stored (UV units per unit height): wider cones step no further in
 /// practice, and a finite cap keeps the shader arithmetic finite.
@@ -170,6 +170,25 @@ impl ConeMap {
             })
             .collect();
         Self { width: ew, height: eh, data, ax, ay }
+    }
+
+    /// Rebuilds a map from stored parts (as [`ConeMap::as_slice`] gave them) for a field of
+    /// `field_size` texels under `edge`: the inverse of storing it, for caches.
+    ///
+    /// # Errors
+    /// [`ParallaxError::BadParts`] when the entry count is not the cell layout's, a ratio is not
+    /// in `[0, CONE_CAP]` or a top height is not finite.
+    pub fn from_parts(field_size: (u32, u32), edge: Edge, data: Vec<[f32; 2]>) -> Result<Self, ParallaxError> {
+        let bad = |reason: String| ParallaxError::BadParts { map: "cone map", reason };
+        let (ax, ay) = (Axis { n: field_size.0, edge }, Axis { n: field_size.1, edge });
+        let (ew, eh) = (ax.entries(), ay.entries());
+        if field_size.0 == 0 || field_size.1 == 0 || data.len() as u64 != u64::from(ew) * u64::from(eh) {
+            return Err(bad(format!("{} entries do not fit a {}x{} field ({ew}x{eh} cells)", data.len(), field_size.0, field_size.1)));
+        }
+        if let Some(k) = data.iter().position(|[r, t]| !((0.0..=CONE_CAP).contains(r) && t.is_finite())) {
+            return Err(bad(format!("entry {k} holds {:?}", data[k])));
+        }
+        Ok(Self { width: ew, height: eh, data, ax, ay })
     }
 
     /// Entries along `u` and `v` (the cell layout of [`MinMaxPyramid`]).
@@ -329,6 +348,23 @@ impl RelaxedConeMap {
             })
             .collect();
         Self { width: w, height: h, edge, ratio }
+    }
+
+    /// Rebuilds a map from stored ratios (as [`RelaxedConeMap::as_slice`] gave them), one per
+    /// texel of a `width x height` field under `edge`: the inverse of storing it, for caches.
+    ///
+    /// # Errors
+    /// [`ParallaxError::BadParts`] for a zero size, a wrong count or a ratio outside
+    /// `[0, CONE_CAP]`.
+    pub fn from_parts(width: u32, height: u32, edge: Edge, ratio: Vec<f32>) -> Result<Self, ParallaxError> {
+        let bad = |reason: String| ParallaxError::BadParts { map: "relaxed cone map", reason };
+        if width == 0 || height == 0 || ratio.len() as u64 != u64::from(width) * u64::from(height) {
+            return Err(bad(format!("{} ratios do not fit {width}x{height} texels", ratio.len())));
+        }
+        if let Some(k) = ratio.iter().position(|r| !(0.0..=CONE_CAP).contains(r)) {
+            return Err(bad(format!("ratio {k} is {}", ratio[k])));
+        }
+        Ok(Self { width, height, edge, ratio })
     }
 
     /// `(width, height)`: one ratio per texel.

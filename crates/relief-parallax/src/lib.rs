@@ -104,6 +104,15 @@ pub enum ParallaxError {
     /// The technique needs a baked map that [`Tracer::prepare`] has not built.
     #[error("{0} needs its map: call Tracer::prepare first")]
     MissingMap(&'static str),
+    /// Stored data handed to a map's `from_parts` does not describe a map of that field (a wrong
+    /// size, a non-finite or out-of-range value).
+    #[error("{map}: {reason}")]
+    BadParts {
+        /// Which map.
+        map: &'static str,
+        /// What does not fit.
+        reason: String,
+    },
 }
 
 /// What the texels of the field mean.

@@ -39,7 +39,7 @@
 use relief_field::{Edge, HeightField};
 
 use crate::cells::{Axis, CellRay, FAR, exit_t, solve_cell};
-use crate::{Estimate, MapKind, RaySetup, Sampler};
+use crate::{Estimate, MapKind, ParallaxError, RaySetup, Sampler};
 
 /// One level of a [`MinMaxPyramid`].
 #[derive(Debug, Clone, PartialEq)]
@@ -98,6 +98,37 @@ impl MinMaxPyramid {
             levels.push(Level { width: w, height: h, min, max });
         }
         Self { levels, ax, ay }
+    }
+
+    /// Rebuilds a pyramid from stored levels (as [`MinMaxPyramid::levels`] gave them) for a field
+    /// of `field_size` texels under `edge`: the inverse of storing it, for caches.
+    ///
+    /// # Errors
+    /// [`ParallaxError::BadParts`] when level 0 is not the cell layout's size, a level is not
+    /// half the one below (rounding up) or the chain does not end at `1 x 1`, or a value is not
+    /// finite or has `min > max`.
+    pub fn from_levels(field_size: (u32, u32), edge: Edge, levels: Vec<Level>) -> Result<Self, ParallaxError> {
+        let bad = |reason: String| ParallaxError::BadParts { map: "min-max pyramid", reason };
+        let (ax, ay) = (Axis { n: field_size.0, edge }, Axis { n: field_size.1, edge });
+        let mut want = (ax.entries(), ay.entries());
+        if field_size.0 == 0 || field_size.1 == 0 || levels.is_empty() {
+            return Err(bad(format!("no levels for a {}x{} field", field_size.0, field_size.1)));
+        }
+        for (k, l) in levels.iter().enumerate() {
+            let n = u64::from(l.width) * u64::from(l.height);
+            if (l.width, l.height) != want || l.min.len() as u64 != n || l.max.len() as u64 != n {
+                return Err(bad(format!("level {k} is {}x{} with {} values, expected {}x{}", l.width, l.height, l.min.len(), want.0, want.1)));
+            }
+            if let Some(i) = (0..l.min.len()).find(|&i| !(l.min[i].is_finite() && l.max[i].is_finite() && l.min[i] <= l.max[i])) {
+                return Err(bad(format!("level {k} entry {i} holds ({}, {})", l.min[i], l.max[i])));
+            }
+            want = (want.0.div_ceil(2), want.1.div_ceil(2));
+        }
+        let last = levels.last().expect("checked nonempty");
+        if (last.width, last.height) != (1, 1) {
+            return Err(bad(format!("the chain ends at {}x{}, not 1x1", last.width, last.height)));
+        }
+        Ok(Self { levels, ax, ay })
     }
 
     /// The levels, finest first.

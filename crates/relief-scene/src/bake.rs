@@ -1,58 +1,120 @@
 //! Running a [`Plan`]: each bake is taken from the cache when it is there, else baked from its
-//! inputs and stored.
+//! inputs and stored. Products stay typed ([`ProductData`]) from the stage to the caller.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
+use glam::Vec3;
 use relief_field::{HeightField, Surface};
+use relief_horizon::{Directions, HorizonMap, HorizonOptions};
+use relief_normal::{Filter, MipLevel, NormalMap, NormalOptions};
+use relief_parallax::MapKind;
+use relief_parallax::cone::{ConeMap, RelaxedConeMap};
+use relief_parallax::pyramid::MinMaxPyramid;
 
-use crate::cache::{Cache, Map};
+use crate::SceneError;
+use crate::cache::Cache;
+use crate::error::Cause;
 use crate::plan::{Bake, Plan, Product, Recipe};
-use crate::{NormalFilter, SceneError};
+use crate::product::{AmbientOcclusionMap, Layout, ProductData};
+
+/// Why one bake failed.
+#[derive(Debug, thiserror::Error)]
+pub enum BakeError {
+    /// Reading an input file failed.
+    #[error(transparent)]
+    Io(#[from] relief_io::IoError),
+    /// A height field or surface was refused.
+    #[error(transparent)]
+    Field(#[from] relief_field::FieldError),
+    /// The normal-map stage refused.
+    #[error(transparent)]
+    Normal(#[from] relief_normal::NormalError),
+    /// The parallax stage refused.
+    #[error(transparent)]
+    Parallax(#[from] relief_parallax::ParallaxError),
+    /// The horizon stage refused.
+    #[error(transparent)]
+    Horizon(#[from] relief_horizon::HorizonError),
+    /// A baker other than relief's own failed.
+    #[error(transparent)]
+    Custom(Cause),
+    /// A baker returned a NaN or an infinity.
+    #[error("the stage returned a NaN or infinite value")]
+    NotFinite,
+    /// A baker returned another product than the one asked for.
+    #[error("the stage returned a {got}, not a {want}")]
+    WrongProduct {
+        /// What the plan asked for.
+        want: Product,
+        /// What came back.
+        got: Product,
+    },
+    /// An input of the bake is not in the run (skipped by a custom run, or planned after it).
+    #[error("its input, bake {0}, is not in the run")]
+    MissingInput(usize),
+    /// Maps read back (from the cache) that do not describe the product.
+    #[error("stored {product} does not fit: {why}")]
+    Stored {
+        /// What was read.
+        product: Product,
+        /// What does not fit.
+        why: String,
+    },
+}
 
 /// The stages that do the baking. [`StageBakers`] runs relief's own crates; tests and other
 /// front ends may substitute their own (to count calls, or to bake on a GPU).
 ///
-/// Every map follows relief-field's conventions (row 0 at `v = 0`, tangent space `+x = +u`,
-/// `+y = +v`); errors are one-line causes.
+/// Every product follows relief-field's conventions (row 0 at `v = 0`, tangent space `+x = +u`,
+/// `+y = +v`, heights not depths).
 pub trait Bakers {
     /// Heights from an image file (`depth`: the file stores depth).
     ///
     /// # Errors
     /// The file cannot be read as heights.
-    fn height_file(&self, path: &Path, depth: bool) -> Result<HeightField, String>;
-    /// A tangent-space normal map, Y+: three channels `(x, y, z)`, unit length.
+    fn height_file(&self, path: &Path, depth: bool) -> Result<HeightField, BakeError>;
+    /// A supplied normal-map image decoded into unit Y+ normals (`y_down`: a DirectX-style map,
+    /// whose green channel is mirrored).
+    ///
+    /// # Errors
+    /// The file cannot be read as a normal map.
+    fn normal_file(&self, path: &Path, y_down: bool) -> Result<NormalMap, BakeError>;
+    /// A tangent-space normal map, Y+, unit length.
     ///
     /// # Errors
     /// The stage fails.
-    fn normal_map(&self, surface: &Surface, filter: NormalFilter) -> Result<Map, String>;
-    /// A cone map, ratios in UV units per unit of normalised height (independent of the
-    /// amplitude): exact cones as two channels `(ratio, apex height)` per cell entry of the
-    /// bilinear surface, relaxed cones as one ratio per texel.
+    fn normal_map(&self, surface: &Surface, filter: Filter) -> Result<NormalMap, BakeError>;
+    /// The mip chain of a normal map, level 0 first.
     ///
     /// # Errors
     /// The stage fails.
-    fn cone_map(&self, surface: &Surface, relaxed: bool) -> Result<Map, String>;
-    /// The min-max pyramid, finest level first, two channels `(min, max)` per entry.
+    fn normal_mips(&self, map: &NormalMap) -> Result<Vec<MipLevel>, BakeError>;
+    /// Exact cones (ratios in UV units per unit of normalised height, independent of the
+    /// amplitude).
     ///
     /// # Errors
     /// The stage fails.
-    fn min_max(&self, surface: &Surface) -> Result<Vec<Map>, String>;
-    /// Horizon maps, `directions / 4` RGBA maps of signed `sin(alpha)`; channel `c` of map `i`
-    /// holds azimuth `360 * (4 i + c) / directions` degrees from `+u` toward `+v`.
+    fn cone_map(&self, surface: &Surface) -> Result<ConeMap, BakeError>;
+    /// Relaxed cones, one ratio per texel.
     ///
     /// # Errors
     /// The stage fails.
-    fn horizon(&self, surface: &Surface, directions: u32, max_distance: Option<f32>) -> Result<Vec<Map>, String>;
-    /// Ambient visibility (1 = open sky) from horizon maps as [`Bakers::horizon`] returns them.
+    fn relaxed_cone_map(&self, surface: &Surface) -> Result<RelaxedConeMap, BakeError>;
+    /// The min-max pyramid.
     ///
     /// # Errors
     /// The stage fails.
-    fn ambient_occlusion(&self, horizon: &[Map]) -> Result<Map, String>;
-    /// Per primitive, MikkTSpace tangents `(x, y, z, w)` as a `count x 1` map of four channels.
+    fn min_max(&self, surface: &Surface) -> Result<MinMaxPyramid, BakeError>;
+    /// Horizon maps with `directions` azimuths.
     ///
     /// # Errors
-    /// The mesh cannot be read or has no UVs.
-    fn tangents(&self, files: &[PathBuf]) -> Result<Vec<Map>, String>;
+    /// The stage fails.
+    fn horizon(&self, surface: &Surface, directions: Directions, max_distance: Option<f32>) -> Result<HorizonMap, BakeError>;
+    /// Ambient visibility (1 = open sky) from horizon maps.
+    ///
+    /// # Errors
+    /// The stage fails.
+    fn ambient_occlusion(&self, horizon: &HorizonMap) -> Result<AmbientOcclusionMap, BakeError>;
 }
 
 /// Whether a bake of a run came from the cache.
@@ -62,15 +124,13 @@ pub enum Outcome {
     Baked,
     /// Read from the cache.
     Cached,
-    /// Left out by the caller (see [`execute_except`]); its maps are empty.
-    Skipped,
 }
 
-/// The maps of a run, one entry per bake of the plan (same indices).
+/// The products of a run, one per bake of the plan (same indices).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Baked {
-    /// The maps of each bake.
-    pub maps: Vec<Vec<Map>>,
+    /// The product of each bake.
+    pub products: Vec<ProductData>,
     /// What happened to each bake.
     pub outcomes: Vec<Outcome>,
 }
@@ -87,15 +147,12 @@ impl Baked {
     pub fn cached(&self) -> usize {
         self.outcomes.iter().filter(|o| **o == Outcome::Cached).count()
     }
-}
 
-fn stage_error(bake: &Bake, message: String) -> SceneError {
-    SceneError::Bake { product: bake.product.to_string(), message }
-}
-
-fn height_of(maps: &[Map]) -> Result<HeightField, String> {
-    let m = maps.first().ok_or("its height field was skipped")?;
-    HeightField::new(m.width, m.height, m.data.clone()).map_err(|e| e.to_string())
+    /// The product of bake `index`, if the run has it.
+    #[must_use]
+    pub fn get(&self, index: usize) -> Option<&ProductData> {
+        self.products.get(index)
+    }
 }
 
 /// Runs `plan`: every bake is read from `cache` when present, else baked with `bakers` (its
@@ -109,89 +166,83 @@ pub fn execute(
     bakers: &dyn Bakers,
     progress: &mut dyn FnMut(&Bake, Outcome),
 ) -> Result<Baked, SceneError> {
-    execute_except(plan, cache, bakers, &|_| false, progress)
-}
-
-/// [`execute`], leaving out the bakes `skip` names (for example mesh tangents when only maps are
-/// exported). A skipped bake gets no maps and [`Outcome::Skipped`]; a bake that reads a skipped
-/// one fails.
-///
-/// # Errors
-/// As [`execute`].
-pub fn execute_except(
-    plan: &Plan,
-    cache: &Cache,
-    bakers: &dyn Bakers,
-    skip: &dyn Fn(&Bake) -> bool,
-    progress: &mut dyn FnMut(&Bake, Outcome),
-) -> Result<Baked, SceneError> {
-    let mut maps: Vec<Vec<Map>> = Vec::with_capacity(plan.bakes.len());
+    let mut products: Vec<ProductData> = Vec::with_capacity(plan.bakes.len());
     let mut outcomes = Vec::with_capacity(plan.bakes.len());
     for bake in &plan.bakes {
-        let kind = bake.product.kind();
-        if skip(bake) {
-            maps.push(Vec::new());
-            outcomes.push(Outcome::Skipped);
-            progress(bake, Outcome::Skipped);
-            continue;
-        }
-        if let Some(m) = cache.load(kind, bake.key) {
-            maps.push(m);
+        let fail = |source: BakeError| SceneError::Bake { product: bake.product, source };
+        let layout = layout(bake, &products);
+        // A damaged or stale entry counts as absent: it is baked again and overwritten.
+        let cached = cache
+            .load(bake.product.kind(), bake.key)
+            .and_then(|maps| ProductData::from_maps(bake.product, layout, maps).ok());
+        if let Some(p) = cached {
+            products.push(p);
             outcomes.push(Outcome::Cached);
             progress(bake, Outcome::Cached);
             continue;
         }
-        let made = run_one(bake, &maps, bakers).map_err(|m| stage_error(bake, m))?;
-        if made.is_empty() {
-            return Err(stage_error(bake, "the stage returned no map".into()));
+        let made = run_one(bake, &products, bakers).map_err(fail)?;
+        if made.product() != bake.product {
+            return Err(fail(BakeError::WrongProduct { want: bake.product, got: made.product() }));
         }
-        if made.iter().any(|m| m.data.iter().any(|v| !v.is_finite())) {
-            return Err(stage_error(bake, "the stage returned a NaN or infinite value".into()));
+        if !made.is_finite() {
+            return Err(fail(BakeError::NotFinite));
         }
-        cache.store(kind, bake.key, &made)?;
-        maps.push(made);
+        cache.store(bake.product.kind(), bake.key, &made.to_maps())?;
+        products.push(made);
         outcomes.push(Outcome::Baked);
         progress(bake, Outcome::Baked);
     }
-    Ok(Baked { maps, outcomes })
+    Ok(Baked { products, outcomes })
 }
 
-fn run_one(bake: &Bake, done: &[Vec<Map>], bakers: &dyn Bakers) -> Result<Vec<Map>, String> {
-    let input = |i: usize| {
-        done.get(i).filter(|m| !m.is_empty()).ok_or_else(|| "an input was skipped or planned after its user".to_string())
+/// The field layout a stored product needs to be read back (cone maps and pyramids store cells,
+/// not texels).
+fn layout(bake: &Bake, done: &[ProductData]) -> Option<Layout> {
+    let edge = match bake.recipe {
+        Recipe::ConeMap { edge, .. } | Recipe::MinMaxPyramid { edge, .. } => edge,
+        _ => return None,
     };
-    match &bake.recipe {
-        Recipe::HeightFile { path, depth } => {
-            let f = bakers.height_file(path, *depth)?;
-            Ok(vec![Map::new(f.width(), f.height(), 1, f.into_vec()).map_err(|e| e.to_string())?])
-        }
-        Recipe::HeightProcedural { generator, size } => {
-            let f = generator.generate(*size, *size).map_err(|e| e.to_string())?;
-            Ok(vec![Map::new(f.width(), f.height(), 1, f.into_vec()).map_err(|e| e.to_string())?])
-        }
-        Recipe::FromHeight { input: i, amplitude, edge, filter, max_distance } => {
-            let field = height_of(input(*i)?)?;
-            let surface = Surface::new(field, *amplitude, *edge).map_err(|e| e.to_string())?;
-            match bake.product {
-                Product::NormalMap => {
-                    let filter = match *filter {
-                        "central" => NormalFilter::Central,
-                        "sobel5" => NormalFilter::Sobel5,
-                        "scharr" => NormalFilter::Scharr,
-                        "prewitt" => NormalFilter::Prewitt,
-                        _ => NormalFilter::Sobel3,
-                    };
-                    Ok(vec![bakers.normal_map(&surface, filter)?])
-                }
-                Product::ConeMap { relaxed } => Ok(vec![bakers.cone_map(&surface, relaxed)?]),
-                Product::MinMaxPyramid => bakers.min_max(&surface),
-                Product::HorizonMaps { directions } => bakers.horizon(&surface, directions, *max_distance),
-                other => Err(format!("{other} is not baked from heights")),
-            }
-        }
-        Recipe::FromHorizon { input: i } => Ok(vec![bakers.ambient_occlusion(input(*i)?)?]),
-        Recipe::Mesh { files } => bakers.tangents(files),
+    match done.get(bake.recipe.height_input()?)? {
+        ProductData::Height(f) => Some(Layout { field_size: f.size(), edge }),
+        _ => None,
     }
+}
+
+fn run_one(bake: &Bake, done: &[ProductData], bakers: &dyn Bakers) -> Result<ProductData, BakeError> {
+    let input = |i: usize| done.get(i).ok_or(BakeError::MissingInput(i));
+    let surface = |i: usize, amplitude: f32, edge| -> Result<Surface, BakeError> {
+        match input(i)? {
+            ProductData::Height(f) => Ok(Surface::new(f.clone(), amplitude, edge)?),
+            other => Err(BakeError::WrongProduct { want: Product::Height, got: other.product() }),
+        }
+    };
+    Ok(match &bake.recipe {
+        Recipe::HeightFile { path, depth } => ProductData::Height(bakers.height_file(path, *depth)?),
+        Recipe::HeightProcedural { generator, size } => ProductData::Height(generator.generate(*size, *size)?),
+        Recipe::NormalFile { path, y_down } => ProductData::NormalMap(bakers.normal_file(path, *y_down)?),
+        Recipe::NormalMap { height, amplitude, edge, filter } => {
+            ProductData::NormalMap(bakers.normal_map(&surface(*height, *amplitude, *edge)?, *filter)?)
+        }
+        // Cone maps and pyramids are in units of normalised height: the amplitude does not enter.
+        Recipe::ConeMap { height, edge, relaxed: false } => ProductData::ConeMap(bakers.cone_map(&surface(*height, 1.0, *edge)?)?),
+        Recipe::ConeMap { height, edge, relaxed: true } => {
+            ProductData::RelaxedConeMap(bakers.relaxed_cone_map(&surface(*height, 1.0, *edge)?)?)
+        }
+        Recipe::MinMaxPyramid { height, edge } => ProductData::MinMaxPyramid(bakers.min_max(&surface(*height, 1.0, *edge)?)?),
+        Recipe::HorizonMaps { height, amplitude, edge, directions, max_distance } => {
+            let d = Directions::try_from_count(*directions)?;
+            ProductData::HorizonMap(bakers.horizon(&surface(*height, *amplitude, *edge)?, d, *max_distance)?)
+        }
+        Recipe::AmbientOcclusion { horizon } => match input(*horizon)? {
+            ProductData::HorizonMap(h) => ProductData::AmbientOcclusion(bakers.ambient_occlusion(h)?),
+            other => return Err(BakeError::WrongProduct { want: Product::HorizonMaps { directions: 0 }, got: other.product() }),
+        },
+        Recipe::NormalMips { normal } => match input(*normal)? {
+            ProductData::NormalMap(n) => ProductData::NormalMips(bakers.normal_mips(n)?),
+            other => return Err(BakeError::WrongProduct { want: Product::NormalMap, got: other.product() }),
+        },
+    })
 }
 
 /// The bakers of relief's own stage crates.
@@ -199,62 +250,60 @@ fn run_one(bake: &Bake, done: &[Vec<Map>], bakers: &dyn Bakers) -> Result<Vec<Ma
 pub struct StageBakers;
 
 impl Bakers for StageBakers {
-    fn height_file(&self, path: &Path, depth: bool) -> Result<HeightField, String> {
+    fn height_file(&self, path: &Path, depth: bool) -> Result<HeightField, BakeError> {
         let opts = relief_io::HeightReadOptions { depth, ..Default::default() };
-        relief_io::read_height(path, &opts).map_err(|e| e.to_string())
+        Ok(relief_io::read_height(path, &opts)?)
     }
 
-    fn normal_map(&self, surface: &Surface, filter: NormalFilter) -> Result<Map, String> {
-        crate::stages::normal_map(surface, filter)
-    }
-
-    fn cone_map(&self, surface: &Surface, relaxed: bool) -> Result<Map, String> {
-        crate::stages::cone_map(surface, relaxed)
-    }
-
-    fn min_max(&self, surface: &Surface) -> Result<Vec<Map>, String> {
-        crate::stages::min_max(surface)
-    }
-
-    fn horizon(&self, surface: &Surface, directions: u32, max_distance: Option<f32>) -> Result<Vec<Map>, String> {
-        use relief_horizon::{Directions, HorizonOptions, Method, TextureRange};
-        let d = Directions::try_from_count(directions).map_err(|e| e.to_string())?;
-        let mut opts = HorizonOptions::new(d);
-        if let Some(m) = max_distance {
-            opts = opts.try_with_max_distance(m).map_err(|e| e.to_string())?;
+    fn normal_file(&self, path: &Path, y_down: bool) -> Result<NormalMap, BakeError> {
+        let r = relief_io::read_raster(path, &relief_io::Limits::default())?;
+        let c = usize::from(r.channels);
+        if c < 3 {
+            return Err(BakeError::Custom(format!("{} channels, a normal map needs RGB", r.channels).into()));
         }
-        let map = relief_horizon::bake(surface, &opts, Method::Sweep);
-        (0..d.textures())
-            .map(|i| {
-                let data = map.texture(i, TextureRange::Signed).map_err(|e| e.to_string())?;
-                Map::new(map.width(), map.height(), 4, data).map_err(|e| e.to_string())
+        // `n = 2 c - 1`; a Y- (DirectX) map points green down v: mirror it into relief's Y+.
+        // NormalMap::new renormalises, and a zero vector becomes +z.
+        let normals = r
+            .data
+            .chunks_exact(c)
+            .map(|t| {
+                let g = if y_down { 1.0 - t[1] } else { t[1] };
+                Vec3::new(2.0 * t[0] - 1.0, 2.0 * g - 1.0, 2.0 * t[2] - 1.0)
             })
-            .collect()
+            .collect();
+        Ok(NormalMap::new(r.width, r.height, normals)?)
     }
 
-    fn ambient_occlusion(&self, horizon: &[Map]) -> Result<Map, String> {
-        use relief_horizon::{Directions, HorizonMap};
-        let first = horizon.first().ok_or("no horizon maps")?;
-        let d = Directions::try_from_count(4 * horizon.len() as u32).map_err(|e| e.to_string())?;
-        let (w, h) = (first.width, first.height);
-        let n = w as usize * h as usize;
-        let count = d.count() as usize;
-        let mut sin_alpha = vec![0.0f32; n * count];
-        for (i, m) in horizon.iter().enumerate() {
-            if m.width != w || m.height != h || m.channels != 4 {
-                return Err("horizon maps of different shapes".into());
-            }
-            for t in 0..n {
-                for c in 0..4 {
-                    sin_alpha[t * count + 4 * i + c] = m.data[t * 4 + c];
-                }
-            }
+    fn normal_map(&self, surface: &Surface, filter: Filter) -> Result<NormalMap, BakeError> {
+        // Heights were already turned from depth on reading, so the stage sees heights.
+        Ok(relief_normal::normal_map(surface, &NormalOptions { filter, ..Default::default() }))
+    }
+
+    fn normal_mips(&self, map: &NormalMap) -> Result<Vec<MipLevel>, BakeError> {
+        Ok(map.mip_chain())
+    }
+
+    fn cone_map(&self, surface: &Surface) -> Result<ConeMap, BakeError> {
+        Ok(ConeMap::bake(&surface.field, surface.edge, MapKind::Height))
+    }
+
+    fn relaxed_cone_map(&self, surface: &Surface) -> Result<RelaxedConeMap, BakeError> {
+        Ok(RelaxedConeMap::bake(&surface.field, surface.edge, MapKind::Height))
+    }
+
+    fn min_max(&self, surface: &Surface) -> Result<MinMaxPyramid, BakeError> {
+        Ok(MinMaxPyramid::new(&surface.field, surface.edge, MapKind::Height))
+    }
+
+    fn horizon(&self, surface: &Surface, directions: Directions, max_distance: Option<f32>) -> Result<HorizonMap, BakeError> {
+        let mut opts = HorizonOptions::new(directions);
+        if let Some(m) = max_distance {
+            opts = opts.try_with_max_distance(m)?;
         }
-        let map = HorizonMap::from_sin_alpha(w, h, d, sin_alpha).map_err(|e| e.to_string())?;
-        Map::new(w, h, 1, map.ambient_occlusion()).map_err(|e| e.to_string())
+        Ok(relief_horizon::bake(surface, &opts, relief_horizon::Method::Sweep))
     }
 
-    fn tangents(&self, files: &[PathBuf]) -> Result<Vec<Map>, String> {
-        crate::stages::tangents(files)
+    fn ambient_occlusion(&self, horizon: &HorizonMap) -> Result<AmbientOcclusionMap, BakeError> {
+        Ok(AmbientOcclusionMap { width: horizon.width(), height: horizon.height(), visibility: horizon.ambient_occlusion() })
     }
 }

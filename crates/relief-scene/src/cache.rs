@@ -34,16 +34,27 @@ impl Map {
     ///
     /// # Errors
     /// [`SceneError::Bake`] when it does not, or when a size is zero.
-    pub fn new(width: u32, height: u32, channels: u32, data: Vec<f32>) -> Result<Map, SceneError> {
+    pub fn new(width: u32, height: u32, channels: u32, data: Vec<f32>) -> Result<Map, MapShapeError> {
         let n = u64::from(width) * u64::from(height) * u64::from(channels);
         if n == 0 || n != data.len() as u64 {
-            return Err(SceneError::Bake {
-                product: "map".into(),
-                message: format!("a {width}x{height}x{channels} map cannot hold {} values", data.len()),
-            });
+            return Err(MapShapeError { width, height, channels, values: data.len() });
         }
         Ok(Map { width, height, channels, data })
     }
+}
+
+/// Values that do not fill a map's shape (or a zero-sized shape).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("a {width}x{height}x{channels} map cannot hold {values} values")]
+pub struct MapShapeError {
+    /// Texels per row.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// Values per texel.
+    pub channels: u32,
+    /// Values given.
+    pub values: usize,
 }
 
 /// A folder of cached bakes.
@@ -111,11 +122,10 @@ impl Cache {
     /// [`SceneError::Cache`] when the folder or file cannot be written.
     pub fn store(&self, kind: &str, key: Key, maps: &[Map]) -> Result<(), SceneError> {
         std::fs::create_dir_all(&self.dir)
-            .map_err(|e| SceneError::Cache { path: self.dir.clone(), message: e.to_string() })?;
+            .map_err(|e| SceneError::Cache { path: self.dir.clone(), source: e.into() })?;
         let path = self.entry_path(kind, key);
         let bytes = encode(key, maps);
-        relief_io::write_atomic(&path, |f| f.write_all(&bytes))
-            .map_err(|e| SceneError::Cache { path: path.clone(), message: e.to_string() })
+        relief_io::write_atomic(&path, |f| f.write_all(&bytes)).map_err(|e| SceneError::Cache { path, source: e.into() })
     }
 }
 

@@ -3,12 +3,22 @@
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
+use crate::bake::BakeError;
+use crate::plan::Product;
+
+/// A cause from another crate (an image decoder, the file system, a glTF reader), kept whole so
+/// that a caller can print or inspect the chain.
+pub type Cause = Box<dyn std::error::Error + Send + Sync + 'static>;
+
 /// Why a scene could not be loaded, planned or baked. Every variant that comes from the scene
 /// file names it, with the 1-based line and column of the offending text.
+///
+/// A variant with a cause keeps it as its [`source`](std::error::Error::source) and does not
+/// repeat its text: print the chain (`relief` does) to see both.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     /// The scene file could not be read.
-    #[error("{}: cannot read the scene: {source}", path.display())]
+    #[error("{}: cannot read the scene", path.display())]
     Read {
         /// The scene file.
         path: PathBuf,
@@ -60,37 +70,58 @@ pub enum SceneError {
         message: String,
     },
     /// A file the scene names exists but cannot be used (an unreadable glTF, a broken image).
-    #[error("{}: {message}", file.display())]
+    #[error("{}", file.display())]
     BadFile {
         /// The file.
         file: PathBuf,
         /// The cause.
-        message: String,
+        #[source]
+        source: Cause,
     },
-    /// The bake cache could not be read or written.
-    #[error("bake cache {}: {message}", path.display())]
+    /// The bake cache could not be written.
+    #[error("bake cache {}", path.display())]
     Cache {
         /// The cache file or folder.
         path: PathBuf,
         /// The cause.
-        message: String,
+        #[source]
+        source: Cause,
     },
     /// A baking stage failed.
-    #[error("baking the {product}: {message}")]
+    #[error("baking the {product}")]
     Bake {
         /// What was being baked.
-        product: String,
+        product: Product,
         /// The cause.
-        message: String,
+        #[source]
+        source: BakeError,
     },
     /// Exported maps could not be written.
-    #[error("{}: {message}", path.display())]
+    #[error("{}", path.display())]
     Write {
         /// The file.
         path: PathBuf,
         /// The cause.
-        message: String,
+        #[source]
+        source: Cause,
     },
+}
+
+/// An error and its causes as one line, `error: cause: cause's cause`, each text once: a cause
+/// whose text the line already holds (a message that quotes its own source) is not repeated.
+#[must_use]
+pub fn error_chain(error: &(dyn std::error::Error + 'static)) -> String {
+    let mut line = error.to_string();
+    let mut cause = error.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !text.is_empty() && !line.contains(&text) {
+            line.push_str(": ");
+            line.push_str(&text);
+        }
+        cause = c.source();
+    }
+    line
 }
 
 /// 1-based line and column (in characters) of byte `offset` in `source`.
@@ -130,6 +161,19 @@ impl Source<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_error_chain_prints_each_cause_once() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let e = SceneError::Read { path: "a.toml".into(), source: io };
+        assert_eq!(error_chain(&e), "a.toml: cannot read the scene: no such file");
+        // A message that already quotes its cause does not get it twice.
+        #[derive(Debug, thiserror::Error)]
+        #[error("outer: {0}")]
+        struct Quoting(#[source] std::io::Error);
+        let q = Quoting(std::io::Error::other("inner"));
+        assert_eq!(error_chain(&q), "outer: inner");
+    }
 
     #[test]
     fn line_and_column_count_characters() {

@@ -8,9 +8,11 @@ use relief_field::Edge;
 use relief_io::{Encoding, Raster};
 use serde::{Deserialize, Serialize};
 
+use relief_horizon::{HorizonMap, TextureRange};
+
 use crate::bake::Baked;
-use crate::cache::Map;
-use crate::plan::Plan;
+use crate::plan::{Plan, Purpose};
+use crate::product::ProductData;
 use crate::{Scene, SceneError};
 
 /// The manifest's file name inside the output folder.
@@ -83,9 +85,9 @@ impl Manifest {
     /// # Errors
     /// [`SceneError::BadFile`] when it cannot be read or parsed.
     pub fn read(path: &Path) -> Result<Manifest, SceneError> {
-        let bad = |m: String| SceneError::BadFile { file: path.to_path_buf(), message: m };
-        let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
-        serde_json::from_str(&text).map_err(|e| bad(e.to_string()))
+        let bad = |source: crate::error::Cause| SceneError::BadFile { file: path.to_path_buf(), source };
+        let text = std::fs::read_to_string(path).map_err(|e| bad(e.into()))?;
+        serde_json::from_str(&text).map_err(|e| bad(e.into()))
     }
 }
 
@@ -119,7 +121,7 @@ impl Out<'_> {
     ) -> Result<(), SceneError> {
         let path = self.dir.join(&name);
         relief_io::write_raster(&path, &raster, encoding)
-            .map_err(|e| SceneError::Write { path: path.clone(), message: e.to_string() })?;
+            .map_err(|e| SceneError::Write { path: path.clone(), source: e.into() })?;
         self.written.push(path);
         self.files.push(FileEntry {
             file: name,
@@ -142,14 +144,13 @@ impl Out<'_> {
     }
 }
 
-fn raster(m: &Map, f: impl Fn(&[f32]) -> Vec<f32>, channels: u8) -> Result<Raster, SceneError> {
-    let data: Vec<f32> = m.data.chunks_exact(m.channels as usize).flat_map(f).collect();
-    Raster::from_data(m.width, m.height, channels, data)
-        .map_err(|e| SceneError::Bake { product: "export".into(), message: e.to_string() })
+/// A raster of `channels` values per texel; `path` is where it goes (for the message).
+fn raster(path: &Path, (width, height): (u32, u32), channels: u8, data: Vec<f32>) -> Result<Raster, SceneError> {
+    Raster::from_data(width, height, channels, data).map_err(|e| SceneError::Write { path: path.to_path_buf(), source: e.into() })
 }
 
-/// Writes the maps scene `index` of `plan` shows (not the inputs baked only to make them) into
-/// `dir`, with a [`MANIFEST`]. Returns the manifest.
+/// Writes the maps scene `index` of `plan` (an [`Purpose::Export`] plan) shows, not the inputs
+/// baked only to make them, into `dir`, with a [`MANIFEST`]. Returns the manifest.
 ///
 /// Files: `height.png` (16-bit) for parallax techniques; `normal.png` (8-bit RGB, Y+, or Y- with
 /// `y_down` for DirectX-style engines: green negated);
@@ -158,7 +159,8 @@ fn raster(m: &Map, f: impl Fn(&[f32]) -> Vec<f32>, channels: u8) -> Result<Raste
 /// Mesh tangents are not maps: `relief tangents` writes them into the glTF.
 ///
 /// # Errors
-/// [`SceneError::Write`] when a file cannot be written (files already written stay, each whole).
+/// [`SceneError::Write`] when a file cannot be written (files already written stay, each whole),
+/// or when `plan` was made for rendering.
 pub fn export(
     scene: &Scene,
     plan: &Plan,
@@ -167,55 +169,73 @@ pub fn export(
     dir: &Path,
     y_down: bool,
 ) -> Result<Manifest, SceneError> {
-    std::fs::create_dir_all(dir).map_err(|e| SceneError::Write { path: dir.to_path_buf(), message: e.to_string() })?;
+    if plan.purpose != Purpose::Export {
+        return Err(SceneError::Write { path: dir.to_path_buf(), source: "the plan was made for rendering, not for an export".into() });
+    }
+    std::fs::create_dir_all(dir).map_err(|e| SceneError::Write { path: dir.to_path_buf(), source: e.into() })?;
     let m = &scene.material;
     let maps = plan.scenes.get(index).copied().unwrap_or_default();
     let mut out = Out { dir, files: vec![], written: vec![] };
-    let get = |i: Option<usize>| i.and_then(|i| baked.maps.get(i));
-    let width = get(maps.height.or(maps.normal)).and_then(|v| v.first()).map_or(1, |m| m.width);
+    let get = |i: Option<usize>| i.and_then(|i| baked.get(i));
+    let at = |name: &str| dir.join(name);
 
-    if let Some(h) = get(maps.height).and_then(|v| v.first()) {
-        out.write("height.png".into(), "height", raster(h, |t| vec![t[0]], 1)?, Encoding::U16, &["height"],
+    let mut width = 1;
+    if let Some(ProductData::Height(h)) = get(maps.height) {
+        width = h.width();
+        let r = raster(&at("height.png"), h.size(), 1, h.as_slice().to_vec())?;
+        out.write("height.png".into(), "height", r, Encoding::U16, &["height"],
             "h = value (white = high); surface z = amplitude * h", [0.0, 1.0], None, None)?;
     }
-    if let Some(n) = get(maps.normal).and_then(|v| v.first()) {
-        out.write("normal.png".into(), "normal", raster(n, |t| {
-            let y = if y_down { -t[1] } else { t[1] };
-            vec![t[0] * 0.5 + 0.5, y * 0.5 + 0.5, t[2] * 0.5 + 0.5]
-        }, 3)?, Encoding::U8,
+    if let Some(ProductData::NormalMap(n)) = get(maps.normal) {
+        if maps.height.is_none() {
+            width = n.width();
+        }
+        let sign = if y_down { -1.0 } else { 1.0 };
+        let data = n.as_slice().iter().flat_map(|v| [v.x * 0.5 + 0.5, sign * v.y * 0.5 + 0.5, v.z * 0.5 + 0.5]).collect();
+        let r = raster(&at("normal.png"), (n.width(), n.height()), 3, data)?;
+        out.write("normal.png".into(), "normal", r, Encoding::U8,
             if y_down { &["x (+u)", "y (-v)", "z (out)"] } else { &["x (+u)", "y (+v)", "z (out)"] }, "n = normalize(2 * value - 1)", [-1.0, 1.0], None, None)?;
     }
-    if let Some(c) = get(maps.cone).and_then(|v| v.first()) {
-        let relaxed = c.channels == 1;
-        let (name, map, channels, decode): (&str, &str, &[&str], &str) = if relaxed {
-            ("relaxed-cone.exr", "relaxed-cone", &["cone ratio"], "ratio = value: UV distance per unit of normalised height, one per texel")
-        } else {
-            ("cone.exr", "cone", &["cone ratio", "apex height"],
-             "per cell entry of the bilinear surface (clamp: (w+1)x(h+1), wrap: w x h); ratio = UV distance per unit of normalised height, apex = normalised height")
-        };
-        out.write(name.into(), map, raster(c, |t| t.to_vec(), c.channels as u8)?, Encoding::F32, channels, decode,
-            [0.0, relief_parallax::cone::CONE_CAP], None, None)?;
+    match get(maps.cone) {
+        Some(ProductData::RelaxedConeMap(c)) => {
+            let r = raster(&at("relaxed-cone.exr"), c.size(), 1, c.as_slice().to_vec())?;
+            out.write("relaxed-cone.exr".into(), "relaxed-cone", r, Encoding::F32, &["cone ratio"],
+                "ratio = value: UV distance per unit of normalised height, one per texel", [0.0, relief_parallax::cone::CONE_CAP], None, None)?;
+        }
+        Some(ProductData::ConeMap(c)) => {
+            let r = raster(&at("cone.exr"), c.size(), 2, c.as_slice().iter().flatten().copied().collect())?;
+            out.write("cone.exr".into(), "cone", r, Encoding::F32, &["cone ratio", "apex height"],
+                "per cell entry of the bilinear surface (clamp: (w+1)x(h+1), wrap: w x h); ratio = UV distance per unit of normalised height, apex = normalised height",
+                [0.0, relief_parallax::cone::CONE_CAP], None, None)?;
+        }
+        _ => {}
     }
-    if let Some(levels) = get(maps.min_max) {
-        for (k, l) in levels.iter().enumerate() {
-            out.write(format!("minmax_{k}.exr"), "minmax", raster(l, |t| t.to_vec(), 2)?, Encoding::F32, &["min height", "max height"],
+    if let Some(ProductData::MinMaxPyramid(p)) = get(maps.min_max) {
+        for (k, l) in p.levels().iter().enumerate() {
+            let name = format!("minmax_{k}.exr");
+            let r = raster(&at(&name), (l.width, l.height), 2, l.min.iter().zip(&l.max).flat_map(|(a, b)| [*a, *b]).collect())?;
+            out.write(name, "minmax", r, Encoding::F32, &["min height", "max height"],
                 "normalised heights; level 0 has one entry per cell of the bilinear surface, each level halves it", [0.0, 1.0], None, Some(k as u32))?;
         }
     }
-    if let Some(hz) = get(maps.horizon) {
-        let d = 4 * hz.len();
-        for (i, t) in hz.iter().enumerate() {
-            let az: Vec<f32> = (0..4).map(|c| 360.0 * (4 * i + c) as f32 / d as f32).collect();
+    if let Some(ProductData::HorizonMap(hz)) = get(maps.horizon) {
+        let d = hz.directions();
+        for i in 0..d.textures() {
+            let az: Vec<f32> = (0..4).map(|c| HorizonMap::channel_azimuth_degrees(d, i, c)).collect();
             let names: Vec<String> = az.iter().map(|a| format!("sin(horizon elevation) at azimuth {a} deg")).collect();
             let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-            out.write(format!("horizon_{i}.png"), "horizon", raster(t, |p| p.iter().map(|v| v.max(0.0)).collect(), 4)?, Encoding::U16, &refs,
+            let name = format!("horizon_{i}.png");
+            let data = hz.texture(i, TextureRange::Unorm).map_err(|e| SceneError::Write { path: at(&name), source: e.into() })?;
+            let r = raster(&at(&name), (hz.width(), hz.height()), 4, data)?;
+            out.write(name, "horizon", r, Encoding::U16, &refs,
                 "sin(alpha) = value, clamped at 0 (a horizon below the tangent plane stores 0); lit where light.z > sin(alpha), \
                  interpolating the two stored azimuths nearest the light's",
                 [0.0, 1.0], Some(az), Some(i as u32))?;
         }
     }
-    if let Some(a) = get(maps.ambient_occlusion).and_then(|v| v.first()) {
-        out.write("ao.png".into(), "ao", raster(a, |t| vec![t[0]], 1)?, Encoding::U8, &["ambient visibility"],
+    if let Some(ProductData::AmbientOcclusion(a)) = get(maps.ambient_occlusion) {
+        let r = raster(&at("ao.png"), (a.width, a.height), 1, a.visibility.clone())?;
+        out.write("ao.png".into(), "ao", r, Encoding::U8, &["ambient visibility"],
             "visibility = value (1 = open sky), cosine-weighted over the horizon", [0.0, 1.0], None, None)?;
     }
 
@@ -235,8 +255,8 @@ pub fn export(
         files: out.files,
     };
     let path = dir.join(MANIFEST);
-    let text = serde_json::to_string_pretty(&manifest).map_err(|e| SceneError::Write { path: path.clone(), message: e.to_string() })?;
+    let text = serde_json::to_string_pretty(&manifest).map_err(|e| SceneError::Write { path: path.clone(), source: e.into() })?;
     relief_io::write_atomic(&path, |f| std::io::Write::write_all(f, text.as_bytes()))
-        .map_err(|e| SceneError::Write { path, message: e.to_string() })?;
+        .map_err(|e| SceneError::Write { path, source: e.into() })?;
     Ok(manifest)
 }

@@ -60,7 +60,7 @@ impl GltfInfo {
 }
 
 fn bad(path: &Path, message: impl Into<String>) -> SceneError {
-    SceneError::BadFile { file: path.to_path_buf(), message: message.into() }
+    SceneError::BadFile { file: path.to_path_buf(), source: message.into().into() }
 }
 
 /// Reads the JSON of a `.gltf` or `.glb` file and lists its primitives.

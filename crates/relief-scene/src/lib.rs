@@ -8,15 +8,17 @@
 //! that cannot be shown are explained (horizon shadows without a height map, a tangent-space
 //! technique on a mesh without UVs).
 //!
-//! [`Plan`] turns scenes into the fewest bakes and pipeline variants that show them: a normal map
-//! only where lighting uses one and the scene supplies none, a cone map only for cone techniques, a
-//! min-max pyramid only for maximum-mipmap tracing, horizon maps (and, for exports, AO) only with
-//! horizon shadows and only the directions asked for, tangents only for meshes that lack them.
-//! Each bake has a stable [`hash::Key`] over its inputs and parameters; [`execute`] takes bakes
-//! from the on-disk [`Cache`] when they are there, so a second run bakes nothing and a changed
-//! parameter rebakes only what depends on it. [`export()`] writes one scene's maps as PNG/EXR
-//! files with a JSON [`Manifest`] that states every file's channels, encoding, range and
-//! conventions.
+//! [`Plan`] turns scenes into the fewest bakes and pipeline variants that show them, for a
+//! [`Purpose`] (a render or an export): a normal map only where lighting uses one and the scene
+//! supplies none, a cone map only for cone techniques, a min-max pyramid only for maximum-mipmap
+//! tracing, horizon maps only with horizon shadows and only the directions asked for; renders add
+//! the normal map's mip chain, exports the ambient-occlusion map. Each bake has a stable
+//! [`hash::Key`] over its inputs and parameters; [`execute`] takes bakes from the on-disk
+//! [`Cache`] when they are there, so a second run bakes nothing and a changed parameter rebakes
+//! only what depends on it. Products are typed from the stage to the renderer ([`ProductData`]:
+//! relief-normal's, relief-parallax's and relief-horizon's own types); the cache stores them as
+//! plain float [`Map`]s. [`export()`] writes one scene's maps as PNG/EXR files with a JSON
+//! [`Manifest`] that states every file's channels, encoding, range and conventions.
 //!
 //! Conventions (UV origin, tangent frame, height vs depth, amplitude) are relief-field's.
 //!
@@ -68,7 +70,7 @@
 //! # Example
 //!
 //! ```
-//! use relief_scene::{Cache, Plan, Product, Scene};
+//! use relief_scene::{Cache, Plan, Product, Purpose, Scene};
 //!
 //! let text = r#"
 //!     [material.procedural]
@@ -79,10 +81,13 @@
 //! "#;
 //! let scene = Scene::from_toml(text, std::path::Path::new("bumpy.toml")).unwrap();
 //! let cache = Cache::new(std::env::temp_dir().join("relief-scene-doc"));
-//! let plan = Plan::new(&scene, &cache).unwrap();
+//! let plan = Plan::new(&scene, &cache, Purpose::Export).unwrap();
 //! // Normal mapping needs the heights and a normal map: no horizon, cone or pyramid.
 //! let products: Vec<Product> = plan.bakes.iter().map(|b| b.product).collect();
 //! assert_eq!(products, [Product::Height, Product::NormalMap]);
+//! // A render also filters the normal map when it is minified: its mip chain is planned too.
+//! let render = Plan::new(&scene, &cache, Purpose::Render).unwrap();
+//! assert_eq!(render.bakes.last().map(|b| b.product), Some(Product::NormalMips));
 //! ```
 #![deny(missing_docs)]
 
@@ -93,13 +98,15 @@ pub mod export;
 pub mod gltf_probe;
 pub mod hash;
 pub mod plan;
+pub mod product;
 pub mod render;
 mod scene;
-mod stages;
+mod technique;
 
-pub use bake::{Baked, Bakers, Outcome, StageBakers, execute, execute_except};
-pub use cache::{Cache, Map};
-pub use error::{SceneError, line_column};
+pub use bake::{BakeError, Baked, Bakers, Outcome, StageBakers, execute};
+pub use cache::{Cache, Map, MapShapeError};
+pub use error::{Cause, SceneError, error_chain, line_column};
 pub use export::{Manifest, export};
-pub use plan::{Bake, Features, Plan, Product, Recipe, SceneMaps};
+pub use plan::{Bake, Features, Plan, Product, Purpose, Recipe, SceneMaps};
+pub use product::{AmbientOcclusionMap, ProductData};
 pub use scene::*;

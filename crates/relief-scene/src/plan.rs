@@ -5,10 +5,23 @@ use std::path::PathBuf;
 
 use relief_field::Edge;
 use relief_field::procedural::{Generator, WaveShape};
+use relief_normal::Filter;
 
 use crate::cache::Cache;
 use crate::hash::{Key, KeyHasher};
-use crate::{HeightSource, Mesh, Scene, SceneError, Shadows, Technique};
+use crate::{HeightSource, Scene, SceneError, Shadows, Technique};
+
+/// What a plan serves: a picture, or files for another program. Each bakes only what it uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Purpose {
+    /// Drawing the scene with relief-render: normal maps with their mip chains (a supplied normal
+    /// map is decoded into the plan too, so its chain is cached like a baked one); no
+    /// ambient-occlusion map (the renderer reads the horizon maps themselves).
+    Render,
+    /// `relief bake`'s files: the maps relief bakes, the ambient-occlusion map included; no mip
+    /// chains (engines make their own) and no supplied map (the scene already has it).
+    Export,
+}
 
 /// Something the planner may bake.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -32,8 +45,8 @@ pub enum Product {
     },
     /// Ambient occlusion derived from the horizon maps.
     AmbientOcclusion,
-    /// MikkTSpace tangents for a glTF mesh that has none.
-    Tangents,
+    /// A normal map's mip chain (renders only).
+    NormalMips,
 }
 
 impl Product {
@@ -48,7 +61,7 @@ impl Product {
             Product::MinMaxPyramid => "minmax",
             Product::HorizonMaps { .. } => "horizon",
             Product::AmbientOcclusion => "ao",
-            Product::Tangents => "tangents",
+            Product::NormalMips => "normal-mips",
         }
     }
 
@@ -74,12 +87,13 @@ impl fmt::Display for Product {
             Product::MinMaxPyramid => f.write_str("min-max pyramid"),
             Product::HorizonMaps { directions } => write!(f, "horizon maps ({directions} directions)"),
             Product::AmbientOcclusion => f.write_str("ambient occlusion map"),
-            Product::Tangents => f.write_str("mesh tangents"),
+            Product::NormalMips => f.write_str("normal map mip chain"),
         }
     }
 }
 
-/// The parameters a bake reads beyond its input products (what the cache key covers).
+/// What a bake reads: its input bakes (indices into [`Plan::bakes`], always earlier ones) and
+/// parameters. The cache key covers all of it.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Recipe {
     /// Heights from an image file.
@@ -96,29 +110,77 @@ pub enum Recipe {
         /// Side in texels.
         size: u32,
     },
-    /// A map baked from the height product at `input` (an index into [`Plan::bakes`]).
-    FromHeight {
+    /// A normal map the scene supplies, decoded into relief's Y+ frame.
+    NormalFile {
+        /// The image.
+        path: PathBuf,
+        /// It is a DirectX-style (Y-) map.
+        y_down: bool,
+    },
+    /// A normal map baked from the heights.
+    NormalMap {
         /// The height bake.
-        input: usize,
-        /// Physical amplitude (used only by products that depend on it).
+        height: usize,
+        /// Physical amplitude.
         amplitude: f32,
         /// Edge rule.
         edge: Edge,
-        /// Normal filter name (normal maps only).
-        filter: &'static str,
-        /// Horizon search distance (horizon maps only).
+        /// The slope filter.
+        filter: Filter,
+    },
+    /// A cone map of the heights.
+    ConeMap {
+        /// The height bake.
+        height: usize,
+        /// Edge rule (the cell layout).
+        edge: Edge,
+        /// Relaxed cones.
+        relaxed: bool,
+    },
+    /// The min-max pyramid of the heights.
+    MinMaxPyramid {
+        /// The height bake.
+        height: usize,
+        /// Edge rule (the cell layout).
+        edge: Edge,
+    },
+    /// Horizon maps of the heights.
+    HorizonMaps {
+        /// The height bake.
+        height: usize,
+        /// Physical amplitude.
+        amplitude: f32,
+        /// Edge rule.
+        edge: Edge,
+        /// 4, 8 or 16.
+        directions: u32,
+        /// How far (UV units) a texel looks; `None` for the whole field.
         max_distance: Option<f32>,
     },
-    /// Ambient occlusion from the horizon bake at `input`.
-    FromHorizon {
+    /// Ambient occlusion from a horizon bake.
+    AmbientOcclusion {
         /// The horizon bake.
-        input: usize,
+        horizon: usize,
     },
-    /// Tangents for a glTF file.
-    Mesh {
-        /// The files of the mesh (the glTF and its buffers).
-        files: Vec<PathBuf>,
+    /// The mip chain of a normal map bake.
+    NormalMips {
+        /// The normal map bake (baked or decoded).
+        normal: usize,
     },
+}
+
+impl Recipe {
+    /// The height bake this recipe reads, if any.
+    #[must_use]
+    pub fn height_input(&self) -> Option<usize> {
+        match self {
+            Recipe::NormalMap { height, .. }
+            | Recipe::ConeMap { height, .. }
+            | Recipe::MinMaxPyramid { height, .. }
+            | Recipe::HorizonMaps { height, .. } => Some(*height),
+            _ => None,
+        }
+    }
 }
 
 /// One bake of a plan.
@@ -196,10 +258,10 @@ pub struct SceneMaps {
     pub min_max: Option<usize>,
     /// The horizon maps.
     pub horizon: Option<usize>,
-    /// The ambient-occlusion map.
+    /// The ambient-occlusion map (exports).
     pub ambient_occlusion: Option<usize>,
-    /// The mesh tangents.
-    pub tangents: Option<usize>,
+    /// The normal map's mip chain (renders): of the baked map, or of the scene's own.
+    pub normal_mips: Option<usize>,
     /// Index into [`Plan::variants`].
     pub variant: usize,
 }
@@ -208,7 +270,7 @@ impl SceneMaps {
     /// The bakes the scene shows directly (not those only baked as inputs).
     #[must_use]
     pub fn shown(&self) -> Vec<usize> {
-        [self.height, self.normal, self.cone, self.min_max, self.horizon, self.ambient_occlusion, self.tangents]
+        [self.height, self.normal, self.cone, self.min_max, self.horizon, self.ambient_occlusion, self.normal_mips]
             .into_iter()
             .flatten()
             .collect()
@@ -224,13 +286,15 @@ pub struct Plan {
     pub variants: Vec<Features>,
     /// Per scene, in the order given.
     pub scenes: Vec<SceneMaps>,
+    /// What the plan serves.
+    pub purpose: Purpose,
 }
 
 fn height_key(h: &mut KeyHasher, source: &HeightSource, depth: bool) -> Result<(), SceneError> {
     match source {
         HeightSource::None => {}
         HeightSource::File(path) => {
-            h.file("file", path).map_err(|e| SceneError::BadFile { file: path.clone(), message: e.to_string() })?;
+            h.file("file", path).map_err(|e| SceneError::BadFile { file: path.clone(), source: e.into() })?;
             h.bool("depth", depth);
         }
         HeightSource::Procedural { generator, size } => {
@@ -285,55 +349,60 @@ impl Builder<'_> {
         self.plan.bakes.len() - 1
     }
 
-    fn derived(&mut self, scene: &Scene, height: usize, product: Product, reason: String) -> usize {
+    /// Adds a map baked from the heights at bake `height`. The key's fields and their order are
+    /// the cache format's: changing them needs a new [`Product::version`].
+    fn derived(&mut self, height: usize, recipe: Recipe, product: Product, scene: &Scene, reason: String) -> usize {
         let m = &scene.material;
         let mut h = KeyHasher::new(product.kind(), product.version());
         h.key("height", self.plan.bakes[height].key).str("edge", edge_name(m.edge));
-        let mut filter = "";
-        let mut max_distance = None;
         if product.depends_on_amplitude() {
             h.f32("amplitude", m.amplitude);
         }
-        match product {
-            Product::NormalMap => {
-                filter = m.normal_filter.name();
-                h.str("filter", filter);
+        match &recipe {
+            Recipe::NormalMap { filter, .. } => {
+                h.str("filter", filter.name());
             }
-            Product::HorizonMaps { directions } => {
-                h.u64("directions", directions.into());
-                if let Shadows::Horizon { max_distance: Some(d), .. } = scene.shadows {
-                    h.f32("max_distance", d);
-                    max_distance = Some(d);
+            Recipe::HorizonMaps { directions, max_distance, .. } => {
+                h.u64("directions", (*directions).into());
+                if let Some(d) = max_distance {
+                    h.f32("max_distance", *d);
                 }
             }
             _ => {}
         }
-        let recipe = Recipe::FromHeight { input: height, amplitude: m.amplitude, edge: m.edge, filter, max_distance };
         self.add(product, recipe, h.finish(), reason)
+    }
+
+    /// Adds a bake made from the one bake at `input` alone.
+    fn from_one(&mut self, input: usize, name: &str, product: Product, recipe: Recipe, reason: &str) -> usize {
+        let key = KeyHasher::new(product.kind(), product.version()).key(name, self.plan.bakes[input].key).finish();
+        self.add(product, recipe, key, reason.into())
     }
 }
 
 impl Plan {
-    /// Plans one scene.
+    /// Plans one scene for `purpose`.
     ///
     /// # Errors
     /// [`SceneError::BadFile`] when an input file cannot be read for hashing.
-    pub fn new(scene: &Scene, cache: &Cache) -> Result<Plan, SceneError> {
-        Plan::for_scenes(std::slice::from_ref(scene), cache)
+    pub fn new(scene: &Scene, cache: &Cache, purpose: Purpose) -> Result<Plan, SceneError> {
+        Plan::for_scenes(std::slice::from_ref(scene), cache, purpose)
     }
 
-    /// Plans several scenes at once, sharing bakes and variants between them.
+    /// Plans several scenes at once for `purpose`, sharing bakes and variants between them.
     ///
     /// The rules: the height field only where a parallax technique or parallax shadows trace it,
     /// or another map is baked from it; a normal map only where lighting uses one and the scene
     /// supplies none; a cone map only for cone techniques; a min-max pyramid only for maxmip;
-    /// horizon maps (and AO) only with horizon shadows, with the directions asked for; tangents
-    /// only for a glTF mesh without them under a tangent-space technique or self-shadowing.
+    /// horizon maps only with horizon shadows, with the directions asked for. Renders add each
+    /// normal map's mip chain; exports add the ambient-occlusion map. Mesh tangents are not
+    /// planned: the renderer computes MikkTSpace tangents where it loads a mesh without them, and
+    /// `relief tangents` writes them into a glTF file.
     ///
     /// # Errors
     /// [`SceneError::BadFile`] when an input file cannot be read for hashing.
-    pub fn for_scenes(scenes: &[Scene], cache: &Cache) -> Result<Plan, SceneError> {
-        let mut b = Builder { cache, plan: Plan { bakes: vec![], variants: vec![], scenes: vec![] } };
+    pub fn for_scenes(scenes: &[Scene], cache: &Cache, purpose: Purpose) -> Result<Plan, SceneError> {
+        let mut b = Builder { cache, plan: Plan { bakes: vec![], variants: vec![], scenes: vec![], purpose } };
         for scene in scenes {
             let m = &scene.material;
             let t = scene.technique;
@@ -372,37 +441,54 @@ impl Plan {
                 maps.height = height;
             }
             if let Some(hi) = height {
+                let (amplitude, edge) = (m.amplitude, m.edge);
                 if wants_normal {
-                    maps.normal = Some(b.derived(scene, hi, Product::NormalMap, format!("`{t}` lights with a normal map")));
+                    let recipe = Recipe::NormalMap { height: hi, amplitude, edge, filter: m.normal_filter };
+                    let why = format!("`{t}` lights with a normal map");
+                    maps.normal = Some(b.derived(hi, recipe, Product::NormalMap, scene, why));
                 }
                 if t.needs_cone_map() {
-                    let p = Product::ConeMap { relaxed: t == Technique::RelaxedCone };
-                    maps.cone = Some(b.derived(scene, hi, p, format!("`{t}` steps along cones")));
+                    let relaxed = t == Technique::RelaxedCone;
+                    let recipe = Recipe::ConeMap { height: hi, edge, relaxed };
+                    let why = format!("`{t}` steps along cones");
+                    maps.cone = Some(b.derived(hi, recipe, Product::ConeMap { relaxed }, scene, why));
                 }
                 if t.needs_min_max() {
-                    maps.min_max = Some(b.derived(scene, hi, Product::MinMaxPyramid, "maxmip traverses it".into()));
+                    let recipe = Recipe::MinMaxPyramid { height: hi, edge };
+                    maps.min_max = Some(b.derived(hi, recipe, Product::MinMaxPyramid, scene, "maxmip traverses it".into()));
                 }
                 if let Some(directions) = horizon_dirs {
-                    let hz = b.derived(scene, hi, Product::HorizonMaps { directions }, "horizon shadows".into());
+                    let max_distance = match scene.shadows {
+                        Shadows::Horizon { max_distance, .. } => max_distance,
+                        _ => None,
+                    };
+                    let recipe = Recipe::HorizonMaps { height: hi, amplitude, edge, directions, max_distance };
+                    let product = Product::HorizonMaps { directions };
+                    let hz = b.derived(hi, recipe, product, scene, "horizon shadows".into());
                     maps.horizon = Some(hz);
-                    let key = KeyHasher::new("ao", Product::AmbientOcclusion.version()).key("horizon", b.plan.bakes[hz].key).finish();
-                    let why = "ambient occlusion from the horizon maps (exports carry it; renders leave it out)";
-                    maps.ambient_occlusion =
-                        Some(b.add(Product::AmbientOcclusion, Recipe::FromHorizon { input: hz }, key, why.into()));
+                    if purpose == Purpose::Export {
+                        let recipe = Recipe::AmbientOcclusion { horizon: hz };
+                        let why = "ambient occlusion from the horizon maps";
+                        maps.ambient_occlusion = Some(b.from_one(hz, "horizon", Product::AmbientOcclusion, recipe, why));
+                    }
                 }
             }
-            let tangent_frame = t.is_tangent_space() || scene.shadows != Shadows::None;
-            if let Mesh::Gltf { info, .. } = &scene.mesh
-                && tangent_frame
-                && !info.all_have_tangents()
-            {
-                let mut h = KeyHasher::new(Product::Tangents.kind(), Product::Tangents.version());
-                h.str("method", "mikktspace");
-                for f in &info.files {
-                    h.file("mesh", f).map_err(|e| SceneError::BadFile { file: f.clone(), message: e.to_string() })?;
+            if purpose == Purpose::Render && t.uses_normal_map() {
+                let normal = match &m.normal_map {
+                    Some(file) => {
+                        let mut h = KeyHasher::new(Product::NormalMap.kind(), Product::NormalMap.version());
+                        h.str("source", "file").bool("y_down", file.y_down);
+                        h.file("file", &file.path)
+                            .map_err(|e| SceneError::BadFile { file: file.path.clone(), source: e.into() })?;
+                        let recipe = Recipe::NormalFile { path: file.path.clone(), y_down: file.y_down };
+                        Some(b.add(Product::NormalMap, recipe, h.finish(), "the scene's normal map, decoded".into()))
+                    }
+                    None => maps.normal,
+                };
+                if let Some(n) = normal {
+                    let why = "minified normal mapping filters it (and Toksvig reads it)";
+                    maps.normal_mips = Some(b.from_one(n, "normal", Product::NormalMips, Recipe::NormalMips { normal: n }, why));
                 }
-                let recipe = Recipe::Mesh { files: info.files.clone() };
-                maps.tangents = Some(b.add(Product::Tangents, recipe, h.finish(), "the mesh has no TANGENT".into()));
             }
             let features = Features {
                 normal_map: t.uses_normal_map(),
@@ -410,8 +496,8 @@ impl Plan {
                 parallax_shadows,
                 horizon_directions: horizon_dirs,
                 albedo_texture: matches!(m.albedo, crate::Albedo::Texture(_)),
-                point_lights: scene.lights.iter().any(|l| matches!(l, crate::Light::Point { .. })),
-                directional_lights: scene.lights.iter().any(|l| matches!(l, crate::Light::Directional { .. })),
+                point_lights: scene.lights.lights.iter().any(|l| matches!(l, relief_render::Light::Point { .. })),
+                directional_lights: scene.lights.lights.iter().any(|l| matches!(l, relief_render::Light::Directional { .. })),
             };
             maps.variant = match b.plan.variants.iter().position(|v| *v == features) {
                 Some(i) => i,

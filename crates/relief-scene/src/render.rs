@@ -6,23 +6,22 @@
 //! Scene files state the mesh in their own terms (the plane is a unit quad in the XZ plane facing
 //! `+y`), so the mapping to the renderer's shapes is made here, once.
 //!
-//! Mesh tangents are not taken from the plan's bakes: the renderer computes MikkTSpace tangents
-//! itself for a glTF primitive without them; nor is the ambient-occlusion map, which only exports
-//! carry (see [`skip_for_render`]).
+//! The plan must be a [`Purpose::Render`] one. Mesh tangents are not in it: the renderer computes
+//! MikkTSpace tangents itself for a glTF primitive without them.
 
 use std::path::Path;
 
 use glam::{Mat4, Vec2, Vec3};
-use relief_field::{HeightField, Surface};
+use relief_field::Surface;
 use relief_render::{
-    ColorMap, ConeMap, GpuMaterial, GpuMesh, HorizonMaps, Light as RLight, Lights, Material as RMaterial, Mesh as RMesh,
+    ColorMap, ConeMap, GpuMaterial, GpuMesh, HorizonMaps, Lights, Material as RMaterial, Mesh as RMesh,
     MinMaxPyramid, NormalMap, ParallaxParams, RelaxedConeMap, RenderError, Renderer, RgbaImage, Technique as RTechnique,
 };
 
 use crate::bake::Baked;
-use crate::cache::Map;
-use crate::plan::{Bake, Plan, Product, SceneMaps};
-use crate::{Albedo, Light, Mesh, Primitive, Scene, Shadows, Technique};
+use crate::plan::{Plan, Purpose, SceneMaps};
+use crate::product::ProductData;
+use crate::{Albedo, MeshSource, Primitive, Scene, Shadows, Technique};
 
 /// Why a baked scene could not be turned into a picture.
 #[derive(Debug, thiserror::Error)]
@@ -38,6 +37,9 @@ pub enum RenderSceneError {
         /// Why.
         message: String,
     },
+    /// The plan was made for an export: it has no mip chains and may lack what a render reads.
+    #[error("the plan was made for an export, not for rendering")]
+    NotForRender,
     /// The scene index is not in the plan.
     #[error("the plan has {scenes} scene(s), not scene {index}")]
     NoSuchScene {
@@ -50,15 +52,6 @@ pub enum RenderSceneError {
 
 fn map_error(what: impl Into<String>, message: impl ToString) -> RenderSceneError {
     RenderSceneError::Map { what: what.into(), message: message.to_string() }
-}
-
-/// Whether a bake of the plan is left out when rendering, so that a render pays only for what it
-/// draws: mesh tangents, which the renderer computes itself (MikkTSpace) when it loads a glTF
-/// primitive without them, and the ambient-occlusion map, which only exports carry (the renderer
-/// reads the horizon maps themselves). Pass it to [`crate::execute_except`].
-#[must_use]
-pub fn skip_for_render(bake: &Bake) -> bool {
-    matches!(bake.product, Product::Tangents | Product::AmbientOcclusion)
 }
 
 /// The renderer's technique for a scene's.
@@ -78,33 +71,6 @@ pub fn technique(t: Technique) -> RTechnique {
     }
 }
 
-/// The renderer's camera for a scene's.
-#[must_use]
-pub fn camera(scene: &Scene) -> relief_render::Camera {
-    let c = scene.camera;
-    let mut cam = relief_render::Camera::looking_at(c.eye, c.target);
-    cam.up = c.up;
-    cam.fov_y = c.fov_degrees.to_radians();
-    cam
-}
-
-/// The renderer's lights: scene lights give the direction they travel, the renderer wants the
-/// direction towards the light; intensity is folded into the colour.
-#[must_use]
-pub fn lights(scene: &Scene) -> Lights {
-    let lights = scene
-        .lights
-        .iter()
-        .map(|l| match *l {
-            Light::Directional { direction, color, intensity } => {
-                RLight::Directional { towards: -direction, color: color * intensity }
-            }
-            Light::Point { position, color, intensity } => RLight::Point { position, color: color * intensity },
-        })
-        .collect();
-    Lights { lights, ..Lights::default() }
-}
-
 /// The meshes of a scene with their object-to-world transform, UVs scaled by the material's
 /// `uv_scale`.
 ///
@@ -112,7 +78,7 @@ pub fn lights(scene: &Scene) -> Lights {
 /// [`RenderSceneError::Render`] when a glTF primitive cannot be loaded.
 pub fn meshes(scene: &Scene) -> Result<Vec<(RMesh, Mat4)>, RenderSceneError> {
     let parts = match &scene.mesh {
-        Mesh::Primitive(p) => {
+        MeshSource::Primitive(p) => {
             let (mesh, transform) = match p {
                 Primitive::Sphere => (RMesh::uv_sphere(64, 32), Mat4::IDENTITY),
                 // The renderer's plane is side 2 in xy facing +z; the scene's is a unit quad in xz
@@ -126,7 +92,7 @@ pub fn meshes(scene: &Scene) -> Result<Vec<(RMesh, Mat4)>, RenderSceneError> {
             };
             vec![(mesh, transform)]
         }
-        Mesh::Gltf { path, info } => {
+        MeshSource::Gltf { path, info } => {
             // Every primitive where the file's scene places its mesh (glTF's frame, +y up, is the
             // scene's), each mesh loaded once however many nodes show it.
             let file = relief_io::gltf::GltfFile::read(path).map_err(|e| map_error(path.display().to_string(), e))?;
@@ -164,20 +130,10 @@ pub fn meshes(scene: &Scene) -> Result<Vec<(RMesh, Mat4)>, RenderSceneError> {
         .collect()
 }
 
-fn baked<'a>(baked: &'a Baked, index: Option<usize>, what: &str) -> Result<Option<&'a [Map]>, RenderSceneError> {
+/// The product of bake `index` of `run`, where the plan has one.
+fn baked<'a>(run: &'a Baked, index: Option<usize>, what: &str) -> Result<Option<&'a ProductData>, RenderSceneError> {
     let Some(i) = index else { return Ok(None) };
-    match baked.maps.get(i) {
-        Some(m) if !m.is_empty() => Ok(Some(m.as_slice())),
-        _ => Err(map_error(what, "the run holds no maps for it")),
-    }
-}
-
-fn first<'a>(maps: &'a [Map], what: &str, channels: u32) -> Result<&'a Map, RenderSceneError> {
-    let m = maps.first().ok_or_else(|| map_error(what, "no map"))?;
-    if m.channels != channels {
-        return Err(map_error(what, format!("{} channels, expected {channels}", m.channels)));
-    }
-    Ok(m)
+    run.get(i).map(Some).ok_or_else(|| map_error(what, "the run holds no product for it"))
 }
 
 fn read_image(path: &Path, what: &str) -> Result<relief_io::Raster, RenderSceneError> {
@@ -202,30 +158,13 @@ fn albedo_map(path: &Path) -> Result<ColorMap, RenderSceneError> {
     Ok(ColorMap::new(r.width, r.height, texels)?)
 }
 
-fn supplied_normal_map(path: &Path, y_down: bool) -> Result<NormalMap, RenderSceneError> {
-    let r = read_image(path, "normal map")?;
-    if r.channels < 3 {
-        return Err(map_error(format!("normal map {}", path.display()), format!("{} channels, need RGB", r.channels)));
-    }
-    let rgb: Vec<[f32; 3]> = r
-        .data
-        .chunks_exact(usize::from(r.channels))
-        // A Y- (DirectX) map points green down v: mirror it into relief's Y+.
-        .map(|t| [t[0], if y_down { 1.0 - t[1] } else { t[1] }, t[2]])
-        .collect();
-    Ok(NormalMap::from_encoded(r.width, r.height, &rgb)?)
-}
-
-/// `map` (one level) with its mip chain, so a minified normal map is filtered, not aliased: each
-/// level holds the unnormalised mean of the level-0 normals it covers (relief-normal's
-/// `mip_chain`), whose shortening below 1 where they disagree is what the renderer's Toksvig
-/// gloss correction reads.
-fn with_mips(map: NormalMap) -> Result<NormalMap, RenderSceneError> {
-    let (w, h) = map.size();
-    let level0 = relief_normal::NormalMap::new(w, h, map.levels()[0].clone())
-        .map_err(|e| map_error("normal map", e))?;
-    let levels = level0
-        .mip_chain()
+/// The renderer's normal map with its mip chain: each level holds the unnormalised mean of the
+/// level-0 normals it covers (relief-normal's `mip_chain`), whose shortening below 1 where they
+/// disagree is what the renderer's Toksvig gloss correction reads.
+fn with_mips(levels: &[relief_normal::MipLevel]) -> Result<NormalMap, RenderSceneError> {
+    let first = levels.first().ok_or_else(|| map_error("normal map mip chain", "no levels"))?;
+    let (w, h) = (first.normals.width(), first.normals.height());
+    let levels = levels
         .iter()
         .map(|l| l.normals.as_slice().iter().zip(&l.length).map(|(&n, &len)| n * len).collect())
         .collect();
@@ -253,37 +192,35 @@ pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<RMateria
             out.albedo_map = Some(albedo_map(path)?);
         }
     }
-    if let Some(hm) = baked(run, maps.height, "height field")? {
-        let h = first(hm, "height field", 1)?;
-        let field = HeightField::new(h.width, h.height, h.data.clone()).map_err(|e| map_error("height field", e))?;
-        out.height = Some(Surface::new(field, m.amplitude, m.edge).map_err(|e| map_error("height field", e))?);
+    if let Some(p) = baked(run, maps.height, "height field")? {
+        let ProductData::Height(field) = p else { return Err(map_error("height field", "the bake is another product")) };
+        out.height = Some(Surface::new(field.clone(), m.amplitude, m.edge).map_err(|e| map_error("height field", e))?);
     }
     if scene.technique.uses_normal_map() {
-        let level0 = if let Some(file) = &m.normal_map {
-            Some(supplied_normal_map(&file.path, file.y_down)?)
-        } else if let Some(nm) = baked(run, maps.normal, "normal map")? {
-            let n = first(nm, "normal map", 3)?;
-            let normals = n.data.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
-            Some(NormalMap::new(n.width, n.height, normals)?)
-        } else {
-            None
+        out.normal_map = match baked(run, maps.normal_mips, "normal map mip chain")? {
+            Some(ProductData::NormalMips(levels)) => Some(with_mips(levels)?),
+            Some(_) => return Err(map_error("normal map mip chain", "the bake is another product")),
+            None => None,
         };
-        out.normal_map = level0.map(with_mips).transpose()?;
     }
-    if let Some(cm) = baked(run, maps.cone, "cone map")? {
-        if scene.technique == Technique::RelaxedCone {
-            let c = first(cm, "relaxed cone map", 1)?;
-            out.relaxed_cone_map = Some(RelaxedConeMap::new(c.width, c.height, c.data.clone())?);
-        } else {
-            let c = first(cm, "cone map", 2)?;
-            let data = c.data.chunks_exact(2).map(|p| [p[0], p[1]]).collect();
-            out.cone_map = Some(ConeMap::new(c.width, c.height, data)?);
+    match baked(run, maps.cone, "cone map")? {
+        Some(ProductData::RelaxedConeMap(c)) => {
+            let (w, h) = c.size();
+            out.relaxed_cone_map = Some(RelaxedConeMap::new(w, h, c.as_slice().to_vec())?);
         }
+        Some(ProductData::ConeMap(c)) => {
+            let (w, h) = c.size();
+            out.cone_map = Some(ConeMap::new(w, h, c.as_slice().to_vec())?);
+        }
+        Some(_) => return Err(map_error("cone map", "the bake is another product")),
+        None => {}
     }
-    if let Some(levels) = baked(run, maps.min_max, "min-max pyramid")? {
-        let levels: Vec<(u32, u32, Vec<Vec2>)> = levels
+    if let Some(p) = baked(run, maps.min_max, "min-max pyramid")? {
+        let ProductData::MinMaxPyramid(p) = p else { return Err(map_error("min-max pyramid", "the bake is another product")) };
+        let levels: Vec<(u32, u32, Vec<Vec2>)> = p
+            .levels()
             .iter()
-            .map(|l| (l.width, l.height, l.data.chunks_exact(2).map(|p| Vec2::new(p[0], p[1])).collect()))
+            .map(|l| (l.width, l.height, l.min.iter().zip(&l.max).map(|(a, b)| Vec2::new(*a, *b)).collect()))
             .collect();
         out.min_max_pyramid = Some(MinMaxPyramid::new(levels)?);
     }
@@ -310,37 +247,18 @@ pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<RMateria
             // The renderer's hardness is a gain on the deepest blocker: the inverse of a band width.
             params.shadow_hardness = if softness > 1e-3 { (1.0 / softness).min(1e3) } else { 1e3 };
         }
-        Shadows::Horizon { directions, softness, .. } => {
-            let hz = baked(run, maps.horizon, "horizon maps")?.ok_or_else(|| map_error("horizon maps", "not planned"))?;
-            out.horizon_maps = Some(horizon_maps(hz, directions)?);
+        Shadows::Horizon { softness, .. } => {
+            let Some(ProductData::HorizonMap(hz)) = baked(run, maps.horizon, "horizon maps")? else {
+                return Err(map_error("horizon maps", "not planned"));
+            };
+            let (w, h) = (hz.width(), hz.height());
+            out.horizon_maps = Some(HorizonMaps::new(w, h, hz.directions().count(), hz.as_slice().to_vec())?);
             out.horizon_softness = softness;
         }
     }
     out.parallax = params;
     out.validate()?;
     Ok(out)
-}
-
-/// Horizon maps as the renderer takes them, from the bake's `directions / 4` RGBA maps (channel
-/// `c` of map `i` holds azimuth `4 i + c`).
-fn horizon_maps(maps: &[Map], directions: u32) -> Result<HorizonMaps, RenderSceneError> {
-    let what = "horizon maps";
-    let first = maps.first().ok_or_else(|| map_error(what, "no map"))?;
-    let (w, h) = (first.width, first.height);
-    if directions as usize != 4 * maps.len() || maps.iter().any(|m| m.width != w || m.height != h || m.channels != 4) {
-        return Err(map_error(what, format!("{} maps of mixed shapes for {directions} directions", maps.len())));
-    }
-    let n = w as usize * h as usize;
-    let count = directions as usize;
-    let mut data = vec![0.0f32; n * count];
-    for (i, m) in maps.iter().enumerate() {
-        for t in 0..n {
-            for c in 0..4 {
-                data[t * count + 4 * i + c] = m.data[t * 4 + c];
-            }
-        }
-    }
-    Ok(HorizonMaps::new(w, h, directions, data)?)
 }
 
 /// A scene ready to upload: meshes, material, camera and lights.
@@ -361,8 +279,11 @@ pub struct Prepared {
 /// # Errors
 /// [`RenderSceneError::NoSuchScene`], and as [`material`] and [`meshes`].
 pub fn prepare(scene: &Scene, plan: &Plan, index: usize, run: &Baked) -> Result<Prepared, RenderSceneError> {
+    if plan.purpose != Purpose::Render {
+        return Err(RenderSceneError::NotForRender);
+    }
     let maps = plan.scenes.get(index).ok_or(RenderSceneError::NoSuchScene { index, scenes: plan.scenes.len() })?;
-    Ok(Prepared { meshes: meshes(scene)?, material: material(scene, maps, run)?, camera: camera(scene), lights: lights(scene) })
+    Ok(Prepared { meshes: meshes(scene)?, material: material(scene, maps, run)?, camera: scene.camera, lights: scene.lights.clone() })
 }
 
 impl Prepared {

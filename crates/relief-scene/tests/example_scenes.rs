@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use relief_scene::{Cache, Plan, Product, Scene, Shadows};
+use relief_scene::{Cache, Plan, Product, Purpose, Scene, Shadows};
 
 fn scenes() -> Vec<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
@@ -22,7 +22,8 @@ fn every_example_scene_loads_and_plans() {
     let cache = Cache::new(std::env::temp_dir().join(format!("relief-scene-examples-{}", std::process::id())));
     for f in &files {
         let scene = Scene::load(f).unwrap_or_else(|e| panic!("{e}"));
-        let plan = Plan::new(&scene, &cache).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        for purpose in [Purpose::Render, Purpose::Export] {
+        let plan = Plan::new(&scene, &cache, purpose).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
         assert_eq!(plan.variants.len(), 1, "{}", f.display());
         let has = |p: &dyn Fn(&Product) -> bool| plan.bakes.iter().any(|b| p(&b.product));
         assert_eq!(has(&|p| *p == Product::NormalMap), scene.technique.uses_normal_map(), "{}", f.display());
@@ -34,5 +35,11 @@ fn every_example_scene_loads_and_plans() {
         );
         assert_eq!(has(&|p| matches!(p, Product::ConeMap { .. })), scene.technique.needs_cone_map());
         assert_eq!(has(&|p| *p == Product::MinMaxPyramid), scene.technique.needs_min_max());
+        assert_eq!(has(&|p| *p == Product::NormalMips), purpose == Purpose::Render && scene.technique.uses_normal_map());
+        assert_eq!(
+            has(&|p| *p == Product::AmbientOcclusion),
+            purpose == Purpose::Export && matches!(scene.shadows, Shadows::Horizon { .. })
+        );
+        }
     }
 }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 
 use relief_io::{Limits, read_raster};
-use relief_scene::{Cache, Manifest, Plan, Scene, StageBakers, execute, export};
+use relief_scene::{Cache, Manifest, Plan, Purpose, Scene, StageBakers, execute, export};
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("relief-scene-manifest-{name}-{}", std::process::id()));
@@ -21,7 +21,7 @@ fn bake(d: &Path, technique: &str, shadows: &str, y_down: bool) -> (Manifest, Pa
     );
     let scene = Scene::from_toml(&text, &d.join("scene.toml")).unwrap();
     let cache = Cache::new(d.join("cache"));
-    let plan = Plan::new(&scene, &cache).unwrap();
+    let plan = Plan::new(&scene, &cache, Purpose::Export).unwrap();
     let baked = execute(&plan, &cache, &StageBakers, &mut |_, _| {}).unwrap();
     let out = d.join(format!("out-{technique}"));
     let manifest = export(&scene, &plan, 0, &baked, &out, y_down).unwrap();

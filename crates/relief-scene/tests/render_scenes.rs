@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use relief_render::{RenderError, Renderer, RendererOptions};
-use relief_scene::render::{prepare, skip_for_render};
-use relief_scene::{Cache, Outcome, Plan, Scene, StageBakers, execute_except};
+use relief_scene::render::prepare;
+use relief_scene::{Cache, Plan, Product, Purpose, Scene, StageBakers, execute};
 
 fn scenes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
@@ -42,8 +42,8 @@ fn every_scene_renders() {
     let cache = temp_cache("render-scenes");
     for file in &files {
         let scene = Scene::load(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
-        let plan = Plan::new(&scene, &cache).unwrap();
-        let run = execute_except(&plan, &cache, &StageBakers, &skip_for_render, &mut |_, _| {}).unwrap();
+        let plan = Plan::new(&scene, &cache, Purpose::Render).unwrap();
+        let run = execute(&plan, &cache, &StageBakers, &mut |_, _| {}).unwrap();
         let prepared = prepare(&scene, &plan, 0, &run).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
         let image = prepared.render(&renderer, 64, 64).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
         assert_eq!((image.width(), image.height()), (64, 64));
@@ -69,8 +69,8 @@ fn every_scene_renders() {
 fn baked_for_render(file: &str, f: impl FnOnce(&Scene, &Plan, &relief_scene::Baked)) {
     let cache = temp_cache(file);
     let scene = Scene::load(&scenes_dir().join(file)).unwrap();
-    let plan = Plan::new(&scene, &cache).unwrap();
-    let run = execute_except(&plan, &cache, &StageBakers, &skip_for_render, &mut |_, _| {}).unwrap();
+    let plan = Plan::new(&scene, &cache, Purpose::Render).unwrap();
+    let run = execute(&plan, &cache, &StageBakers, &mut |_, _| {}).unwrap();
     f(&scene, &plan, &run);
     let _ = std::fs::remove_dir_all(cache.dir());
 }
@@ -100,16 +100,17 @@ fn scene_normal_maps_carry_their_mip_chain() {
 
 #[test]
 fn a_render_bakes_only_what_it_draws() {
-    // The horizon scene plans an ambient-occlusion map (exports carry it); a render skips it and
-    // still prepares, so the renderer reads nothing it was not given.
+    // The horizon scene's export carries an ambient-occlusion map; its render plan leaves it out
+    // (the renderer reads the horizon maps themselves) and still prepares.
     baked_for_render("rocks-horizon.toml", |scene, plan, run| {
-        let ao = plan.scenes[0].ambient_occlusion.expect("horizon shadows plan an AO map");
-        let skipped: Vec<usize> = (0..plan.bakes.len()).filter(|&i| skip_for_render(&plan.bakes[i])).collect();
-        assert_eq!(skipped, vec![ao], "only the AO map is left out of this scene's render");
-        assert_eq!(run.outcomes[ao], Outcome::Skipped);
-        assert!(run.maps[ao].is_empty());
+        assert_eq!(plan.scenes[0].ambient_occlusion, None);
+        assert!(!plan.bakes.iter().any(|b| b.product == Product::AmbientOcclusion));
+        assert_eq!(run.products.len(), plan.bakes.len());
         let prepared = prepare(scene, plan, 0, run).unwrap();
         assert!(prepared.material.horizon_maps.is_some());
+        let export = Plan::new(scene, &Cache::new(std::env::temp_dir()), Purpose::Export).unwrap();
+        assert!(export.scenes[0].ambient_occlusion.is_some(), "the export plan keeps the AO map");
+        assert!(matches!(prepare(scene, &export, 0, run), Err(relief_scene::render::RenderSceneError::NotForRender)));
     });
 }
 

@@ -4,7 +4,8 @@ use std::path::{Path, PathBuf};
 
 use relief_field::Edge;
 use relief_field::procedural::Generator;
-use relief_scene::{Albedo, HeightSource, Light, Mesh, Primitive, Scene, SceneError, Shadows, Technique};
+use relief_render::Light;
+use relief_scene::{Albedo, HeightSource, MeshSource, Primitive, Scene, SceneError, Shadows, Technique};
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("relief-scene-file-{name}-{}", std::process::id()));
@@ -73,8 +74,8 @@ color = [1.0, 0.5, 0.25]
 fn a_full_scene_reads_as_written() {
     let s = parse(&dir("full"), FULL).unwrap();
     assert_eq!(s.size, (320, 200));
-    assert_eq!(s.camera.fov_degrees, 50.0);
-    assert_eq!(s.mesh, Mesh::Primitive(Primitive::Plane));
+    assert_eq!(s.camera.fov_y, 50f32.to_radians());
+    assert_eq!(s.mesh, MeshSource::Primitive(Primitive::Plane));
     assert_eq!(s.material.albedo, Albedo::Color(glam::Vec3::new(0.7, 0.3, 0.2)));
     assert_eq!(s.material.amplitude, 0.04);
     assert_eq!(s.material.edge, Edge::Clamp);
@@ -87,18 +88,19 @@ fn a_full_scene_reads_as_written() {
     assert_eq!(s.technique, Technique::Pom);
     assert_eq!((s.params.min_steps, s.params.max_steps), (4, 16));
     assert_eq!(s.shadows, Shadows::Horizon { directions: 16, softness: 0.1, max_distance: None });
-    assert_eq!(s.lights.len(), 2);
-    assert!(matches!(s.lights[0], Light::Directional { intensity: 2.0, .. }));
-    assert!(matches!(s.lights[1], Light::Point { .. }));
+    assert_eq!(s.lights.lights.len(), 2);
+    // The renderer's terms: towards the light, the intensity folded into the colour.
+    assert_eq!(s.lights.lights[0], Light::Directional { towards: glam::Vec3::Y, color: glam::Vec3::splat(2.0) });
+    assert!(matches!(s.lights.lights[1], Light::Point { .. }));
 }
 
 #[test]
 fn an_empty_scene_is_the_smooth_sphere() {
     let s = parse(&dir("empty"), "").unwrap();
-    assert_eq!(s.mesh, Mesh::Primitive(Primitive::Sphere));
+    assert_eq!(s.mesh, MeshSource::Primitive(Primitive::Sphere));
     assert_eq!(s.technique, Technique::None);
     assert_eq!(s.shadows, Shadows::None);
-    assert_eq!(s.lights.len(), 1);
+    assert_eq!(s.lights.lights.len(), 1);
 }
 
 #[test]

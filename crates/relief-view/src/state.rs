@@ -3,7 +3,8 @@
 //! [`Action`]s; applying one says what the window must do about it ([`Effect`]).
 
 use glam::{Mat3, Vec3};
-use relief_scene::{Light, Scene, Shadows, Technique};
+use relief_render::Light;
+use relief_scene::{Scene, Shadows, Technique};
 use winit::keyboard::{Key, NamedKey};
 
 /// Degrees the light turns per arrow-key press.
@@ -178,8 +179,8 @@ pub fn direction(azimuth: f32, elevation: f32) -> Vec3 {
 }
 
 fn light_of(scene: &Scene) -> Vec3 {
-    match scene.lights.first() {
-        Some(Light::Directional { direction, .. }) => (-*direction).normalize_or(Vec3::Y),
+    match scene.lights.lights.first() {
+        Some(Light::Directional { towards, .. }) => towards.normalize_or(Vec3::Y),
         Some(Light::Point { position, .. }) => (*position - scene.camera.target).normalize_or(Vec3::Y),
         None => Vec3::Y,
     }
@@ -204,15 +205,13 @@ impl ViewState {
     /// The renderer's camera for this state.
     #[must_use]
     pub fn camera(&self) -> relief_render::Camera {
-        let mut c = relief_scene::render::camera(&self.scene);
-        c.eye = self.eye;
-        c
+        relief_render::Camera { eye: self.eye, ..self.scene.camera }
     }
 
     /// The renderer's lights: the scene's, with the first one moved to [`ViewState::light`].
     #[must_use]
     pub fn lights(&self) -> relief_render::Lights {
-        let mut lights = relief_scene::render::lights(&self.scene);
+        let mut lights = self.scene.lights.clone();
         if let Some(first) = lights.lights.first_mut() {
             match first {
                 relief_render::Light::Directional { towards, .. } => *towards = self.light,

@@ -5,8 +5,8 @@
 use std::sync::mpsc;
 use std::thread;
 
-use relief_scene::render::{Prepared, prepare, skip_for_render};
-use relief_scene::{Cache, Outcome, Plan, Scene, StageBakers, execute_except};
+use relief_scene::render::{Prepared, prepare};
+use relief_scene::{Cache, Outcome, Plan, Purpose, Scene, StageBakers, error_chain, execute};
 
 /// What the baker reports.
 #[derive(Debug)]
@@ -90,24 +90,24 @@ impl Drop for Baker {
 
 fn bake(generation: u64, scene: Scene, cache: &Cache, report: &impl Fn(Update)) -> Update {
     let fail = |scene: Scene, e: String| Update::Ready { generation, scene: Box::new(scene), result: Err(e), baked: 0, cached: 0 };
-    let plan = match Plan::new(&scene, cache) {
+    let plan = match Plan::new(&scene, cache, Purpose::Render) {
         Ok(p) => p,
-        Err(e) => return fail(scene, e.to_string()),
+        Err(e) => return fail(scene, error_chain(&e)),
     };
     let pending: Vec<String> = plan
         .bakes
         .iter()
-        .filter(|b| !b.cached && !skip_for_render(b))
+        .filter(|b| !b.cached)
         .map(|b| b.product.to_string())
         .collect();
     report(Update::Baking { generation, what: pending.join(", ") });
-    let run = match execute_except(&plan, cache, &StageBakers, &skip_for_render, &mut |_, _| {}) {
+    let run = match execute(&plan, cache, &StageBakers, &mut |_, _| {}) {
         Ok(r) => r,
-        Err(e) => return fail(scene, e.to_string()),
+        Err(e) => return fail(scene, error_chain(&e)),
     };
     let count = |o: Outcome| run.outcomes.iter().filter(|x| **x == o).count();
     let (baked, cached) = (count(Outcome::Baked), count(Outcome::Cached));
-    let result = prepare(&scene, &plan, 0, &run).map(Box::new).map_err(|e| e.to_string());
+    let result = prepare(&scene, &plan, 0, &run).map(Box::new).map_err(|e| error_chain(&e));
     Update::Ready { generation, scene: Box::new(scene), result, baked, cached }
 }
 

@@ -309,8 +309,8 @@ fn headless(renderer: &Renderer, file: &Path, cache: &Cache, technique: Techniqu
 
 fn render_scene(renderer: &Renderer, scene: &Scene, cache: &Cache, size: (u32, u32)) -> RgbaImage {
     let scene = scene.clone();
-    let plan = Plan::new(&scene, cache).unwrap();
-    let run = relief_scene::execute_except(&plan, cache, &relief_scene::StageBakers, &relief_scene::render::skip_for_render, &mut |_, _| {}).unwrap();
+    let plan = Plan::new(&scene, cache, relief_scene::Purpose::Render).unwrap();
+    let run = relief_scene::execute(&plan, cache, &relief_scene::StageBakers, &mut |_, _| {}).unwrap();
     let prepared = relief_scene::render::prepare(&scene, &plan, 0, &run).unwrap();
     prepared.render(renderer, size.0, size.1).unwrap()
 }

@@ -7,7 +7,7 @@
 use std::path::PathBuf;
 
 use relief_field::Edge;
-use relief_scene::{HeightSource, Plan, Scene, Shadows, StageBakers};
+use relief_scene::{HeightSource, Plan, Purpose, Scene, Shadows, StageBakers};
 
 use crate::cmd::plan::{cache_arg, technique_arg};
 use crate::error::{CliError, CliResult};
@@ -134,17 +134,16 @@ pub fn run(args: Args) -> CliResult {
     }
 
     let cache = cache_arg(args.cache);
-    let plan = Plan::new(&scene, &cache).map_err(CliError::failed)?;
+    let plan = Plan::new(&scene, &cache, Purpose::Export).map_err(CliError::failed)?;
     // Tangents belong in the mesh, not in a map folder: `relief tangents` writes them into the glTF.
-    let skip = |b: &relief_scene::Bake| b.product == relief_scene::Product::Tangents;
-    if plan.bakes.iter().any(skip) {
+    let tangent_frame = scene.technique.is_tangent_space() || scene.shadows != Shadows::None;
+    if tangent_frame && !scene.mesh.has_tangents() {
         eprintln!("  note: the mesh has no tangents; `relief tangents` adds them to the glTF (not a map, so not written here)");
     }
-    let baked = relief_scene::execute_except(&plan, &cache, &StageBakers, &skip, &mut |bake, outcome| {
+    let baked = relief_scene::execute(&plan, &cache, &StageBakers, &mut |bake, outcome| {
         let what = match outcome {
             relief_scene::Outcome::Baked => "baked  ",
             relief_scene::Outcome::Cached => "cached ",
-            relief_scene::Outcome::Skipped => "skipped",
         };
         eprintln!("  {what} {}", bake.product);
     })

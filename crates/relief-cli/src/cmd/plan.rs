@@ -1,9 +1,10 @@
-//! `relief plan SCENE`: print what rendering a scene would bake (and what is already cached) and
-//! which pipeline variants it would compile, without doing any of it.
+//! `relief plan SCENE`: print what rendering a scene (or, with `--export`, baking its files) would
+//! bake, what is already cached, and which pipeline variants it would compile, without doing any
+//! of it.
 
 use std::path::PathBuf;
 
-use relief_scene::{Cache, Plan, Scene, Technique};
+use relief_scene::{Cache, MeshSource, Plan, Purpose, Scene, Technique};
 
 use crate::error::{CliError, CliResult};
 
@@ -19,6 +20,10 @@ pub struct Args {
     /// The bake cache [default: $RELIEF_CACHE, else the user's cache folder /relief].
     #[arg(long, value_name = "DIR")]
     pub cache: Option<PathBuf>,
+    /// Plan `relief bake`'s files (with the ambient-occlusion map, without mip chains) instead of
+    /// a render.
+    #[arg(long)]
+    pub export: bool,
 }
 
 /// A technique named on the command line, or a usage error listing the names.
@@ -42,19 +47,31 @@ pub fn run(args: Args) -> CliResult {
         scene = scene.with_technique(t).map_err(CliError::usage)?;
     }
     let cache = cache_arg(args.cache);
-    let plan = Plan::new(&scene, &cache).map_err(CliError::failed)?;
+    let purpose = if args.export { Purpose::Export } else { Purpose::Render };
+    let plan = Plan::new(&scene, &cache, purpose).map_err(CliError::failed)?;
     println!(
         "scene {}: {} on a {}, {}x{}",
         args.scene.display(),
         scene.technique,
         match &scene.mesh {
-            relief_scene::Mesh::Primitive(p) => p.name().to_string(),
-            relief_scene::Mesh::Gltf { path, .. } => path.display().to_string(),
+            MeshSource::Primitive(p) => p.name().to_string(),
+            MeshSource::Gltf { path, .. } => path.display().to_string(),
         },
         scene.size.0,
         scene.size.1
     );
     println!("cache {}", cache.dir().display());
+    let tangent_frame = scene.technique.is_tangent_space() || scene.shadows != relief_scene::Shadows::None;
+    if let MeshSource::Gltf { path, .. } = &scene.mesh
+        && tangent_frame
+        && !scene.mesh.has_tangents()
+    {
+        let name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+        println!(
+            "tangents: {name} has none; the renderer computes MikkTSpace tangents when it loads the mesh \
+             (`relief tangents` writes them into the file)"
+        );
+    }
     print!("{plan}");
     Ok(())
 }

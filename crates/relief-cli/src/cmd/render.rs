@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use relief_render::{Renderer, RendererOptions};
-use relief_scene::{Albedo, Baked, Cache, HeightSource, Outcome, Plan, Scene, StageBakers};
+use relief_scene::{Albedo, Baked, Cache, HeightSource, Outcome, Plan, Purpose, Scene, StageBakers};
 
 use crate::cmd::plan::{cache_arg, technique_arg};
 use crate::error::{CliError, CliResult};
@@ -66,7 +66,7 @@ pub fn bake(plan: &Plan, cache: &Cache) -> Result<Baked, CliError> {
     if let Some(b) = &bar {
         b.set_message(next.next().unwrap_or_default());
     }
-    let run = relief_scene::execute_except(plan, cache, &StageBakers, &relief_scene::render::skip_for_render, &mut |_, outcome| {
+    let run = relief_scene::execute(plan, cache, &StageBakers, &mut |_, outcome| {
         if let (Some(b), Outcome::Baked) = (&bar, outcome) {
             b.inc(1);
             b.set_message(next.next().unwrap_or_default());
@@ -105,7 +105,7 @@ pub fn scene_inputs(scene: &Scene, scene_file: &Path) -> Vec<PathBuf> {
     if let Some(n) = &scene.material.normal_map {
         inputs.push(n.path.clone());
     }
-    if let relief_scene::Mesh::Gltf { info, .. } = &scene.mesh {
+    if let relief_scene::MeshSource::Gltf { info, .. } = &scene.mesh {
         inputs.extend(info.files.iter().cloned());
     }
     inputs
@@ -128,7 +128,7 @@ pub fn run(args: Args) -> CliResult {
     // The adapter first: without one there is no point baking.
     let renderer = renderer()?;
     let cache = cache_arg(args.cache);
-    let plan = Plan::new(&scene, &cache).map_err(CliError::failed)?;
+    let plan = Plan::new(&scene, &cache, Purpose::Render).map_err(CliError::failed)?;
     let run = bake(&plan, &cache)?;
     let prepared = relief_scene::render::prepare(&scene, &plan, 0, &run).map_err(CliError::failed)?;
     let image = prepared.render(&renderer, width, height).map_err(CliError::failed)?;

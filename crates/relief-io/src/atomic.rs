@@ -51,7 +51,7 @@ pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut File) -> std::io::Result<()>,
 ) -> Result<(), IoError> {
-    let io = |source: std::io::Error| IoError::Io { path: path.to_path_buf(), source };
+    let io = |source: std::io::Error| IoError::write(path, source);
     let name = path.file_name().ok_or_else(|| {
         io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "the output path names no file"))
     })?;

@@ -1,5 +1,9 @@
 //! Files in and out for relief: height and normal images (PNG, JPEG, EXR), glTF meshes, atomic writes.
 //!
+//! relief-io depends on relief-tangent: [`relief_tangent::Mesh`] is the workspace's one mesh type,
+//! which glTF primitives are read into, and [`gltf::GltfFile::add_tangents`] is the tangent
+//! stage's glTF in and out (it runs relief-tangent on each primitive and writes `TANGENT` back).
+//!
 //! # Conventions at the file boundary
 //!
 //! * **Rows.** relief's rasters and height fields keep row 0 at `v = 0`, the *bottom* of the
@@ -29,7 +33,7 @@
 //! ```
 #![deny(missing_docs)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 mod atomic;
 pub mod gltf;
@@ -61,16 +65,21 @@ impl Default for Limits {
     }
 }
 
-/// Why a file could not be read or written. Every message is one line, names the file where there
-/// is one, and says the cause.
+/// Why a file could not be read or written. Every message is one line and names the file where
+/// there is one; an underlying error (the operating system's, for [`IoError::Io`]) is the
+/// [`source`](std::error::Error::source), not repeated in the message, so a program that prints
+/// the chain prints each cause once.
 #[derive(Debug, thiserror::Error)]
 pub enum IoError {
     /// The operating system refused (missing file, no permission, full disk...).
-    #[error("{}: {source}", path.display())]
+    #[error("{}: cannot {op}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
+        /// Whether it was being read or written.
+        op: FileOp,
         /// The cause.
+        #[source]
         source: std::io::Error,
     },
     /// The file is neither PNG, JPEG nor OpenEXR.
@@ -163,6 +172,57 @@ pub enum IoError {
     #[error("bad raster: {0}")]
     BadRaster(String),
     /// The values do not make a height field.
-    #[error("{0}")]
+    #[error(transparent)]
     Field(#[from] relief_field::FieldError),
+}
+
+impl IoError {
+    /// [`IoError::Io`] for a file being read.
+    pub(crate) fn read(path: &Path, source: std::io::Error) -> Self {
+        Self::Io { path: path.to_path_buf(), op: FileOp::Read, source }
+    }
+
+    /// [`IoError::Io`] for a file being written.
+    pub(crate) fn write(path: &Path, source: std::io::Error) -> Self {
+        Self::Io { path: path.to_path_buf(), op: FileOp::Write, source }
+    }
+}
+
+/// What was being done to a file when the operating system refused ([`IoError::Io`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FileOp {
+    /// Opening or reading it.
+    Read,
+    /// Creating, writing, syncing or renaming it (or its temporary file).
+    Write,
+}
+
+impl std::fmt::Display for FileOp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FileOp::Read => "read",
+            FileOp::Write => "write",
+        })
+    }
+}
+
+/// Test helpers for error chains.
+#[cfg(test)]
+pub(crate) mod chain {
+    use std::error::Error;
+
+    /// The message of `e` and of every source under it, joined by ": ", as a program that prints
+    /// the chain shows it; and checks on the way down that no message repeats its source's.
+    pub(crate) fn chain(e: &dyn Error) -> String {
+        let mut out = e.to_string();
+        let mut cur = e;
+        while let Some(s) = cur.source() {
+            let (outer, inner) = (cur.to_string(), s.to_string());
+            assert!(!outer.contains(&inner), "the message {outer:?} repeats its source's {inner:?}");
+            out.push_str(": ");
+            out.push_str(&inner);
+            cur = s;
+        }
+        out
+    }
 }

@@ -1,0 +1,117 @@
+//! Encoding rasters as PNG and OpenEXR files, written atomically.
+
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use image::{ExtendedColorType, ImageEncoder};
+
+use super::{Encoding, Format, Raster, flip_rows};
+use crate::{IoError, write_atomic};
+
+/// Writes a [`Raster`] to `path`, atomically (see [`write_atomic`]), flipping its rows so that the
+/// file's top row is `v = 1`.
+///
+/// The format follows the extension: `.png` takes [`Encoding::U8`] or [`Encoding::U16`] (1
+/// channel = gray, 2 = gray + alpha, 3 = RGB, 4 = RGBA; values clamped into `[0, 1]` and rounded to
+/// nearest, written as they are: no gamma or sRGB chunk, no conversion); `.exr` takes
+/// [`Encoding::F32`] (channels named Y; R, G; R, G, B; R, G, B, A; lossless
+/// compression). Any other pairing is refused before anything is written.
+///
+/// # Errors
+/// [`IoError::BadRaster`], [`IoError::NotFinite`] for a NaN or infinite value,
+/// [`IoError::UnknownExtension`], [`IoError::EncodingMismatch`], [`IoError::Io`].
+pub fn write_raster(path: &Path, raster: &Raster, encoding: Encoding) -> Result<(), IoError> {
+    raster.check()?;
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .ok_or_else(|| IoError::UnknownExtension { path: path.to_path_buf() })?;
+    let format = match ext.as_str() {
+        "png" => Format::Png,
+        "exr" => Format::Exr,
+        _ => return Err(IoError::UnknownExtension { path: path.to_path_buf() }),
+    };
+    match (format, encoding) {
+        (Format::Png, Encoding::U8 | Encoding::U16) | (Format::Exr, Encoding::F32) => {}
+        _ => return Err(IoError::EncodingMismatch { path: path.to_path_buf(), encoding }),
+    }
+    let c = usize::from(raster.channels);
+    let w = raster.width as usize;
+    if let Some(k) = raster.data.iter().position(|v| !v.is_finite()) {
+        let t = k / c;
+        return Err(IoError::NotFinite {
+            path: path.to_path_buf(),
+            x: (t % w) as u32,
+            y: raster.height - 1 - (t / w) as u32,
+            value: raster.data[k],
+        });
+    }
+    let mut top_first = raster.data.clone();
+    flip_rows(&mut top_first, w * c);
+    match format {
+        Format::Png => write_png(path, raster, &top_first, encoding),
+        _ => write_exr(path, raster, &top_first),
+    }
+}
+
+fn write_png(path: &Path, raster: &Raster, values: &[f32], encoding: Encoding) -> Result<(), IoError> {
+    let (bytes, color) = match encoding {
+        Encoding::U8 => {
+            let b: Vec<u8> = values.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8).collect();
+            let color = [ExtendedColorType::L8, ExtendedColorType::La8, ExtendedColorType::Rgb8, ExtendedColorType::Rgba8]
+                [usize::from(raster.channels) - 1];
+            (b, color)
+        }
+        _ => {
+            // The encoder takes native-endian words and writes PNG's big-endian itself.
+            let b: Vec<u8> = values
+                .iter()
+                .flat_map(|v| ((v.clamp(0.0, 1.0) * 65535.0).round() as u16).to_ne_bytes())
+                .collect();
+            let color = [ExtendedColorType::L16, ExtendedColorType::La16, ExtendedColorType::Rgb16, ExtendedColorType::Rgba16]
+                [usize::from(raster.channels) - 1];
+            (b, color)
+        }
+    };
+    write_atomic(path, |file| {
+        let mut out = BufWriter::new(file);
+        image::codecs::png::PngEncoder::new(&mut out)
+            .write_image(&bytes, raster.width, raster.height, color)
+            .map_err(std::io::Error::other)?;
+        out.flush()
+    })
+}
+
+fn write_exr(path: &Path, raster: &Raster, values: &[f32]) -> Result<(), IoError> {
+    use exr::prelude::{AnyChannel, AnyChannels, FlatSamples, Image, Layer, LayerAttributes, SmallVec, WritableImage};
+    let c = usize::from(raster.channels);
+    let names: &[&str] = match c {
+        1 => &["Y"],
+        2 => &["R", "G"],
+        3 => &["R", "G", "B"],
+        _ => &["R", "G", "B", "A"],
+    };
+    let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = names
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            let samples: Vec<f32> = values.iter().skip(k).step_by(c).copied().collect();
+            AnyChannel::new(*name, FlatSamples::F32(samples))
+        })
+        .collect();
+    let layer = Layer::new(
+        (raster.width as usize, raster.height as usize),
+        LayerAttributes::default(),
+        exr::prelude::Encoding::FAST_LOSSLESS,
+        AnyChannels::sort(list),
+    );
+    let image = Image::from_layer(layer);
+    write_atomic(path, |file| {
+        let out = BufWriter::new(file);
+        image.write().to_buffered(out).map_err(|e| match e {
+            exr::error::Error::Io(io) => io,
+            other => std::io::Error::other(other.to_string()),
+        })
+    })
+}

@@ -183,7 +183,7 @@ impl GltfFile {
         let elem = comp.size() * ty.multiplicity();
         let is_index = target == Some(34963);
         let stride = if is_index { elem } else { elem.div_ceil(4) * 4 };
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let offset = bin.len();

@@ -65,9 +65,12 @@ fn check_glb_header(bytes: &[u8]) -> Result<(), ParseError> {
     Ok(())
 }
 
+/// A document's JSON and its GLB's BIN chunk, if any.
+pub(super) type Parsed<'a> = (json::Root, Option<Cow<'a, [u8]>>);
+
 /// The document's JSON, unvalidated, and a GLB's BIN chunk (borrowed, not copied). The gltf
 /// crate parses both the GLB container and the JSON; nothing outside `bytes` is read.
-pub(super) fn parse_json(bytes: &[u8]) -> Result<(json::Root, Option<Cow<'_, [u8]>>), ParseError> {
+pub(super) fn parse_json(bytes: &[u8]) -> Result<Parsed<'_>, ParseError> {
     check_glb_header(bytes)?;
     if bytes.starts_with(b"glTF") {
         let glb = ::gltf::binary::Glb::from_slice(bytes).map_err(ParseError::Syntax)?;

@@ -110,6 +110,7 @@ impl GltfFile {
 
     /// Replaces one primitive's accessors by split copies plus TANGENT (and flat NORMAL), their
     /// data appended to `bin` (the new buffer, pushed after every primitive is done).
+    #[allow(clippy::too_many_arguments)]
     fn rewrite_primitive(
         &mut self,
         prim: &str,

@@ -15,7 +15,7 @@ fn position_naming_a_missing_accessor_is_an_error_not_a_panic() {
         "buffers":[{"byteLength":12,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAA"}],
         "bufferViews":[{"buffer":0,"byteLength":12}],
         "accessors":[{"bufferView":0,"componentType":5126,"count":1,"type":"VEC3","min":[0,0,0],"max":[0,0,0]}]}"#;
-    let e = GltfFile::from_slice(doc.as_bytes(), None).err().expect("refused");
+    let e = GltfFile::from_slice(doc.as_bytes(), None).expect_err("refused");
     assert!(
         matches!(
             e,
@@ -74,7 +74,7 @@ fn glb_header_shorter_than_itself_is_an_error_not_a_panic() {
         ([&b"glTF"[..], &2u32.to_le_bytes(), &11u32.to_le_bytes()].concat(), "total length of 11 bytes"),
         (b"glTF\x02\x00".to_vec(), "cut off (6 of 12 bytes)"),
     ] {
-        let e = GltfFile::from_slice(&bytes, None).err().expect("refused");
+        let e = GltfFile::from_slice(&bytes, None).expect_err("refused");
         let source = match &e {
             GltfError::Parse { path: None, source: s @ (ParseError::GlbLength { .. } | ParseError::GlbHeaderCut { .. }) } => s,
             other => panic!("{other:?}"),
@@ -353,7 +353,7 @@ fn bad_primitives_give_clear_errors() {
     assert!(message.starts_with("mesh 0 (\"relief\") primitive 0") && !message.contains("non-finite"), "{message}");
     assert!(all.contains("non-finite position"), "{all}");
 
-    let e = GltfFile::from_slice(b"not gltf", None).err().expect("refused");
+    let e = GltfFile::from_slice(b"not gltf", None).expect_err("refused");
     assert!(matches!(e, GltfError::Parse { path: None, source: ParseError::Syntax(_) }), "{e:?}");
     let path = std::env::temp_dir().join(format!("relief-gltf-test-{}.obj", std::process::id()));
     assert!(matches!(GltfFile::from_primitives(&[]).write(&path), Err(GltfError::UnknownExtension { .. })));
@@ -372,20 +372,20 @@ fn writes_atomically_and_reads_back_from_disk() {
         let back = GltfFile::read(&p).unwrap();
         assert!(back.primitive_tangents(0, 0).unwrap().is_some());
     }
-    let e = GltfFile::read(&d.join("missing.glb")).err().expect("refused");
+    let e = GltfFile::read(&d.join("missing.glb")).expect_err("refused");
     assert!(matches!(e, GltfError::Io(IoError::Io { op: FileOp::Read, .. })), "{e:?}");
     assert!(e.to_string().ends_with("missing.glb: cannot read"), "{e}");
     // The file that is not glTF is named, the parser's reason follows once.
     let junk = d.join("junk.gltf");
     std::fs::write(&junk, b"{not json").unwrap();
-    let e = GltfFile::read(&junk).err().expect("refused");
+    let e = GltfFile::read(&junk).expect_err("refused");
     assert!(matches!(&e, GltfError::Parse { path: Some(p), source: ParseError::Syntax(_) } if *p == junk), "{e:?}");
     let all = chain(&e);
     assert!(all.starts_with(&format!("{}: not a valid glTF/GLB file: ", junk.display())) && all.contains("line 1"), "{all}");
     // A buffer file that is missing: the file, then the buffer, then the system's reason.
     let nobuf = d.join("nobuf.gltf");
     std::fs::write(&nobuf, br#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":4,"uri":"absent.bin"}]}"#).unwrap();
-    let e = GltfFile::read(&nobuf).err().expect("refused");
+    let e = GltfFile::read(&nobuf).expect_err("refused");
     assert!(matches!(e, GltfError::Parse { source: ParseError::Buffers(_), .. }), "{e:?}");
     assert!(chain(&e).contains("not a valid glTF/GLB file: a buffer cannot be loaded: "), "{}", chain(&e));
     std::fs::remove_dir_all(&d).unwrap();
@@ -519,7 +519,7 @@ fn probe_refuses_what_is_not_a_mesh_with_typed_errors() {
         assert!(all.starts_with(&p.display().to_string()) && !all.contains('\n'), "{name}: {all}");
     }
     let missing = dir.join("none.gltf");
-    let e = probe(&missing).err().expect("refused");
+    let e = probe(&missing).expect_err("refused");
     assert!(matches!(&e, GltfError::Io(IoError::Io { path, op: FileOp::Read, .. }) if *path == missing), "{e:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

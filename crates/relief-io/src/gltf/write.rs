@@ -30,13 +30,13 @@ impl GltfFile {
         let mut data = Vec::new();
         let mut offsets = Vec::new();
         for b in &self.buffers {
-            while data.len() % 8 != 0 {
+            while !data.len().is_multiple_of(8) {
                 data.push(0);
             }
             offsets.push(data.len() as u64);
             data.extend_from_slice(b);
         }
-        while data.len() % 4 != 0 {
+        while !data.len().is_multiple_of(4) {
             data.push(0);
         }
         for v in &mut root.buffer_views {

@@ -41,7 +41,7 @@ fn sniff(path: &Path, file: &mut File) -> Result<Format, IoError> {
 /// Integer formats give values in `[0, 1]` (`byte / 255`, `word / 65535`), never sRGB-decoded.
 /// EXR channels are read as 32-bit floats as they are, in the order R, G, B, A (or Y, A for a
 /// luminance file; any other channel names in their stored order); NaN and infinities are kept here
-/// and refused by [`read_height`]. The format is told by the file's first bytes.
+/// and refused by [`read_height`](super::read_height). The format is told by the file's first bytes.
 ///
 /// The image's size is checked against `limits` from its header, before any pixel memory is
 /// allocated.

@@ -75,6 +75,9 @@ pub fn read_height(path: &Path, opts: &HeightReadOptions) -> Result<HeightField,
     height_from_raster(path, &raster, opts)
 }
 
+/// Picks a texel's height from its channel values.
+type Pick = Box<dyn Fn(&[f32]) -> f32>;
+
 /// Turns a raster already read from `path` into heights, as [`read_height`] does.
 ///
 /// # Errors
@@ -83,7 +86,7 @@ pub fn height_from_raster(path: &Path, raster: &Raster, opts: &HeightReadOptions
     raster.check()?;
     let c = usize::from(raster.channels);
     let gray = c <= 2;
-    let pick: Box<dyn Fn(&[f32]) -> f32> = match (opts.channel, gray) {
+    let pick: Pick = match (opts.channel, gray) {
         (HeightChannel::Alpha, _) if c == 2 || c == 4 => Box::new(move |t: &[f32]| t[c - 1]),
         (HeightChannel::Alpha, _) => {
             return Err(IoError::MissingChannel { path: path.to_path_buf(), channel: opts.channel });
@@ -102,7 +105,7 @@ pub fn height_from_raster(path: &Path, raster: &Raster, opts: &HeightReadOptions
     let w = raster.width as usize;
     let top_row = |k: usize| (k % w) as u32;
     let file_y = |k: usize| raster.height - 1 - (k / w) as u32;
-    let mut data: Vec<f32> = raster.data.chunks_exact(c).map(|t| pick(t)).collect();
+    let mut data: Vec<f32> = raster.data.chunks_exact(c).map(&pick).collect();
     for (k, &value) in data.iter().enumerate() {
         if !value.is_finite() {
             return Err(IoError::NotFinite { path: path.to_path_buf(), x: top_row(k), y: file_y(k), value });

@@ -78,6 +78,9 @@ pub enum SceneError {
         #[source]
         source: Cause,
     },
+    /// A glTF file the scene names cannot be used.
+    #[error(transparent)]
+    Gltf(#[from] relief_io::gltf::GltfError),
     /// The bake cache could not be written.
     #[error("bake cache {}", path.display())]
     Cache {

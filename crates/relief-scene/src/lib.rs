@@ -95,7 +95,6 @@ pub mod bake;
 pub mod cache;
 mod error;
 pub mod export;
-pub mod gltf_probe;
 pub mod hash;
 pub mod plan;
 pub mod product;

@@ -30,12 +30,13 @@ pub enum RenderSceneError {
     #[error(transparent)]
     Render(#[from] RenderError),
     /// A baked map or a file the scene names is not what the renderer needs.
-    #[error("{what}: {message}")]
+    #[error("{what}")]
     Map {
         /// Which map or file.
         what: String,
         /// Why.
-        message: String,
+        #[source]
+        source: crate::Cause,
     },
     /// The plan was made for an export: it has no mip chains and may lack what a render reads.
     #[error("the plan was made for an export, not for rendering")]
@@ -50,8 +51,8 @@ pub enum RenderSceneError {
     },
 }
 
-fn map_error(what: impl Into<String>, message: impl ToString) -> RenderSceneError {
-    RenderSceneError::Map { what: what.into(), message: message.to_string() }
+fn map_error(what: impl Into<String>, source: impl Into<crate::Cause>) -> RenderSceneError {
+    RenderSceneError::Map { what: what.into(), source: source.into() }
 }
 
 /// The renderer's technique for a scene's.

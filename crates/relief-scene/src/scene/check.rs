@@ -17,7 +17,6 @@ use super::{
 };
 use crate::SceneError;
 use crate::error::Source;
-use crate::gltf_probe;
 
 
 fn choice<'a, T: Copy>(
@@ -146,7 +145,7 @@ fn check_mesh(src: &Source<'_>, mesh: Option<&S<RawMesh>>) -> Result<MeshSource,
         )?)),
         (None, Some(g)) => {
             let path = file(src, g, "mesh.gltf")?;
-            let info = gltf_probe::probe(&path)?;
+            let info = relief_io::gltf::probe(&path)?;
             Ok(MeshSource::Gltf { path, info })
         }
         (Some(_), Some(g)) => Err(src.invalid(&g.span(), "[mesh] takes either `primitive` or `gltf`, not both")),

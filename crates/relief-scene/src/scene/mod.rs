@@ -14,7 +14,7 @@ use relief_render::{Camera, Light, Lights};
 
 use crate::SceneError;
 use crate::error::{Source, line_column};
-use crate::gltf_probe::GltfInfo;
+use relief_io::gltf::GltfInfo;
 
 pub use crate::technique::Technique;
 

@@ -4,7 +4,13 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 use crate::RenderError;
-use crate::render::Resources;
+use crate::pipeline::PipelineKey;
+use crate::resources::Resources;
+
+/// The longest the renderer waits for the GPU to finish a frame or a read-back before it gives
+/// up with [`RenderError::Gpu`]: far beyond any frame on a software rasteriser, short enough that
+/// a device that stopped answering is an error, not a hang.
+pub const GPU_WAIT: std::time::Duration = std::time::Duration::from_secs(60);
 
 /// How to pick the adapter. The defaults follow the environment: `WGPU_BACKEND` and
 /// `WGPU_ADAPTER_NAME`.
@@ -101,7 +107,7 @@ pub struct Renderer {
     pub(crate) res: Resources,
     /// Keyed by the colour target's format too: a window's swapchain format differs from the
     /// offscreen one.
-    pub(crate) pipelines: Mutex<HashMap<(crate::pipeline::PipelineKey, wgpu::TextureFormat), wgpu::RenderPipeline>>,
+    pub(crate) pipelines: Mutex<HashMap<(PipelineKey, wgpu::TextureFormat), wgpu::RenderPipeline>>,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -343,5 +349,15 @@ impl Renderer {
             Some(e) => Err(RenderError::Gpu { during, message: e.to_string() }),
             None => Ok(out),
         }
+    }
+
+    /// Waits for the submitted work, at most [`GPU_WAIT`]: a device that stops answering (lost,
+    /// hung) gives an error instead of a hang.
+    pub(crate) fn wait(&self, during: &'static str) -> Result<(), RenderError> {
+        self.check_alive(during)?;
+        self.device
+            .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(GPU_WAIT) })
+            .map_err(|e| RenderError::Gpu { during, message: e.to_string() })?;
+        self.check_alive(during)
     }
 }

@@ -52,20 +52,48 @@
 //! constants. Each draw's pipeline is specialised for its [`FeatureSet`], so a normal-mapped mesh
 //! neither compiles nor runs parallax or horizon code. [`variants`] lists every specialisation,
 //! and [`SHADER_SOURCE`] is the source, so tools can validate all of them offline.
+//!
+//! # Modules
+//!
+//! Each module has one job. An arrow is a dependency: an import, or a call of a method that the
+//! other module adds to [`Renderer`]. There is no circle: every arrow points down the list
+//! (`tests/modules.rs` checks the imports).
+//!
+//! ```text
+//! frame     ─▶ draw, timing, resources, pipeline, scene, gpu   (render_to_view, time_frames)
+//! readback  ─▶ draw, resources, pipeline, image, scene, gpu    (render, render_probe)
+//! draw      ─▶ timing, uniforms, upload, scene, resources, pipeline, mesh, gpu
+//! timing    ─▶ gpu                       (FrameTime, the GPU timestamp queries)
+//! scene     ─▶ upload                    (Camera, Light, Lights, Scene)
+//! upload    ─▶ gpu, resources, pipeline, material, mesh   (GpuMesh, GpuMaterial)
+//! gpu       ─▶ resources, pipeline       (Renderer: adapter, device, error scopes, waits)
+//! resources ─▶ uniforms, pipeline        (formats, bind layout, shader module, textures)
+//! uniforms                               (the uniform block's layout)
+//! pipeline  ─▶ material                  (FeatureSet, variants, SHADER_SOURCE)
+//! twin      ─▶ material                  (CPU twins of the shading)
+//! material, mesh, image                  (the inputs and outputs)
+//! error                                  (RenderError, used by all)
+//! ```
 #![deny(missing_docs)]
 
+mod draw;
 mod error;
+mod frame;
 mod gpu;
 mod image;
 mod material;
 mod mesh;
 mod pipeline;
-mod render;
+mod readback;
+mod resources;
 mod scene;
+mod timing;
 pub mod twin;
+mod uniforms;
+mod upload;
 
 pub use error::RenderError;
-pub use gpu::{AdapterSummary, Renderer, RendererOptions};
+pub use gpu::{AdapterSummary, GPU_WAIT, Renderer, RendererOptions};
 pub use image::{ProbeImage, ProbeTexel, RgbaImage};
 pub use material::{
     ColorMap, ConeMap, HorizonMaps, Material, MinMaxPyramid, NormalMap, ParallaxParams, RelaxedConeMap,
@@ -73,7 +101,8 @@ pub use material::{
 };
 pub use mesh::{Mesh, Vertex};
 pub use pipeline::{FeatureSet, SHADER_SOURCE, Variant, variants};
-pub use render::{FrameTime, GPU_WAIT, GpuMaterial, GpuMesh};
+pub use timing::FrameTime;
+pub use upload::{GpuMaterial, GpuMesh};
 pub use scene::{Camera, Light, Lights, Scene};
 
 pub use relief_field::Edge;

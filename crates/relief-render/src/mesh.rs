@@ -33,7 +33,7 @@ impl Mesh {
     /// [`RenderError::Invalid`] for no triangles, an index count not a multiple of 3, an index
     /// out of range, or a non-finite attribute.
     pub fn new(vertices: Vec<Vertex>, indices: Vec<u32>) -> Result<Self, RenderError> {
-        if indices.is_empty() || indices.len() % 3 != 0 {
+        if indices.is_empty() || !indices.len().is_multiple_of(3) {
             return Err(RenderError::invalid("mesh", format!("{} indices is not a whole number of triangles", indices.len())));
         }
         if let Some(i) = indices.iter().find(|&&i| i as usize >= vertices.len()) {

@@ -2,7 +2,7 @@
 
 use glam::{Mat4, Vec3};
 
-use crate::render::{GpuMaterial, GpuMesh};
+use crate::upload::{GpuMaterial, GpuMesh};
 
 /// A perspective camera (right-handed, wgpu's `0..1` depth range).
 #[derive(Debug, Clone, Copy, PartialEq)]

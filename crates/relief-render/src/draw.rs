@@ -1,0 +1,232 @@
+//! The draw: pipelines built and cached per feature set and target format, each object's
+//! uniforms and bind group, and the scene pass recorded into a command encoder.
+
+use glam::{Mat4, Vec4};
+
+use crate::gpu::Renderer;
+use crate::mesh::Vertex;
+use crate::pipeline::{Pass, PipelineKey};
+use crate::resources::{DEPTH_FORMAT, PROBE_FORMAT, PROBE_UNCOVERED};
+use crate::scene::{Light, Lights, Scene};
+use crate::timing::Timestamps;
+use crate::uniforms::{GpuLight, Uniforms};
+use crate::upload::MaterialInner;
+use crate::RenderError;
+use relief_field::Edge;
+
+fn edge_index(edge: Edge) -> u32 {
+    match edge {
+        Edge::Clamp => 0,
+        Edge::Wrap => 1,
+        Edge::Mirror => 2,
+    }
+}
+
+impl Renderer {
+    pub(crate) fn pipeline(&self, key: PipelineKey, color_format: wgpu::TextureFormat) -> Result<wgpu::RenderPipeline, RenderError> {
+        let format = if key.pass == Pass::Probe { PROBE_FORMAT } else { color_format };
+        let mut cache = self.pipelines.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(p) = cache.get(&(key, format)) {
+            return Ok(p.clone());
+        }
+        let constants = key.features.constants();
+        let (entry, targets): (&str, Vec<Option<wgpu::ColorTargetState>>) = match key.pass {
+            Pass::Color => (key.features.fragment_entry(), vec![Some(format.into())]),
+            Pass::Probe => ("fs_probe", vec![Some(PROBE_FORMAT.into()), Some(PROBE_FORMAT.into())]),
+        };
+        let name = match key.pass {
+            Pass::Color => key.features.name(),
+            Pass::Probe => format!("{}+probe", key.features.name()),
+        };
+        let vertex_layout = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2],
+        };
+        let opts = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+        let pipeline = self
+            .scoped("pipeline creation", || {
+                self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(&name),
+                    layout: Some(&self.res.pipeline_layout),
+                    vertex: wgpu::VertexState {
+                        module: &self.res.module,
+                        entry_point: Some("vs_main"),
+                        compilation_options: opts.clone(),
+                        buffers: &[Some(vertex_layout)],
+                    },
+                    primitive: wgpu::PrimitiveState { cull_mode: Some(wgpu::Face::Back), ..Default::default() },
+                    depth_stencil: Some(wgpu::DepthStencilState {
+                        format: DEPTH_FORMAT,
+                        depth_write_enabled: Some(true),
+                        depth_compare: Some(wgpu::CompareFunction::Less),
+                        stencil: Default::default(),
+                        bias: Default::default(),
+                    }),
+                    multisample: Default::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &self.res.module,
+                        entry_point: Some(entry),
+                        compilation_options: opts.clone(),
+                        targets: &targets,
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            })
+            .map_err(|e| RenderError::Pipeline {
+                variant: name.clone(),
+                adapter: self.info.name.clone(),
+                message: match e {
+                    RenderError::Gpu { message, .. } => message,
+                    other => other.to_string(),
+                },
+            })?;
+        cache.insert((key, format), pipeline.clone());
+        Ok(pipeline)
+    }
+
+    fn uniforms(&self, scene: &Scene, transform: Mat4, m: &MaterialInner, width: u32, height: u32) -> Uniforms {
+        let finite_or = |m: Mat4, d: Mat4| if m.is_finite() { m } else { d };
+        let model = finite_or(transform, Mat4::IDENTITY);
+        let normal_matrix = finite_or(model.inverse().transpose(), Mat4::IDENTITY);
+        let handedness = if model.determinant() < 0.0 { -1.0 } else { 1.0 };
+        let p = &m.params;
+        let Lights { ambient, lights } = &scene.lights;
+        let mut gl = [GpuLight { pos_dir: [0.0; 4], color: [0.0; 4] }; 8];
+        let mut count = 0;
+        for l in lights.iter().take(8) {
+            let (pd, c) = match *l {
+                Light::Directional { towards, color } => (towards.extend(0.0), color),
+                Light::Point { position, color } => (position.extend(1.0), color),
+            };
+            if pd.is_finite() && c.is_finite() {
+                gl[count] = GpuLight { pos_dir: pd.to_array(), color: c.extend(0.0).to_array() };
+                count += 1;
+            }
+        }
+        let amplitude = p.height.as_ref().map_or(0.0, relief_field::Surface::amplitude);
+        let eye = if scene.camera.eye.is_finite() { scene.camera.eye } else { glam::Vec3::ZERO };
+        let clean = |v: glam::Vec3| if v.is_finite() { v } else { glam::Vec3::ZERO };
+        Uniforms {
+            view_proj: finite_or(scene.camera.view_projection(width, height), Mat4::IDENTITY).to_cols_array(),
+            model: model.to_cols_array(),
+            normal_matrix: normal_matrix.to_cols_array(),
+            camera_pos: eye.extend(1.0).to_array(),
+            ambient: clean(*ambient).extend(0.0).to_array(),
+            albedo: p.albedo.extend(1.0).to_array(),
+            specular: p.specular.extend(p.shininess).to_array(),
+            relief: Vec4::new(amplitude, p.horizon_softness, handedness, p.parallax.shadow_hardness).to_array(),
+            steps: [p.parallax.min_steps, p.parallax.max_steps, p.parallax.refine_steps, p.parallax.budget],
+            shadow: [p.parallax.shadow_min_steps, p.parallax.shadow_max_steps, 0, 0],
+            info: [
+                count as u32,
+                edge_index(p.effective_edge()),
+                m.pyramid.as_ref().map_or(0, |p| p.1),
+                m.horizon.as_ref().map_or(0, |h| h.1),
+            ],
+            pyramid_rows: {
+                let mut rows = [[0u32; 4]; 4];
+                if let Some(pyr) = &p.min_max_pyramid {
+                    let mut row = 0;
+                    for (k, l) in pyr.levels().iter().enumerate().take(16) {
+                        rows[k / 4][k % 4] = row;
+                        row += l.1;
+                    }
+                }
+                rows
+            },
+            lights: gl,
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn encode_scene(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        pass_kind: Pass,
+        color_format: wgpu::TextureFormat,
+        color_views: &[&wgpu::TextureView],
+        width: u32,
+        height: u32,
+        timestamps: Option<&Timestamps>,
+    ) -> Result<(), RenderError> {
+        use wgpu::util::DeviceExt;
+        let mut draws = Vec::new();
+        for obj in &scene.objects {
+            let m = &obj.material.inner;
+            let pipeline = self.pipeline(PipelineKey { features: m.features, pass: pass_kind }, color_format)?;
+            let u = self.uniforms(scene, obj.transform, m, width, height);
+            let buffer = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("uniforms"),
+                contents: bytemuck::bytes_of(&u),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let r = &self.res;
+            let pick = |v: &Option<wgpu::TextureView>, d: &wgpu::TextureView| v.as_ref().unwrap_or(d).clone();
+            let views = [
+                pick(&m.albedo, &r.dummy_filterable),
+                pick(&m.normal, &r.dummy_filterable),
+                pick(&m.height, &r.dummy_float),
+                pick(&m.cone, &r.dummy_float),
+                m.pyramid.as_ref().map_or_else(|| r.dummy_float.clone(), |p| p.0.clone()),
+                m.horizon.as_ref().map_or_else(|| r.dummy_array.clone(), |h| h.0.clone()),
+            ];
+            let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }];
+            for (k, v) in views.iter().enumerate() {
+                entries.push(wgpu::BindGroupEntry { binding: k as u32 + 1, resource: wgpu::BindingResource::TextureView(v) });
+            }
+            entries.push(wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::Sampler(&m.sampler) });
+            let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("draw"), layout: &r.layout, entries: &entries });
+            draws.push((pipeline, bind, obj.mesh.clone()));
+        }
+        let bg = scene.background;
+        let clear = match pass_kind {
+            Pass::Color => wgpu::Color { r: f64::from(bg.x), g: f64::from(bg.y), b: f64::from(bg.z), a: 1.0 },
+            Pass::Probe => wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: PROBE_UNCOVERED },
+        };
+        let attachments: Vec<Option<wgpu::RenderPassColorAttachment<'_>>> = color_views
+            .iter()
+            .map(|v| {
+                Some(wgpu::RenderPassColorAttachment {
+                    view: v,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(clear), store: wgpu::StoreOp::Store },
+                })
+            })
+            .collect();
+        let depth = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("depth"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let depth_view = depth.create_view(&Default::default());
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("scene"),
+            color_attachments: &attachments,
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &depth_view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timestamps.map(Timestamps::pass_writes),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        for (pipeline, bind, mesh) in &draws {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind, &[]);
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..mesh.count, 0, 0..1);
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,260 @@
+//! Uploads: meshes into vertex and index buffers, materials into textures and a sampler.
+
+use std::sync::Arc;
+
+use crate::gpu::Renderer;
+use crate::material::Material;
+use crate::mesh::Mesh;
+use crate::pipeline::FeatureSet;
+use crate::resources::{Level, create_texture};
+use crate::RenderError;
+use relief_field::Edge;
+
+/// A mesh on the GPU, ready to be added to a [`Scene`]. Cheap to clone.
+#[derive(Debug, Clone)]
+pub struct GpuMesh {
+    pub(crate) vertices: wgpu::Buffer,
+    pub(crate) indices: wgpu::Buffer,
+    pub(crate) count: u32,
+}
+
+/// A material on the GPU: its textures, sampler and parameters. Cheap to clone.
+#[derive(Debug, Clone)]
+pub struct GpuMaterial {
+    pub(crate) inner: Arc<MaterialInner>,
+}
+
+#[derive(Debug)]
+pub(crate) struct MaterialInner {
+    pub features: FeatureSet,
+    pub params: Material,
+    pub albedo: Option<wgpu::TextureView>,
+    pub normal: Option<wgpu::TextureView>,
+    pub height: Option<wgpu::TextureView>,
+    pub cone: Option<wgpu::TextureView>,
+    /// The pyramid atlas and its level count.
+    pub pyramid: Option<(wgpu::TextureView, u32)>,
+    /// The horizon layers and the direction count.
+    pub horizon: Option<(wgpu::TextureView, u32)>,
+    pub sampler: wgpu::Sampler,
+}
+
+impl GpuMaterial {
+    /// The pipeline features this material uses.
+    #[must_use]
+    pub fn features(&self) -> FeatureSet {
+        self.inner.features
+    }
+}
+
+/// IEEE half-precision bits of `x` (round to nearest even), for Rgba16Float uploads.
+fn f16_bits(x: f32) -> u16 {
+    let b = x.to_bits();
+    let sign = ((b >> 16) & 0x8000) as u16;
+    let exp = ((b >> 23) & 0xff) as i32;
+    let mant = b & 0x7f_ffff;
+    if exp == 0xff {
+        return sign | 0x7c00 | if mant != 0 { 0x200 } else { 0 };
+    }
+    let e = exp - 127 + 15;
+    if e >= 0x1f {
+        return sign | 0x7c00;
+    }
+    if e <= 0 {
+        if e < -10 {
+            return sign;
+        }
+        let m = mant | 0x80_0000;
+        let shift = (14 - e) as u32;
+        let half = 1u32 << (shift - 1);
+        let r = m >> shift;
+        let rem = m & ((1 << shift) - 1);
+        let r = if rem > half || (rem == half && r & 1 == 1) { r + 1 } else { r };
+        return sign | r as u16;
+    }
+    let r = (e as u32) << 10 | (mant >> 13);
+    let rem = mant & 0x1fff;
+    let r = if rem > 0x1000 || (rem == 0x1000 && r & 1 == 1) { r + 1 } else { r };
+    sign | r as u16
+}
+
+fn address_mode(edge: Edge) -> wgpu::AddressMode {
+    match edge {
+        Edge::Clamp => wgpu::AddressMode::ClampToEdge,
+        Edge::Wrap => wgpu::AddressMode::Repeat,
+        Edge::Mirror => wgpu::AddressMode::MirrorRepeat,
+    }
+}
+
+fn check_map(r: &Renderer, what: &'static str, w: u32, h: u32) -> Result<(), RenderError> {
+    if w > r.max_size || h > r.max_size {
+        return Err(RenderError::invalid(what, format!("{w}x{h} exceeds the device's {} texel limit", r.max_size)));
+    }
+    Ok(())
+}
+
+impl Renderer {
+    /// Uploads a mesh.
+    ///
+    /// # Errors
+    /// [`RenderError::Invalid`] for a mesh larger than the device's largest buffer;
+    /// [`RenderError::Gpu`] when the device runs out of memory; [`RenderError::DeviceLost`] when it
+    /// is lost.
+    pub fn upload_mesh(&self, mesh: &Mesh) -> Result<GpuMesh, RenderError> {
+        use wgpu::util::DeviceExt;
+        // wgpu panics when it cannot map a buffer it refused to create, so a mesh larger than the
+        // device's buffers is refused here, as an error.
+        let max = self.device.limits().max_buffer_size;
+        let vertex_bytes = std::mem::size_of_val(mesh.vertices()) as u64;
+        let index_bytes = std::mem::size_of_val(mesh.indices()) as u64;
+        if vertex_bytes.max(index_bytes) > max {
+            return Err(RenderError::invalid(
+                "mesh",
+                format!("{vertex_bytes} vertex bytes and {index_bytes} index bytes exceed the device's {max}-byte buffers"),
+            ));
+        }
+        self.scoped("mesh upload", || GpuMesh {
+            vertices: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("vertices"),
+                contents: bytemuck::cast_slice(mesh.vertices()),
+                usage: wgpu::BufferUsages::VERTEX,
+            }),
+            indices: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("indices"),
+                contents: bytemuck::cast_slice(mesh.indices()),
+                usage: wgpu::BufferUsages::INDEX,
+            }),
+            count: mesh.indices().len() as u32,
+        })
+    }
+
+    /// Checks a material and uploads its maps.
+    ///
+    /// # Errors
+    /// [`RenderError::Invalid`] from [`Material::validate`] or for a map larger than the device
+    /// allows; [`RenderError::Gpu`] when the device runs out of memory; [`RenderError::DeviceLost`]
+    /// when it is lost.
+    pub fn upload_material(&self, m: &Material) -> Result<GpuMaterial, RenderError> {
+        m.validate()?;
+        let dev = &self.device;
+        let q = &self.queue;
+        let d2 = |t: wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
+        if let Some(a) = &m.albedo_map {
+            check_map(self, "albedo map", a.size().0, a.size().1)?;
+        }
+        if let Some(n) = &m.normal_map {
+            check_map(self, "normal map", n.size().0, n.size().1)?;
+        }
+        if let Some(s) = &m.height {
+            check_map(self, "height field", s.field.width(), s.field.height())?;
+        }
+        if let Some(p) = &m.min_max_pyramid {
+            check_map(self, "min-max pyramid (all levels stacked)", p.levels()[0].0, p.levels().iter().map(|l| l.1).sum())?;
+        }
+        let inner = self.scoped("material upload", || {
+            let albedo = m.albedo_map.as_ref().map(|a| {
+                let (w, h) = a.size();
+                let bytes: &[u8] = bytemuck::cast_slice(a.texels());
+                d2(create_texture(dev, q, "albedo", wgpu::TextureFormat::Rgba8UnormSrgb, 1, &[Level { width: w, height: h, bytes }]))
+            });
+            let normal = m.normal_map.as_ref().map(|n| {
+                let (w, h) = n.size();
+                let data: Vec<Vec<u16>> = n
+                    .levels()
+                    .iter()
+                    .map(|l| l.iter().flat_map(|v| [f16_bits(v.x), f16_bits(v.y), f16_bits(v.z), f16_bits(1.0)]).collect())
+                    .collect();
+                let levels: Vec<Level<'_>> = data
+                    .iter()
+                    .enumerate()
+                    .map(|(k, d)| Level { width: (w >> k).max(1), height: (h >> k).max(1), bytes: bytemuck::cast_slice(d) })
+                    .collect();
+                d2(create_texture(dev, q, "normal", wgpu::TextureFormat::Rgba16Float, 1, &levels))
+            });
+            let height = m.height.as_ref().map(|s| {
+                let f = &s.field;
+                let data: Vec<[f32; 4]> = f.as_slice().iter().map(|&h| [h, 0.0, 0.0, 0.0]).collect();
+                let level = Level { width: f.width(), height: f.height(), bytes: bytemuck::cast_slice(&data) };
+                d2(create_texture(dev, q, "height", wgpu::TextureFormat::Rgba32Float, 1, &[level]))
+            });
+            // One cone binding: the exact map (ratio, top) or the relaxed one (ratio), whichever
+            // the technique reads.
+            let cone_data: Option<(u32, u32, Vec<[f32; 4]>)> = match m.technique {
+                crate::Technique::Cone => m.cone_map.as_ref().map(|c| {
+                    (c.size().0, c.size().1, c.data().iter().map(|&[r, t]| [r.min(1e6), t, 0.0, 0.0]).collect())
+                }),
+                crate::Technique::RelaxedCone => m.relaxed_cone_map.as_ref().map(|c| {
+                    (c.size().0, c.size().1, c.ratios().iter().map(|&r| [r.min(1e6), 0.0, 0.0, 0.0]).collect())
+                }),
+                _ => None,
+            };
+            let cone = cone_data.map(|(w, h, data)| {
+                d2(create_texture(dev, q, "cone", wgpu::TextureFormat::Rgba32Float, 1, &[Level { width: w, height: h, bytes: bytemuck::cast_slice(&data) }]))
+            });
+            // The pyramid's levels halve by ceil(n / 2), which mip levels do not: stack them in
+            // one atlas instead, level k starting at row `pyramid_rows[k]`.
+            let pyramid = m.min_max_pyramid.as_ref().map(|p| {
+                let w0 = p.levels()[0].0;
+                let rows: u32 = p.levels().iter().map(|l| l.1).sum();
+                let mut data = vec![[0f32; 4]; (w0 * rows) as usize];
+                let mut row = 0;
+                for (w, h, t) in p.levels() {
+                    for y in 0..*h {
+                        for x in 0..*w {
+                            let v = t[(y * w + x) as usize];
+                            data[((row + y) * w0 + x) as usize] = [v.x, v.y, 0.0, 0.0];
+                        }
+                    }
+                    row += h;
+                }
+                let level = Level { width: w0, height: rows, bytes: bytemuck::cast_slice(&data) };
+                (d2(create_texture(dev, q, "pyramid", wgpu::TextureFormat::Rgba32Float, 1, &[level])), p.levels().len() as u32)
+            });
+            let horizon = m.horizon_maps.as_ref().map(|hm| {
+                let (w, h) = hm.size();
+                let dirs = hm.azimuths() as usize;
+                let layers = dirs.div_ceil(4);
+                // Layer t, channel c holds direction 4 t + c (relief-horizon's packing).
+                let mut data = vec![0f32; layers * w as usize * h as usize * 4];
+                for (texel, vals) in hm.data().chunks_exact(dirs).enumerate() {
+                    for (k, v) in vals.iter().enumerate() {
+                        data[((k / 4) * (w as usize * h as usize) + texel) * 4 + k % 4] = *v;
+                    }
+                }
+                let tex = create_texture(dev, q, "horizon", wgpu::TextureFormat::Rgba32Float, layers as u32, &[Level { width: w, height: h, bytes: bytemuck::cast_slice(&data) }]);
+                (tex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() }), hm.azimuths())
+            });
+            let mode = address_mode(m.effective_edge());
+            let has_mips = m.normal_map.as_ref().is_some_and(|n| n.levels().len() > 1);
+            let sampler = dev.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("maps"),
+                address_mode_u: mode,
+                address_mode_v: mode,
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                mipmap_filter: if has_mips { wgpu::MipmapFilterMode::Linear } else { wgpu::MipmapFilterMode::Nearest },
+                ..Default::default()
+            });
+            MaterialInner { features: FeatureSet::of(m), params: m.clone(), albedo, normal, height, cone, pyramid, horizon, sampler }
+        })?;
+        Ok(GpuMaterial { inner: Arc::new(inner) })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::f16_bits;
+
+    #[test]
+    fn half_floats_round_trip_known_values() {
+        assert_eq!(f16_bits(0.0), 0);
+        assert_eq!(f16_bits(1.0), 0x3c00);
+        assert_eq!(f16_bits(-2.0), 0xc000);
+        assert_eq!(f16_bits(0.5), 0x3800);
+        assert_eq!(f16_bits(65504.0), 0x7bff);
+        assert_eq!(f16_bits(1e6), 0x7c00);
+        assert_eq!(f16_bits(f32::NAN) & 0x7c00, 0x7c00);
+        assert_eq!(f16_bits(6.0e-8), 0x0001);
+        assert_eq!(f16_bits(0.333_333_34), 0x3555);
+    }
+}

@@ -74,13 +74,10 @@ impl Renderer {
                     cache: None,
                 })
             })
-            .map_err(|e| RenderError::Pipeline {
-                variant: name.clone(),
-                adapter: self.info.name.clone(),
-                message: match e {
-                    RenderError::Gpu { message, .. } => message,
-                    other => other.to_string(),
-                },
+            .map_err(|e| match e {
+                RenderError::Gpu { message, .. } => RenderError::Pipeline { variant: name.clone(), adapter: self.info.name.clone(), message },
+                // A lost device stays a lost device, not a pipeline that failed to build.
+                other => other,
             })?;
         cache.insert((key, format), pipeline.clone());
         Ok(pipeline)

@@ -1,4 +1,7 @@
 //! The renderer's one error type.
+//!
+//! A message never repeats the text of its own [`std::error::Error::source`]: a program that
+//! prints the chain prints each cause once.
 
 /// Why the renderer could not do what was asked.
 #[derive(Debug, thiserror::Error)]
@@ -67,17 +70,64 @@ pub enum RenderError {
         why: String,
     },
     /// Writing an image file failed.
-    #[error("could not write {path}: {message}")]
+    #[error("could not write {}", path.display())]
     Write {
         /// The file.
-        path: String,
-        /// Why.
-        message: String,
+        path: PathBuf,
+        /// Why: the operating system's error, or the encoder's wrapped in one.
+        #[source]
+        source: std::io::Error,
     },
 }
+
+use std::path::PathBuf;
 
 impl RenderError {
     pub(crate) fn invalid(what: &'static str, why: impl Into<String>) -> Self {
         Self::Invalid { what, why: why.into() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::error::Error as _;
+
+    use super::RenderError;
+
+    /// One value of every variant.
+    fn every_variant() -> Vec<RenderError> {
+        vec![
+            RenderError::NoAdapter { detail: " for WGPU_BACKEND=vulkan".into() },
+            RenderError::Device { adapter: "llvmpipe".into(), message: "limits".into() },
+            RenderError::Pipeline { variant: "pom".into(), adapter: "llvmpipe".into(), message: "too many textures".into() },
+            RenderError::Gpu { during: "render", message: "out of memory".into() },
+            RenderError::DeviceLost { during: "render", reason: "destroyed".into() },
+            RenderError::BadSize { width: 0, height: 1, max: 8192 },
+            RenderError::invalid("mesh", "no triangles"),
+            RenderError::Write {
+                path: "out/a.png".into(),
+                source: std::io::Error::new(std::io::ErrorKind::PermissionDenied, "permission denied (os error 13)"),
+            },
+        ]
+    }
+
+    #[test]
+    fn no_message_repeats_its_source() {
+        let all = every_variant();
+        assert!(all.iter().any(|e| e.source().is_some()), "the check below must see a source");
+        for e in &all {
+            let own = e.to_string();
+            assert!(!own.is_empty());
+            if let Some(source) = e.source() {
+                let cause = source.to_string();
+                assert!(!own.contains(&cause), "`{own}` repeats its source `{cause}`");
+            }
+        }
+    }
+
+    #[test]
+    fn errors_cross_threads() {
+        fn send_sync<T: Send + Sync + 'static>() {}
+        send_sync::<RenderError>();
     }
 }

@@ -69,10 +69,17 @@ impl RgbaImage {
         for row in self.pixels.chunks_exact(w).rev() {
             data.extend(row.iter().map(|&b| f32::from(b) / 255.0));
         }
-        let raster = relief_io::Raster::from_data(self.width, self.height, 4, data)
-            .map_err(|e| RenderError::Write { path: path.display().to_string(), message: e.to_string() })?;
-        relief_io::write_raster(path, &raster, relief_io::Encoding::U8)
-            .map_err(|e| RenderError::Write { path: path.display().to_string(), message: e.to_string() })
+        // The operating system's error is the cause as it is; relief-io's other refusals (which an
+        // image of consistent size does not meet) travel wrapped in one.
+        let write_error = |e: relief_io::IoError| RenderError::Write {
+            path: path.to_path_buf(),
+            source: match e {
+                relief_io::IoError::Io { source, .. } => source,
+                other => std::io::Error::other(other),
+            },
+        };
+        let raster = relief_io::Raster::from_data(self.width, self.height, 4, data).map_err(write_error)?;
+        relief_io::write_raster(path, &raster, relief_io::Encoding::U8).map_err(write_error)
     }
 }
 

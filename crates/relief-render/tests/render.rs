@@ -206,3 +206,18 @@ fn materials_missing_their_maps_are_refused() {
     let m = Material { shininess: f32::NAN, ..Material::default() };
     assert!(matches!(r.upload_material(&m), Err(RenderError::Invalid { .. })));
 }
+
+#[cfg(feature = "io")]
+#[test]
+fn a_failed_write_names_the_file_and_keeps_the_cause() {
+    use std::error::Error as _;
+    let img = relief_render::RgbaImage::new(2, 2, vec![128; 16]).unwrap();
+    let path = common::diff_dir().join(format!("no-such-folder-{}", std::process::id())).join("a.png");
+    let err = img.write_png(&path).expect_err("the folder does not exist");
+    let RenderError::Write { path: named, source } = &err else { panic!("{err}") };
+    assert_eq!(named, &path);
+    assert_eq!(source.kind(), std::io::ErrorKind::NotFound, "{source}");
+    // The chain prints the cause once: the message names the file, the source says why.
+    let cause = err.source().expect("a source").to_string();
+    assert!(err.to_string().contains(&path.display().to_string()) && !err.to_string().contains(&cause), "{err} / {cause}");
+}

@@ -6,6 +6,10 @@
 // are sampled with the mesh's UV directly. Tangent space +x = +u, +y = +v, +z out. Heights in
 // [0, 1], the physical surface at z = amplitude * h in UV units; the polygon lies at the top of
 // the relief (z = amplitude) and view rays go down into it.
+//
+// Every function with a CPU twin names it in the line above it, `// twin: <crate>::<path>`, and
+// the twin tests hold the two equal; the rest (entry points, plumbing) are listed with a reason
+// in crates/relief-render/tests/shaders.rs, which checks both lists against this file.
 
 // 0 normal mapping, 1 offset, 2 offset limiting, 3 steep, 4 occlusion, 5 relief, 6 secant,
 // 7 cone, 8 relaxed cone, 9 maximum mipmap (the order of relief_render::Technique::ALL).
@@ -23,28 +27,53 @@ struct Light {
     color: vec4f,
 }
 
+// Mirrored by `Uniforms` in crates/relief-render/src/uniforms.rs (a test there compares the
+// offsets naga gives every member with the Rust struct's).
 struct Uniforms {
     view_proj: mat4x4f,
     model: mat4x4f,
     normal_matrix: mat4x4f,
+    // xyz: the eye in world space.
     camera_pos: vec4f,
+    // rgb: linear ambient light.
     ambient: vec4f,
+    // rgb: linear albedo.
     albedo: vec4f,
-    // rgb colour, w shininess.
-    specular: vec4f,
-    // x amplitude (UV units), y horizon softness, z handedness of the model matrix (±1),
-    // w self-shadow hardness.
-    relief: vec4f,
-    // min layers, max layers, refine steps (bisection / secant), iteration budget (cone, max-mip).
-    steps: vec4u,
-    // shadow min layers, shadow max layers.
-    shadow: vec4u,
-    // light count, edge rule (0 clamp, 1 wrap, 2 mirror), pyramid levels, horizon directions.
-    info: vec4u,
-    // First atlas row of each min-max pyramid level.
+    specular: vec3f,
+    shininess: f32,
+    // Of the relief, in UV units.
+    amplitude: f32,
+    // Half-width of the horizon shadow's penumbra, in units of sin(elevation).
+    horizon_softness: f32,
+    // Handedness of the model matrix (±1).
+    handedness: f32,
+    // Gain of parallax self-shadowing on the deepest blocker.
+    shadow_hardness: f32,
+    // Linear-search layers looking straight on and at grazing angles.
+    min_steps: u32,
+    max_steps: u32,
+    // Bisection or secant steps.
+    refine_steps: u32,
+    // Iteration budget of cone stepping and maximum mipmaps.
+    budget: u32,
+    // Self-shadow layers with the light overhead and at the horizon.
+    shadow_min_steps: u32,
+    shadow_max_steps: u32,
+    light_count: u32,
+    // EDGE_CLAMP, EDGE_WRAP or EDGE_MIRROR.
+    edge: u32,
+    pyramid_levels: u32,
+    horizon_directions: u32,
+    // First atlas row of min-max pyramid level k at [k / 4][k % 4] (a uniform array's stride is
+    // 16 bytes, so four rows share one element).
     pyramid_rows: array<vec4u, 4>,
     lights: array<Light, 8>,
 }
+
+// The edge rules of relief_field::Edge, as `Uniforms::edge` holds them.
+const EDGE_CLAMP: u32 = 0u;
+const EDGE_WRAP: u32 = 1u;
+const EDGE_MIRROR: u32 = 2u;
 
 @group(0) @binding(0) var<uniform> U: Uniforms;
 @group(0) @binding(1) var albedo_tex: texture_2d<f32>;
@@ -87,7 +116,7 @@ fn vs_main(v: VsIn) -> VsOut {
     out.normal = n;
     out.tangent = t;
     // The bitangent of MikkTSpace: cross(N, T) * w, times the model's own handedness.
-    out.bitangent = cross(n, t) * v.tangent.w * U.relief.z;
+    out.bitangent = cross(n, t) * v.tangent.w * U.handedness;
     out.uv = v.uv;
     return out;
 }
@@ -95,12 +124,13 @@ fn vs_main(v: VsIn) -> VsOut {
 // ---------------------------------------------------------------------------------------------
 // The height surface, read exactly as relief-field's HeightField::sample_bilinear with an Edge.
 
+// twin: relief_field::Edge::resolve
 fn resolve(i: i32, n: i32) -> i32 {
-    switch U.info.y {
-        case 1u: {
+    switch U.edge {
+        case EDGE_WRAP: {
             return ((i % n) + n) % n;
         }
-        case 2u: {
+        case EDGE_MIRROR: {
             let m = ((i % (2 * n)) + 2 * n) % (2 * n);
             return select(m, 2 * n - 1 - m, m >= n);
         }
@@ -110,10 +140,12 @@ fn resolve(i: i32, n: i32) -> i32 {
     }
 }
 
+// twin: relief_field::HeightField::texel
 fn height_texel(i: i32, j: i32, size: vec2i) -> f32 {
     return textureLoad(height_tex, vec2i(resolve(i, size.x), resolve(j, size.y)), 0).r;
 }
 
+// twin: relief_field::HeightField::sample_bilinear
 fn bilinear_coords(uv: vec2f, size: vec2i) -> vec4f {
     // Clamp far-off coordinates so the integer conversion stays exact and cannot overflow.
     let p = clamp(uv * vec2f(size) - 0.5, vec2f(-1e6), vec2f(1e6));
@@ -122,6 +154,7 @@ fn bilinear_coords(uv: vec2f, size: vec2i) -> vec4f {
 }
 
 // The unit height h(uv) in [0, 1].
+// twin: relief_field::HeightField::sample_bilinear
 fn height_at(uv: vec2f) -> f32 {
     let size = vec2i(textureDimensions(height_tex, 0));
     let c = bilinear_coords(uv, size);
@@ -163,6 +196,7 @@ struct Hit {
     travel: f32,
 }
 
+// twin: relief_parallax::RaySetup::new
 fn ray_setup(uv: vec2f, e_in: vec3f) -> Ray {
     var r: Ray;
     let len = length(e_in);
@@ -172,17 +206,19 @@ fn ray_setup(uv: vec2f, e_in: vec3f) -> Ray {
     }
     let ez = max(e.z, MIN_VIEW_Z);
     r.eye = vec3f(e.x, e.y, ez);
-    r.amplitude = max(U.relief.x, 0.0);
+    r.amplitude = max(U.amplitude, 0.0);
     r.origin = uv;
     r.delta = e.xy * (r.amplitude / ez);
     r.start = uv;
     return r;
 }
 
+// twin: relief_parallax::RaySetup::at
 fn ray_at(r: Ray, t: f32) -> vec2f {
     return r.start - r.delta * t;
 }
 
+// twin: relief_parallax::layer_count
 fn layer_count(min_layers: u32, max_layers: u32, view_z: f32) -> u32 {
     let lo = clamp(min(min_layers, max_layers), 1u, MAX_LAYERS);
     let hi = clamp(max(min_layers, max_layers), 1u, MAX_LAYERS);
@@ -192,6 +228,7 @@ fn layer_count(min_layers: u32, max_layers: u32, view_z: f32) -> u32 {
 }
 
 // Estimate::at_t: a hit at ray parameter t.
+// twin: relief_parallax::Estimate::at_t
 fn at_t(r: Ray, t_in: f32) -> Hit {
     let t = clamp(t_in, 0.0, 1.0);
     var h: Hit;
@@ -208,6 +245,7 @@ struct Linear {
     g: f32,
 }
 
+// twin: relief_parallax::techniques::linear_search
 fn linear_search(r: Ray, n_in: u32) -> Linear {
     let n = max(n_in, 1u);
     var t = 0.0;
@@ -230,6 +268,7 @@ fn linear_search(r: Ray, n_in: u32) -> Linear {
     return out;
 }
 
+// twin: relief_parallax::techniques::offset
 fn trace_offset(r: Ray) -> Hit {
     let h0 = height_at(r.origin);
     var h: Hit;
@@ -238,6 +277,7 @@ fn trace_offset(r: Ray) -> Hit {
     return h;
 }
 
+// twin: relief_parallax::techniques::offset_limited
 fn trace_offset_limited(r: Ray) -> Hit {
     let h0 = height_at(r.origin);
     var h: Hit;
@@ -246,19 +286,22 @@ fn trace_offset_limited(r: Ray) -> Hit {
     return h;
 }
 
+// twin: relief_parallax::techniques::steep
 fn trace_steep(r: Ray) -> Hit {
-    let lin = linear_search(r, clamp(U.steps.y, 1u, MAX_LAYERS));
+    let lin = linear_search(r, clamp(U.max_steps, 1u, MAX_LAYERS));
     return at_t(r, lin.t);
 }
 
+// twin: relief_parallax::techniques::occlusion
 fn trace_occlusion(r: Ray) -> Hit {
-    let lin = linear_search(r, layer_count(U.steps.x, U.steps.y, r.eye.z));
+    let lin = linear_search(r, layer_count(U.min_steps, U.max_steps, r.eye.z));
     if lin.i == 0u {
         return at_t(r, 0.0);
     }
     return at_t(r, lin.t_prev + (lin.t - lin.t_prev) * (lin.g_prev / (lin.g_prev - lin.g)));
 }
 
+// twin: relief_parallax::techniques::relief
 fn bisect(r: Ray, lo_in: f32, hi_in: f32, steps: u32) -> f32 {
     var lo = lo_in;
     var hi = hi_in;
@@ -273,16 +316,18 @@ fn bisect(r: Ray, lo_in: f32, hi_in: f32, steps: u32) -> f32 {
     return 0.5 * (lo + hi);
 }
 
+// twin: relief_parallax::techniques::relief
 fn trace_relief(r: Ray) -> Hit {
-    let lin = linear_search(r, layer_count(U.steps.x, U.steps.y, r.eye.z));
+    let lin = linear_search(r, layer_count(U.min_steps, U.max_steps, r.eye.z));
     if lin.i == 0u {
         return at_t(r, 0.0);
     }
-    return at_t(r, bisect(r, lin.t_prev, lin.t, U.steps.z));
+    return at_t(r, bisect(r, lin.t_prev, lin.t, U.refine_steps));
 }
 
+// twin: relief_parallax::techniques::secant
 fn trace_secant(r: Ray) -> Hit {
-    let lin = linear_search(r, layer_count(U.steps.x, U.steps.y, r.eye.z));
+    let lin = linear_search(r, layer_count(U.min_steps, U.max_steps, r.eye.z));
     if lin.i == 0u {
         return at_t(r, 0.0);
     }
@@ -290,7 +335,7 @@ fn trace_secant(r: Ray) -> Hit {
     var g0 = lin.g_prev;
     var t1 = lin.t;
     var g1 = lin.g;
-    for (var k = 0u; k < min(U.steps.z, 64u); k = k + 1u) {
+    for (var k = 0u; k < min(U.refine_steps, 64u); k = k + 1u) {
         let m = t0 + (t1 - t0) * (g0 / (g0 - g1));
         let gm = (1.0 - m) - height_at(ray_at(r, m));
         if gm > 0.0 {
@@ -304,18 +349,20 @@ fn trace_secant(r: Ray) -> Hit {
     return at_t(r, t0 + (t1 - t0) * (g0 / (g0 - g1)));
 }
 
+// twin: relief_parallax::cone::RelaxedConeMap::fetch
 fn relaxed_ratio(uv: vec2f) -> f32 {
     let size = vec2i(textureDimensions(cone_tex, 0));
     let f = clamp(floor(uv * vec2f(size)), vec2f(-1e9), vec2f(1e9));
     return textureLoad(cone_tex, vec2i(resolve(i32(f.x), size.x), resolve(i32(f.y), size.y)), 0).r;
 }
 
+// twin: relief_parallax::cone::RelaxedConeMap::trace
 fn trace_relaxed_cone(r: Ray) -> Hit {
     let rl = length(r.delta);
     var t_above = 0.0;
     var t = 0.0;
     var under = false;
-    for (var k = 0u; k < U.steps.y; k = k + 1u) {
+    for (var k = 0u; k < U.max_steps; k = k + 1u) {
         let uv = ray_at(r, t);
         let h = height_at(uv);
         let c = relaxed_ratio(uv);
@@ -337,7 +384,7 @@ fn trace_relaxed_cone(r: Ray) -> Hit {
     if t == 0.0 {
         return at_t(r, 0.0);
     }
-    return at_t(r, bisect(r, t_above, t, U.steps.z));
+    return at_t(r, bisect(r, t_above, t, U.refine_steps));
 }
 
 // --- The cell layout of relief-parallax (cells.rs): cell i is [i, i + 1) in x = u * width - 0.5.
@@ -347,26 +394,30 @@ fn rem_e(a: i32, p: i32) -> i32 {
     return select(r, r + p, r < 0);
 }
 
+// twin: relief_parallax::cells::Axis::period
 fn ax_period(n: i32) -> i32 {
-    switch U.info.y {
-        case 1u: { return n; }
-        case 2u: { return 2 * n; }
+    switch U.edge {
+        case EDGE_WRAP: { return n; }
+        case EDGE_MIRROR: { return 2 * n; }
         default: { return 0; }
     }
 }
 
+// twin: relief_parallax::cells::Axis::entries
 fn ax_entries(n: i32) -> i32 {
-    switch U.info.y {
-        case 1u: { return n; }
-        case 2u: { return 2 * n; }
+    switch U.edge {
+        case EDGE_WRAP: { return n; }
+        case EDGE_MIRROR: { return 2 * n; }
         default: { return n + 1; }
     }
 }
 
+// twin: relief_parallax::cells::Axis::canonical
 fn ax_canonical(i: i32, n: i32) -> i32 {
-    return select(i, clamp(i, -1, n - 1), U.info.y == 0u);
+    return select(i, clamp(i, -1, n - 1), U.edge == EDGE_CLAMP);
 }
 
+// twin: relief_parallax::cells::Axis::entry
 fn ax_entry(i: i32, n: i32) -> i32 {
     let p = ax_period(n);
     if p == 0 {
@@ -375,11 +426,13 @@ fn ax_entry(i: i32, n: i32) -> i32 {
     return rem_e(i, p);
 }
 
+// twin: relief_parallax::cells::Axis::entries_at
 fn ax_entries_at(n: i32, k: u32) -> i32 {
     let m = ax_entries(n);
     return (m + (1 << k) - 1) >> k;
 }
 
+// twin: relief_parallax::cells::Axis::node_range
 fn ax_node_range(i: i32, n: i32, k: u32) -> vec2i {
     let size = 1 << k;
     let p = ax_period(n);
@@ -396,11 +449,13 @@ fn ax_node_range(i: i32, n: i32, k: u32) -> vec2i {
     return vec2i(tile_start + node * size, tile_start + min((node + 1) * size, p));
 }
 
+// twin: relief_parallax::cells::cell_index
 fn cell_index(x: f32, dx: f32) -> i32 {
     let c = select(floor(x), ceil(x) - 1.0, dx < 0.0);
     return i32(clamp(c, -f32(FAR), f32(FAR)));
 }
 
+// twin: relief_parallax::cells::exit_t
 fn exit_t(sx: f32, dx: f32, lo: i32, hi: i32) -> f32 {
     if dx > 0.0 {
         return (f32(hi) - sx) / dx;
@@ -415,19 +470,23 @@ struct CellRay {
     d: vec2f,
 }
 
+// twin: relief_parallax::cells::CellRay::new
 fn cell_ray(r: Ray, size: vec2i) -> CellRay {
     let w = vec2f(size);
     return CellRay(r.start * w - 0.5, -r.delta * w);
 }
 
+// twin: relief_parallax::cells::CellRay::cell
 fn cell_at(cr: CellRay, t: f32) -> vec2i {
     return vec2i(cell_index(cr.s.x + t * cr.d.x, cr.d.x), cell_index(cr.s.y + t * cr.d.y, cr.d.y));
 }
 
+// twin: relief_parallax::pyramid::clamp_into
 fn clamp_into(c: i32, lo: i32, hi: i32) -> i32 {
     return clamp(c, lo, max(hi - 1, lo));
 }
 
+// twin: relief_parallax::pyramid::step_cell
 fn step_cell(cr: CellRay, t: f32, across_x: bool, xr: vec2i, yr: vec2i) -> vec2i {
     let c = cell_at(cr, t);
     if across_x {
@@ -439,6 +498,7 @@ fn step_cell(cr: CellRay, t: f32, across_x: bool, xr: vec2i, yr: vec2i) -> vec2i
 }
 
 // The smallest t in [t0, t1] where the ray is at or under the cell's bilinear patch, or -1.
+// twin: relief_parallax::cells::solve_cell
 fn solve_cell(cr: CellRay, cell: vec2i, size: vec2i, t0: f32, t1: f32) -> f32 {
     let h00 = height_texel(cell.x, cell.y, size);
     let h10 = height_texel(cell.x + 1, cell.y, size);
@@ -489,6 +549,7 @@ fn solve_cell(cr: CellRay, cell: vec2i, size: vec2i, t0: f32, t1: f32) -> f32 {
     return -1.0;
 }
 
+// twin: relief_parallax::pyramid::MinMaxPyramid::max_at
 fn pyramid_max(k: u32, ix: i32, iy: i32, n: vec2i) -> f32 {
     let lw = ax_entries_at(n.x, k);
     let lh = ax_entries_at(n.y, k);
@@ -498,16 +559,17 @@ fn pyramid_max(k: u32, ix: i32, iy: i32, n: vec2i) -> f32 {
     return textureLoad(pyramid_tex, vec2i(nx, row + ny), 0).g;
 }
 
+// twin: relief_parallax::pyramid::MinMaxPyramid::trace
 fn trace_max_mip(r: Ray) -> Hit {
     let n = vec2i(textureDimensions(height_tex, 0));
     let cr = cell_ray(r, n);
-    let top = max(U.info.z, 1u) - 1u;
+    let top = max(U.pyramid_levels, 1u) - 1u;
     var level = top;
     var t = 0.0;
     let c0 = cell_at(cr, 0.0);
     var ix = ax_canonical(c0.x, n.x);
     var iy = ax_canonical(c0.y, n.y);
-    for (var iter = 0u; iter < U.steps.w; iter = iter + 1u) {
+    for (var iter = 0u; iter < U.budget; iter = iter + 1u) {
         let xr = ax_node_range(ix, n.x, level);
         let yr = ax_node_range(iy, n.y, level);
         let tx = exit_t(cr.s.x, cr.d.x, xr.x, xr.y);
@@ -556,6 +618,7 @@ fn trace_max_mip(r: Ray) -> Hit {
     return at_t(r, t);
 }
 
+// twin: relief_parallax::cone::ConeMap::trace
 fn trace_cone(r: Ray) -> Hit {
     let n = vec2i(textureDimensions(height_tex, 0));
     let cr = cell_ray(r, n);
@@ -564,7 +627,7 @@ fn trace_cone(r: Ray) -> Hit {
     let c0 = cell_at(cr, 0.0);
     var ix = ax_canonical(c0.x, n.x);
     var iy = ax_canonical(c0.y, n.y);
-    for (var iter = 0u; iter < U.steps.w; iter = iter + 1u) {
+    for (var iter = 0u; iter < U.budget; iter = iter + 1u) {
         let xr = ax_node_range(ix, n.x, 0u);
         let yr = ax_node_range(iy, n.y, 0u);
         let tx = exit_t(cr.s.x, cr.d.x, xr.x, xr.y);
@@ -611,6 +674,7 @@ fn trace_cone(r: Ray) -> Hit {
     return at_t(r, t);
 }
 
+// twin: relief_parallax::Tracer::try_trace
 fn trace(uv0: vec2f, v: vec3f) -> Hit {
     let r = ray_setup(uv0, v);
     var hit: Hit;
@@ -633,6 +697,7 @@ fn trace(uv0: vec2f, v: vec3f) -> Hit {
 }
 
 // Parallax self-shadowing (relief-parallax's shadow.rs): 1 = lit, 0 = shadowed.
+// twin: relief_parallax::shadow::soft_shadow
 fn parallax_shadow(hit: Hit, light: vec3f) -> f32 {
     let len = length(light);
     var l = vec3f(0.0, 0.0, 1.0);
@@ -646,9 +711,9 @@ fn parallax_shadow(hit: Hit, light: vec3f) -> f32 {
     if h0 >= 1.0 {
         return 1.0;
     }
-    let amplitude = max(U.relief.x, 0.0);
+    let amplitude = max(U.amplitude, 0.0);
     let lz = max(l.z, MIN_VIEW_Z);
-    let n = layer_count(U.shadow.x, U.shadow.y, lz);
+    let n = layer_count(U.shadow_min_steps, U.shadow_max_steps, lz);
     let nf = f32(n);
     let dz = (1.0 - h0) / nf;
     let duv = l.xy * (amplitude / lz * dz);
@@ -659,16 +724,18 @@ fn parallax_shadow(hit: Hit, light: vec3f) -> f32 {
         let h = height_at(hit.uv + duv * fi);
         worst = max(worst, (h - z) * (1.0 - fi / nf));
     }
-    let hardness = max(U.relief.w, 0.0);
+    let hardness = max(U.shadow_hardness, 0.0);
     return 1.0 - clamp(hardness * worst, 0.0, 1.0);
 }
 
 // --- Horizon mapping (relief-horizon's eval.rs `shadow`, after its bilinear `sample_bilinear`).
 
+// twin: relief_horizon::HorizonMap::fetch
 fn horizon_texel(i: i32, j: i32, size: vec2i, layer: u32) -> vec4f {
     return textureLoad(horizon_tex, vec2i(resolve(i, size.x), resolve(j, size.y)), layer, 0);
 }
 
+// twin: relief_horizon::HorizonMap::sample_bilinear
 fn horizon_value(uv: vec2f, k: u32) -> f32 {
     let size = vec2i(textureDimensions(horizon_tex, 0));
     let c = bilinear_coords(uv, size);
@@ -685,8 +752,9 @@ fn horizon_value(uv: vec2f, k: u32) -> f32 {
     return lo + (hi - lo) * c.w;
 }
 
+// twin: relief_horizon::eval::shadow
 fn horizon_shadow(uv: vec2f, light: vec3f) -> f32 {
-    let d = U.info.w;
+    let d = U.horizon_directions;
     if d == 0u {
         return 1.0;
     }
@@ -707,7 +775,7 @@ fn horizon_shadow(uv: vec2f, light: vec3f) -> f32 {
     let h0 = horizon_value(uv, k0);
     let h1 = horizon_value(uv, k1);
     let hs = h0 + (h1 - h0) * f;
-    let k = max(U.relief.y, 0.0);
+    let k = max(U.horizon_softness, 0.0);
     if k > 0.0 {
         return smoothstep(hs - k, hs + k, lz);
     }
@@ -726,6 +794,7 @@ struct Shaded {
     outside: bool,
 }
 
+// twin: relief_render::twin::blinn_phong
 fn shade(in: VsOut) -> Shaded {
     // Derivatives first, in uniform control flow; every later sample uses them explicitly.
     let duv_dx = dpdx(in.uv);
@@ -754,7 +823,7 @@ fn shade(in: VsOut) -> Shaded {
     let world_hit = in.world - v_world * hit.travel * min(world_per_uv, 1e6);
 
     var n_t = vec3f(0.0, 0.0, 1.0);
-    var shininess = max(U.specular.w, 0.0);
+    var shininess = max(U.shininess, 0.0);
     var spec_scale = 1.0;
     if HAS_NORMAL_MAP {
         let raw = textureSampleGrad(normal_tex, map_sampler, hit.uv, duv_dx, duv_dy).xyz;
@@ -777,7 +846,7 @@ fn shade(in: VsOut) -> Shaded {
 
     var color = albedo * U.ambient.rgb;
     var first_visibility = 1.0;
-    let count = min(U.info.x, 8u);
+    let count = min(U.light_count, 8u);
     for (var k = 0u; k < count; k = k + 1u) {
         let light = U.lights[k];
         var l_world: vec3f;
@@ -806,7 +875,7 @@ fn shade(in: VsOut) -> Shaded {
         let h = safe_normalize(l_t + v_t, n_t);
         let spec = select(0.0, pow(max(dot(n_t, h), 1e-8), shininess) * spec_scale, diffuse > 0.0);
         let radiance = light.color.rgb * falloff * facing * visibility;
-        color = color + (albedo * diffuse + U.specular.rgb * spec) * radiance;
+        color = color + (albedo * diffuse + U.specular * spec) * radiance;
     }
 
     var s: Shaded;

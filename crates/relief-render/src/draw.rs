@@ -1,7 +1,7 @@
 //! The draw: pipelines built and cached per feature set and target format, each object's
 //! uniforms and bind group, and the scene pass recorded into a command encoder.
 
-use glam::{Mat4, Vec4};
+use glam::Mat4;
 
 use crate::gpu::Renderer;
 use crate::mesh::Vertex;
@@ -9,18 +9,9 @@ use crate::pipeline::{Pass, PipelineKey};
 use crate::resources::{DEPTH_FORMAT, PROBE_FORMAT, PROBE_UNCOVERED};
 use crate::scene::{Light, Lights, Scene};
 use crate::timing::Timestamps;
-use crate::uniforms::{GpuLight, Uniforms};
+use crate::uniforms::{GpuLight, Uniforms, edge_index};
 use crate::upload::MaterialInner;
 use crate::RenderError;
-use relief_field::Edge;
-
-fn edge_index(edge: Edge) -> u32 {
-    match edge {
-        Edge::Clamp => 0,
-        Edge::Wrap => 1,
-        Edge::Mirror => 2,
-    }
-}
 
 impl Renderer {
     pub(crate) fn pipeline(&self, key: PipelineKey, color_format: wgpu::TextureFormat) -> Result<wgpu::RenderPipeline, RenderError> {
@@ -112,16 +103,23 @@ impl Renderer {
             camera_pos: eye.extend(1.0).to_array(),
             ambient: clean(*ambient).extend(0.0).to_array(),
             albedo: p.albedo.extend(1.0).to_array(),
-            specular: p.specular.extend(p.shininess).to_array(),
-            relief: Vec4::new(amplitude, p.horizon_softness, handedness, p.parallax.shadow_hardness).to_array(),
-            steps: [p.parallax.min_steps, p.parallax.max_steps, p.parallax.refine_steps, p.parallax.budget],
-            shadow: [p.parallax.shadow_min_steps, p.parallax.shadow_max_steps, 0, 0],
-            info: [
-                count as u32,
-                edge_index(p.effective_edge()),
-                m.pyramid.as_ref().map_or(0, |p| p.1),
-                m.horizon.as_ref().map_or(0, |h| h.1),
-            ],
+            specular: p.specular.to_array(),
+            shininess: p.shininess,
+            amplitude,
+            horizon_softness: p.horizon_softness,
+            handedness,
+            shadow_hardness: p.parallax.shadow_hardness,
+            min_steps: p.parallax.min_steps,
+            max_steps: p.parallax.max_steps,
+            refine_steps: p.parallax.refine_steps,
+            budget: p.parallax.budget,
+            shadow_min_steps: p.parallax.shadow_min_steps,
+            shadow_max_steps: p.parallax.shadow_max_steps,
+            light_count: count as u32,
+            edge: edge_index(p.effective_edge()),
+            pyramid_levels: m.pyramid.as_ref().map_or(0, |p| p.1),
+            horizon_directions: m.horizon.as_ref().map_or(0, |h| h.1),
+            _pad: [0; 2],
             pyramid_rows: {
                 let mut rows = [[0u32; 4]; 4];
                 if let Some(pyr) = &p.min_max_pyramid {

@@ -1,14 +1,19 @@
-//! The uniform block's memory layout, mirrored from `Uniforms` in `shaders/relief.wgsl`.
+//! The uniform block's memory layout, mirrored from `Uniforms` in `shaders/relief.wgsl` (a test
+//! below holds every member's offset to naga's layout of the WGSL).
+
+use relief_field::Edge;
 
 /// One light as the shader reads it.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub(crate) struct GpuLight {
+    /// xyz: the direction towards the light (w = 0) or its position (w = 1).
     pub pos_dir: [f32; 4],
+    /// rgb: linear intensity.
     pub color: [f32; 4],
 }
 
-/// Mirrors `Uniforms` in relief.wgsl.
+/// Mirrors `Uniforms` in relief.wgsl, member for member (see the WGSL for what each means).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub(crate) struct Uniforms {
@@ -18,11 +23,96 @@ pub(crate) struct Uniforms {
     pub camera_pos: [f32; 4],
     pub ambient: [f32; 4],
     pub albedo: [f32; 4],
-    pub specular: [f32; 4],
-    pub relief: [f32; 4],
-    pub steps: [u32; 4],
-    pub shadow: [u32; 4],
-    pub info: [u32; 4],
+    pub specular: [f32; 3],
+    pub shininess: f32,
+    pub amplitude: f32,
+    pub horizon_softness: f32,
+    pub handedness: f32,
+    pub shadow_hardness: f32,
+    pub min_steps: u32,
+    pub max_steps: u32,
+    pub refine_steps: u32,
+    pub budget: u32,
+    pub shadow_min_steps: u32,
+    pub shadow_max_steps: u32,
+    pub light_count: u32,
+    pub edge: u32,
+    pub pyramid_levels: u32,
+    pub horizon_directions: u32,
+    /// WGSL aligns the array below to 16 bytes; Rust needs the gap spelled out.
+    pub _pad: [u32; 2],
     pub pyramid_rows: [[u32; 4]; 4],
     pub lights: [GpuLight; 8],
+}
+
+/// The shader's number for an edge rule (its `EDGE_*` constants).
+pub(crate) fn edge_index(edge: Edge) -> u32 {
+    match edge {
+        Edge::Clamp => 0,
+        Edge::Wrap => 1,
+        Edge::Mirror => 2,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::mem::{offset_of, size_of};
+
+    use super::{GpuLight, Uniforms, edge_index};
+    use relief_field::Edge;
+
+    /// naga's layout of the WGSL struct `name`: `(member, offset)` and the struct's size.
+    fn wgsl_layout(name: &str) -> (Vec<(String, usize)>, usize) {
+        let module = naga::front::wgsl::parse_str(crate::SHADER_SOURCE).expect("the shader parses");
+        let ty = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("no struct {name}"));
+        let naga::TypeInner::Struct { members, span } = &ty.1.inner else { panic!("{name} is not a struct") };
+        (members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize)).collect(), *span as usize)
+    }
+
+    #[test]
+    fn the_uniform_block_matches_the_wgsl_member_for_member() {
+        let rust = [
+            ("view_proj", offset_of!(Uniforms, view_proj)),
+            ("model", offset_of!(Uniforms, model)),
+            ("normal_matrix", offset_of!(Uniforms, normal_matrix)),
+            ("camera_pos", offset_of!(Uniforms, camera_pos)),
+            ("ambient", offset_of!(Uniforms, ambient)),
+            ("albedo", offset_of!(Uniforms, albedo)),
+            ("specular", offset_of!(Uniforms, specular)),
+            ("shininess", offset_of!(Uniforms, shininess)),
+            ("amplitude", offset_of!(Uniforms, amplitude)),
+            ("horizon_softness", offset_of!(Uniforms, horizon_softness)),
+            ("handedness", offset_of!(Uniforms, handedness)),
+            ("shadow_hardness", offset_of!(Uniforms, shadow_hardness)),
+            ("min_steps", offset_of!(Uniforms, min_steps)),
+            ("max_steps", offset_of!(Uniforms, max_steps)),
+            ("refine_steps", offset_of!(Uniforms, refine_steps)),
+            ("budget", offset_of!(Uniforms, budget)),
+            ("shadow_min_steps", offset_of!(Uniforms, shadow_min_steps)),
+            ("shadow_max_steps", offset_of!(Uniforms, shadow_max_steps)),
+            ("light_count", offset_of!(Uniforms, light_count)),
+            ("edge", offset_of!(Uniforms, edge)),
+            ("pyramid_levels", offset_of!(Uniforms, pyramid_levels)),
+            ("horizon_directions", offset_of!(Uniforms, horizon_directions)),
+            ("pyramid_rows", offset_of!(Uniforms, pyramid_rows)),
+            ("lights", offset_of!(Uniforms, lights)),
+        ];
+        let (wgsl, span) = wgsl_layout("Uniforms");
+        let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| ((*n).to_string(), *o)).collect();
+        assert_eq!(wgsl, rust);
+        assert_eq!(span, size_of::<Uniforms>());
+        let (light, span) = wgsl_layout("Light");
+        assert_eq!(light, [("pos_dir".to_string(), offset_of!(GpuLight, pos_dir)), ("color".to_string(), offset_of!(GpuLight, color))]);
+        assert_eq!(span, size_of::<GpuLight>());
+    }
+
+    #[test]
+    fn edge_numbers_are_the_shaders_constants() {
+        let module = naga::front::wgsl::parse_str(crate::SHADER_SOURCE).expect("the shader parses");
+        for (name, edge) in [("EDGE_CLAMP", Edge::Clamp), ("EDGE_WRAP", Edge::Wrap), ("EDGE_MIRROR", Edge::Mirror)] {
+            let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("no const {name}"));
+            let naga::Expression::Literal(naga::Literal::U32(v)) = module.global_expressions[c.init] else { panic!("{name} is not a u32 literal") };
+            assert_eq!(v, edge_index(edge), "{name}");
+        }
+    }
 }

@@ -100,6 +100,16 @@ fn compare(
 }
 
 #[test]
+fn the_pairs_name_every_parallax_technique_once() {
+    let listed = twin::techniques();
+    let all: Vec<Technique> = Technique::ALL.into_iter().filter(|t| t.is_parallax()).collect();
+    assert_eq!(listed.len(), all.len(), "{listed:?}");
+    for t in all {
+        assert_eq!(listed.iter().filter(|l| **l == t).count(), 1, "{t:?} in {listed:?}");
+    }
+}
+
+#[test]
 fn every_parallax_technique_matches_its_cpu_twin() {
     let Some(r) = common::renderer("parallax twin") else { return };
     if !common::probe_supported(&r) {
@@ -112,7 +122,7 @@ fn every_parallax_technique_matches_its_cpu_twin() {
     ] {
         let surface = Surface::new(field, 0.06, edge).unwrap();
         let tracer = twin::tracer(&surface);
-        for tech in Technique::ALL.into_iter().filter(|t| t.is_parallax()) {
+        for tech in twin::techniques() {
             let base = Material {
                 height: Some(surface.clone()),
                 albedo: Vec3::ONE,

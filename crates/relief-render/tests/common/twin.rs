@@ -1,10 +1,103 @@
-//! Bridges from the CPU crates (relief-parallax, relief-horizon) to the renderer's materials,
-//! and relief-render's CPU Blinn-Phong (`relief_render::twin`) under the names the tests use.
+//! The shader's CPU twins: the list of pairs the twin tests hold equal, bridges from the CPU
+//! crates (relief-parallax, relief-horizon) to the renderer's materials, and relief-render's CPU
+//! Blinn-Phong (`relief_render::twin`) under the names the tests use.
 
 use glam::{Vec2, Vec3};
 use relief_field::Surface;
 use relief_parallax::{Options, Tracer};
 use relief_render::{ConeMap, HorizonMaps, Material, MinMaxPyramid, ParallaxParams, RelaxedConeMap, Technique};
+
+/// Which twin test holds a pair equal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HeldBy {
+    /// `every_parallax_technique_matches_its_cpu_twin`, for this technique: its hit UVs per pixel.
+    Technique(Technique),
+    /// The same test through every technique that calls the function (hit UVs and self-shadowing).
+    Parallax,
+    /// `horizon_shadows_match_their_cpu_twin`: the light's visibility per pixel.
+    Horizon,
+    /// The parallax twin test's shaded images, by FLIP against the CPU's Blinn-Phong.
+    Shading,
+}
+
+/// One WGSL function of `shaders/relief.wgsl` and its CPU twin, as the shader names it
+/// (`// twin: <cpu>` above the function).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pair {
+    /// The WGSL function.
+    pub wgsl: &'static str,
+    /// The CPU twin's path, `<crate>::<module>::<item>` where it is defined.
+    pub cpu: &'static str,
+    /// The test that holds the two equal.
+    pub held_by: HeldBy,
+}
+
+const fn pair(wgsl: &'static str, cpu: &'static str, held_by: HeldBy) -> Pair {
+    Pair { wgsl, cpu, held_by }
+}
+
+/// Every shader function with a CPU twin (`tests/shaders.rs` checks this list against the
+/// shader's comments, both ways).
+pub const PAIRS: &[Pair] = {
+    use HeldBy::{Horizon, Parallax, Shading};
+    const fn tech(t: Technique) -> HeldBy {
+        HeldBy::Technique(t)
+    }
+    &[
+        pair("resolve", "relief_field::Edge::resolve", Parallax),
+        pair("height_texel", "relief_field::HeightField::texel", Parallax),
+        pair("bilinear_coords", "relief_field::HeightField::sample_bilinear", Parallax),
+        pair("height_at", "relief_field::HeightField::sample_bilinear", Parallax),
+        pair("ray_setup", "relief_parallax::RaySetup::new", Parallax),
+        pair("ray_at", "relief_parallax::RaySetup::at", Parallax),
+        pair("layer_count", "relief_parallax::layer_count", Parallax),
+        pair("at_t", "relief_parallax::Estimate::at_t", Parallax),
+        pair("linear_search", "relief_parallax::techniques::linear_search", Parallax),
+        pair("trace_offset", "relief_parallax::techniques::offset", tech(Technique::Offset)),
+        pair("trace_offset_limited", "relief_parallax::techniques::offset_limited", tech(Technique::OffsetLimiting)),
+        pair("trace_steep", "relief_parallax::techniques::steep", tech(Technique::Steep)),
+        pair("trace_occlusion", "relief_parallax::techniques::occlusion", tech(Technique::Occlusion)),
+        pair("bisect", "relief_parallax::techniques::relief", Parallax),
+        pair("trace_relief", "relief_parallax::techniques::relief", tech(Technique::Relief)),
+        pair("trace_secant", "relief_parallax::techniques::secant", tech(Technique::Secant)),
+        pair("relaxed_ratio", "relief_parallax::cone::RelaxedConeMap::fetch", Parallax),
+        pair("trace_relaxed_cone", "relief_parallax::cone::RelaxedConeMap::trace", tech(Technique::RelaxedCone)),
+        pair("ax_period", "relief_parallax::cells::Axis::period", Parallax),
+        pair("ax_entries", "relief_parallax::cells::Axis::entries", Parallax),
+        pair("ax_canonical", "relief_parallax::cells::Axis::canonical", Parallax),
+        pair("ax_entry", "relief_parallax::cells::Axis::entry", Parallax),
+        pair("ax_entries_at", "relief_parallax::cells::Axis::entries_at", Parallax),
+        pair("ax_node_range", "relief_parallax::cells::Axis::node_range", Parallax),
+        pair("cell_index", "relief_parallax::cells::cell_index", Parallax),
+        pair("exit_t", "relief_parallax::cells::exit_t", Parallax),
+        pair("cell_ray", "relief_parallax::cells::CellRay::new", Parallax),
+        pair("cell_at", "relief_parallax::cells::CellRay::cell", Parallax),
+        pair("clamp_into", "relief_parallax::pyramid::clamp_into", Parallax),
+        pair("step_cell", "relief_parallax::pyramid::step_cell", Parallax),
+        pair("solve_cell", "relief_parallax::cells::solve_cell", Parallax),
+        pair("pyramid_max", "relief_parallax::pyramid::MinMaxPyramid::max_at", Parallax),
+        pair("trace_max_mip", "relief_parallax::pyramid::MinMaxPyramid::trace", tech(Technique::MaximumMipmap)),
+        pair("trace_cone", "relief_parallax::cone::ConeMap::trace", tech(Technique::Cone)),
+        pair("trace", "relief_parallax::Tracer::try_trace", Parallax),
+        pair("parallax_shadow", "relief_parallax::shadow::soft_shadow", Parallax),
+        pair("horizon_texel", "relief_horizon::HorizonMap::fetch", Horizon),
+        pair("horizon_value", "relief_horizon::HorizonMap::sample_bilinear", Horizon),
+        pair("horizon_shadow", "relief_horizon::eval::shadow", Horizon),
+        pair("shade", "relief_render::twin::blinn_phong", Shading),
+    ]
+};
+
+/// The techniques whose trace functions the pairs list, in the list's order: what the parallax
+/// twin test runs.
+pub fn techniques() -> Vec<Technique> {
+    PAIRS
+        .iter()
+        .filter_map(|p| match p.held_by {
+            HeldBy::Technique(t) => Some(t),
+            _ => None,
+        })
+        .collect()
+}
 
 /// The relief-parallax technique the shader runs for `t` with `p`.
 pub fn cpu_technique(t: Technique, p: &ParallaxParams) -> Option<relief_parallax::Technique> {

@@ -481,12 +481,12 @@ fn cell_at(cr: CellRay, t: f32) -> vec2i {
     return vec2i(cell_index(cr.s.x + t * cr.d.x, cr.d.x), cell_index(cr.s.y + t * cr.d.y, cr.d.y));
 }
 
-// twin: relief_parallax::pyramid::clamp_into
+// twin: relief_parallax::cells::clamp_into
 fn clamp_into(c: i32, lo: i32, hi: i32) -> i32 {
     return clamp(c, lo, max(hi - 1, lo));
 }
 
-// twin: relief_parallax::pyramid::step_cell
+// twin: relief_parallax::cells::step_cell
 fn step_cell(cr: CellRay, t: f32, across_x: bool, xr: vec2i, yr: vec2i) -> vec2i {
     let c = cell_at(cr, t);
     if across_x {
@@ -549,6 +549,32 @@ fn solve_cell(cr: CellRay, cell: vec2i, size: vec2i, t0: f32, t1: f32) -> f32 {
     return -1.0;
 }
 
+// Where a cell-walking iteration (cone stepping, maximum mipmaps) goes from cell `cell` at `t`,
+// in the node `xr x yr` it leaves at `t_exit`: with `solve`, the cell's root in
+// [t, min(t_exit, 1)] is the hit; else (or without one) t = 1 is the hit if the node reaches it,
+// or the ray steps into the next cell at max(t_exit, t).
+struct CellExit {
+    done: bool,
+    t: f32,
+    cell: vec2i,
+}
+
+// twin: relief_parallax::cells::cell_exit
+fn cell_exit(cr: CellRay, cell: vec2i, n: vec2i, t: f32, t_exit: f32, across_x: bool, xr: vec2i, yr: vec2i, solve: bool) -> CellExit {
+    if solve {
+        let th = solve_cell(cr, cell, n, t, min(t_exit, 1.0));
+        if th >= 0.0 {
+            return CellExit(true, th, cell);
+        }
+    }
+    if t_exit >= 1.0 {
+        return CellExit(true, 1.0, cell);
+    }
+    let tn = max(t_exit, t);
+    let c = step_cell(cr, tn, across_x, xr, yr);
+    return CellExit(false, tn, vec2i(ax_canonical(c.x, n.x), ax_canonical(c.y, n.y)));
+}
+
 // twin: relief_parallax::pyramid::MinMaxPyramid::max_at
 fn pyramid_max(k: u32, ix: i32, iy: i32, n: vec2i) -> f32 {
     let lw = ax_entries_at(n.x, k);
@@ -600,19 +626,13 @@ fn trace_max_mip(r: Ray) -> Hit {
         } else {
             below = true;
         }
-        if below {
-            let th = solve_cell(cr, vec2i(ix, iy), n, t, min(t_exit, 1.0));
-            if th >= 0.0 {
-                return at_t(r, th);
-            }
+        let next = cell_exit(cr, vec2i(ix, iy), n, t, t_exit, tx <= ty, xr, yr, below);
+        if next.done {
+            return at_t(r, next.t);
         }
-        if t_exit >= 1.0 {
-            return at_t(r, 1.0);
-        }
-        t = max(t_exit, t);
-        let c = step_cell(cr, t, tx <= ty, xr, yr);
-        ix = ax_canonical(c.x, n.x);
-        iy = ax_canonical(c.y, n.y);
+        t = next.t;
+        ix = next.cell.x;
+        iy = next.cell.y;
         level = min(level + 1u, top);
     }
     return at_t(r, t);
@@ -659,17 +679,13 @@ fn trace_cone(r: Ray) -> Hit {
             // twin does (going round again could creep towards the top in rounding).
             t = max(tn, t);
         }
-        let th = solve_cell(cr, vec2i(ix, iy), n, t, min(t_exit, 1.0));
-        if th >= 0.0 {
-            return at_t(r, th);
+        let next = cell_exit(cr, vec2i(ix, iy), n, t, t_exit, tx <= ty, xr, yr, true);
+        if next.done {
+            return at_t(r, next.t);
         }
-        if t_exit >= 1.0 {
-            return at_t(r, 1.0);
-        }
-        t = max(t_exit, t);
-        let cc = step_cell(cr, t, tx <= ty, xr, yr);
-        ix = ax_canonical(cc.x, n.x);
-        iy = ax_canonical(cc.y, n.y);
+        t = next.t;
+        ix = next.cell.x;
+        iy = next.cell.y;
     }
     return at_t(r, t);
 }

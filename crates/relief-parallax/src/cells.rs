@@ -12,6 +12,8 @@
 
 use relief_field::Edge;
 
+use crate::Sampler;
+
 /// Stands in for an infinite cell bound (kept finite so the arithmetic stays finite).
 pub(crate) const FAR: i64 = 1 << 40;
 
@@ -201,4 +203,77 @@ pub(crate) fn solve_cell(
         return Some(t0 + s1);
     }
     None
+}
+
+/// Clamps a cell index into the node range `[lo, hi)`.
+#[inline]
+pub(crate) fn clamp_into(c: i64, lo: i64, hi: i64) -> i64 {
+    c.clamp(lo, (hi - 1).max(lo))
+}
+
+/// The cell entered when the ray leaves the node `x in [xlo, xhi)`, `y in [ylo, yhi)` at `t` across
+/// the x side (`across_x`) or the y side.
+pub(crate) fn step_cell(
+    cr: &CellRay,
+    t: f32,
+    across_x: bool,
+    (xlo, xhi): (i64, i64),
+    (ylo, yhi): (i64, i64),
+) -> (i64, i64) {
+    let (cx, cy) = cr.cell(t);
+    if across_x {
+        let ix = if cr.dx > 0.0 { xhi } else { xlo - 1 };
+        (ix.clamp(-FAR, FAR), clamp_into(cy, ylo, yhi))
+    } else {
+        let iy = if cr.dy > 0.0 { yhi } else { ylo - 1 };
+        (clamp_into(cx, xlo, xhi), iy.clamp(-FAR, FAR))
+    }
+}
+
+/// Where a cell-walking iteration goes next (see [`cell_exit`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum CellExit {
+    /// The hit, at this ray parameter.
+    Hit(f32),
+    /// No hit here: the ray goes on at `t` in `cell` (canonical).
+    Next {
+        /// Where the ray leaves the node.
+        t: f32,
+        /// The cell it enters.
+        cell: (i64, i64),
+    },
+}
+
+/// The tail of an iteration of cone stepping and maximum-mipmap tracing, once the ray is in cell
+/// `(ix, iy)` at `t` inside the node `(x range, y range)` that it leaves at `t_exit` (across the x
+/// side when `across_x`). With `solve`, the cell is solved exactly on `[t, min(t_exit, 1)]` (four
+/// texel fetches, counted in `samples`) and its root is the hit. Otherwise, or without a root, the
+/// ray leaves the node: the hit is `t = 1` if `t_exit >= 1`; else the ray goes on at
+/// `max(t_exit, t)` in the cell across the exit side.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn cell_exit(
+    s: &Sampler<'_>,
+    cr: &CellRay,
+    (ax, ay): (Axis, Axis),
+    (ix, iy): (i64, i64),
+    t: f32,
+    t_exit: f32,
+    across_x: bool,
+    (xr, yr): ((i64, i64), (i64, i64)),
+    solve: bool,
+    samples: &mut u32,
+) -> CellExit {
+    if solve {
+        let corners = [s.texel(ix, iy), s.texel(ix + 1, iy), s.texel(ix, iy + 1), s.texel(ix + 1, iy + 1)];
+        *samples += 4;
+        if let Some(th) = solve_cell(cr, ix, iy, corners, t, t_exit.min(1.0)) {
+            return CellExit::Hit(th);
+        }
+    }
+    if t_exit >= 1.0 {
+        return CellExit::Hit(1.0);
+    }
+    let t = t_exit.max(t);
+    let (nx, ny) = step_cell(cr, t, across_x, xr, yr);
+    CellExit::Next { t, cell: (ax.canonical(nx), ay.canonical(ny)) }
 }

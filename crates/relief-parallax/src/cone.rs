@@ -75,8 +75,8 @@ use glam::Vec2;
 use rayon::prelude::*;
 use relief_field::{Edge, HeightField};
 
-use crate::cells::{Axis, CellRay, exit_t, solve_cell};
-use crate::pyramid::{MinMaxPyramid, step_cell};
+use crate::cells::{Axis, CellExit, CellRay, cell_exit, exit_t, step_cell};
+use crate::pyramid::MinMaxPyramid;
 use crate::{Estimate, MapKind, RaySetup, Sampler};
 
 /// The largest cone ratio stored (UV units per unit height): wider cones step no further in
@@ -228,18 +228,10 @@ impl ConeMap {
                     continue;
                 }
             }
-            let corners = [s.texel(ix, iy), s.texel(ix + 1, iy), s.texel(ix, iy + 1), s.texel(ix + 1, iy + 1)];
-            samples += 4;
-            if let Some(th) = solve_cell(&cr, ix, iy, corners, t, t_exit.min(1.0)) {
-                return Estimate::at_t(ray, th, samples);
+            match cell_exit(s, &cr, (ax, ay), (ix, iy), t, t_exit, tx <= ty, (xr, yr), true, &mut samples) {
+                CellExit::Hit(th) => return Estimate::at_t(ray, th, samples),
+                CellExit::Next { t: tn, cell } => (t, (ix, iy)) = (tn, cell),
             }
-            if t_exit >= 1.0 {
-                return Estimate::at_t(ray, 1.0, samples);
-            }
-            t = t_exit.max(t);
-            (ix, iy) = step_cell(&cr, t, tx <= ty, xr, yr);
-            ix = ax.canonical(ix);
-            iy = ay.canonical(iy);
         }
         let mut e = Estimate::at_t(ray, t, samples);
         e.exhausted = true;

@@ -38,7 +38,7 @@
 
 use relief_field::{Edge, HeightField};
 
-use crate::cells::{Axis, CellRay, FAR, exit_t, solve_cell};
+use crate::cells::{Axis, CellExit, CellRay, cell_exit, clamp_into, exit_t};
 use crate::{Estimate, MapKind, RaySetup, Sampler};
 
 /// One level of a [`MinMaxPyramid`].
@@ -167,20 +167,11 @@ impl MinMaxPyramid {
             } else {
                 true
             };
-            if below {
-                let corners = [s.texel(ix, iy), s.texel(ix + 1, iy), s.texel(ix, iy + 1), s.texel(ix + 1, iy + 1)];
-                samples += 4;
-                if let Some(th) = solve_cell(&cr, ix, iy, corners, t, t_exit.min(1.0)) {
-                    return Estimate::at_t(ray, th, samples);
-                }
+            let node = ((xlo, xhi), (ylo, yhi));
+            match cell_exit(s, &cr, (ax, ay), (ix, iy), t, t_exit, tx <= ty, node, below, &mut samples) {
+                CellExit::Hit(th) => return Estimate::at_t(ray, th, samples),
+                CellExit::Next { t: tn, cell } => (t, (ix, iy)) = (tn, cell),
             }
-            if t_exit >= 1.0 {
-                return Estimate::at_t(ray, 1.0, samples);
-            }
-            t = t_exit.max(t);
-            (ix, iy) = step_cell(&cr, t, tx <= ty, (xlo, xhi), (ylo, yhi));
-            ix = ax.canonical(ix);
-            iy = ay.canonical(iy);
             level = (level + 1).min(top);
         }
         let mut e = Estimate::at_t(ray, t, samples);
@@ -188,29 +179,3 @@ impl MinMaxPyramid {
         e
     }
 }
-
-/// Clamps a cell index into the node range `[lo, hi)`.
-#[inline]
-pub(crate) fn clamp_into(c: i64, lo: i64, hi: i64) -> i64 {
-    c.clamp(lo, (hi - 1).max(lo))
-}
-
-/// The cell entered when the ray leaves the node `x in [xlo, xhi)`, `y in [ylo, yhi)` at `t` across
-/// the x side (`across_x`) or the y side.
-pub(crate) fn step_cell(
-    cr: &CellRay,
-    t: f32,
-    across_x: bool,
-    (xlo, xhi): (i64, i64),
-    (ylo, yhi): (i64, i64),
-) -> (i64, i64) {
-    let (cx, cy) = cr.cell(t);
-    if across_x {
-        let ix = if cr.dx > 0.0 { xhi } else { xlo - 1 };
-        (ix.clamp(-FAR, FAR), clamp_into(cy, ylo, yhi))
-    } else {
-        let iy = if cr.dy > 0.0 { yhi } else { ylo - 1 };
-        (clamp_into(cx, xlo, xhi), iy.clamp(-FAR, FAR))
-    }
-}
-

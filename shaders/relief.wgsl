@@ -11,9 +11,21 @@
 // the twin tests hold the two equal; the rest (entry points, plumbing) are listed with a reason
 // in crates/relief-render/tests/shaders.rs, which checks both lists against this file.
 
-// 0 normal mapping, 1 offset, 2 offset limiting, 3 steep, 4 occlusion, 5 relief, 6 secant,
-// 7 cone, 8 relaxed cone, 9 maximum mipmap (the order of relief_render::Technique::ALL).
-override TECHNIQUE: u32 = 0u;
+// The techniques, as relief_render::Technique::shader_constant names them (a test there holds
+// the two equal). Technique::None draws as normal mapping without its normal map.
+const TECHNIQUE_NORMAL: u32 = 0u;
+const TECHNIQUE_OFFSET: u32 = 1u;
+const TECHNIQUE_OFFSET_LIMITED: u32 = 2u;
+const TECHNIQUE_STEEP: u32 = 3u;
+const TECHNIQUE_OCCLUSION: u32 = 4u;
+const TECHNIQUE_RELIEF: u32 = 5u;
+const TECHNIQUE_SECANT: u32 = 6u;
+const TECHNIQUE_CONE: u32 = 7u;
+const TECHNIQUE_RELAXED_CONE: u32 = 8u;
+const TECHNIQUE_MAX_MIP: u32 = 9u;
+
+// One of the TECHNIQUE_* constants.
+override TECHNIQUE: u32 = TECHNIQUE_NORMAL;
 override HAS_ALBEDO_MAP: bool = false;
 override HAS_NORMAL_MAP: bool = false;
 override TOKSVIG: bool = false;
@@ -695,15 +707,15 @@ fn trace(uv0: vec2f, v: vec3f) -> Hit {
     let r = ray_setup(uv0, v);
     var hit: Hit;
     switch TECHNIQUE {
-        case 1u: { hit = trace_offset(r); }
-        case 2u: { hit = trace_offset_limited(r); }
-        case 3u: { hit = trace_steep(r); }
-        case 4u: { hit = trace_occlusion(r); }
-        case 5u: { hit = trace_relief(r); }
-        case 6u: { hit = trace_secant(r); }
-        case 7u: { hit = trace_cone(r); }
-        case 8u: { hit = trace_relaxed_cone(r); }
-        case 9u: { hit = trace_max_mip(r); }
+        case TECHNIQUE_OFFSET: { hit = trace_offset(r); }
+        case TECHNIQUE_OFFSET_LIMITED: { hit = trace_offset_limited(r); }
+        case TECHNIQUE_STEEP: { hit = trace_steep(r); }
+        case TECHNIQUE_OCCLUSION: { hit = trace_occlusion(r); }
+        case TECHNIQUE_RELIEF: { hit = trace_relief(r); }
+        case TECHNIQUE_SECANT: { hit = trace_secant(r); }
+        case TECHNIQUE_CONE: { hit = trace_cone(r); }
+        case TECHNIQUE_RELAXED_CONE: { hit = trace_relaxed_cone(r); }
+        case TECHNIQUE_MAX_MIP: { hit = trace_max_mip(r); }
         default: { hit = at_t(r, 0.0); }
     }
     // Tracer::finish: depth below the polygon, and the distance along the ray to it.
@@ -829,7 +841,7 @@ fn shade(in: VsOut) -> Shaded {
     hit.uv = in.uv;
     hit.height = 1.0;
     hit.travel = 0.0;
-    if TECHNIQUE != 0u {
+    if TECHNIQUE != TECHNIQUE_NORMAL {
         hit = trace(in.uv, v_t);
     }
 

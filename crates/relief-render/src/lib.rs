@@ -69,9 +69,11 @@
 //! gpu       ─▶ resources, pipeline       (Renderer: adapter, device, error scopes, waits)
 //! resources ─▶ uniforms, pipeline        (formats, bind layout, shader module, textures)
 //! uniforms                               (the uniform block's layout)
-//! pipeline  ─▶ material                  (FeatureSet, variants, SHADER_SOURCE)
+//! pipeline  ─▶ material, technique       (FeatureSet, variants, SHADER_SOURCE)
 //! twin      ─▶ material                  (CPU twins of the shading)
-//! material, mesh, image                  (the inputs and outputs)
+//! material  ─▶ technique                 (Material, the maps it carries)
+//! technique                              (Technique's table, ParallaxParams)
+//! mesh, image                            (the other inputs and outputs)
 //! error                                  (RenderError, used by all)
 //! ```
 #![deny(missing_docs)]
@@ -87,6 +89,7 @@ mod pipeline;
 mod readback;
 mod resources;
 mod scene;
+mod technique;
 mod timing;
 pub mod twin;
 mod uniforms;
@@ -95,15 +98,13 @@ mod upload;
 pub use error::RenderError;
 pub use gpu::{AdapterSummary, GPU_WAIT, Renderer, RendererOptions};
 pub use image::{ProbeImage, ProbeTexel, RgbaImage};
-pub use material::{
-    ColorMap, ConeMap, HorizonMaps, Material, MinMaxPyramid, NormalMap, ParallaxParams, RelaxedConeMap,
-    Technique,
-};
+pub use material::{ColorMap, ConeMap, HorizonMaps, Material, MinMaxPyramid, NormalMap, RelaxedConeMap};
 pub use mesh::{Mesh, Vertex};
 pub use pipeline::{FeatureSet, SHADER_SOURCE, Variant, variants};
 pub use timing::FrameTime;
 pub use upload::{GpuMaterial, GpuMesh};
 pub use scene::{Camera, Light, Lights, Scene};
+pub use technique::{ParallaxParams, Technique};
 
 pub use relief_field::Edge;
 pub use wgpu;

@@ -4,6 +4,7 @@ use glam::{Vec2, Vec3};
 use relief_field::{Edge, Surface};
 
 use crate::RenderError;
+use crate::technique::{ParallaxParams, Technique};
 
 fn check_size(what: &'static str, width: u32, height: u32, len: usize) -> Result<(), RenderError> {
     if width == 0 || height == 0 {
@@ -266,126 +267,6 @@ impl HorizonMaps {
     }
 }
 
-/// How the view ray finds the relief: plain normal mapping or one of the parallax family.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum Technique {
-    /// No parallax: normal mapping only (or plain Blinn-Phong without a normal map).
-    #[default]
-    NormalMapping,
-    /// Kaneko's parallax offset mapping (one height sample, divided by `V.z`).
-    Offset,
-    /// Welsh's offset limiting (no division by `V.z`).
-    OffsetLimiting,
-    /// McGuire's steep parallax mapping (a linear march over layers).
-    Steep,
-    /// Parallax occlusion mapping (linear march and a line intersection).
-    Occlusion,
-    /// Relief mapping (linear march and a binary search).
-    Relief,
-    /// Linear march and secant refinement.
-    Secant,
-    /// Dummer's cone step mapping with exact cones (needs a [`ConeMap`]).
-    Cone,
-    /// Policarpo's relaxed cone stepping (needs a [`RelaxedConeMap`]).
-    RelaxedCone,
-    /// Tevs' maximum mipmaps (needs the min-max pyramid).
-    MaximumMipmap,
-}
-
-impl Technique {
-    /// Every technique, in the order of the lecture and the literature.
-    pub const ALL: [Technique; 10] = [
-        Technique::NormalMapping,
-        Technique::Offset,
-        Technique::OffsetLimiting,
-        Technique::Steep,
-        Technique::Occlusion,
-        Technique::Relief,
-        Technique::Secant,
-        Technique::Cone,
-        Technique::RelaxedCone,
-        Technique::MaximumMipmap,
-    ];
-
-    /// The shader's number for this technique (the `TECHNIQUE` override).
-    #[must_use]
-    pub fn index(self) -> u32 {
-        Self::ALL.iter().position(|t| *t == self).unwrap_or(0) as u32
-    }
-
-    /// A short lower-case name, e.g. `pom`.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Technique::NormalMapping => "normal",
-            Technique::Offset => "offset",
-            Technique::OffsetLimiting => "offset-limiting",
-            Technique::Steep => "steep",
-            Technique::Occlusion => "pom",
-            Technique::Relief => "relief",
-            Technique::Secant => "secant",
-            Technique::Cone => "cone",
-            Technique::RelaxedCone => "relaxed-cone",
-            Technique::MaximumMipmap => "maximum-mipmap",
-        }
-    }
-
-    /// Whether this technique moves the texture coordinates (everything but normal mapping).
-    #[must_use]
-    pub fn is_parallax(self) -> bool {
-        self != Technique::NormalMapping
-    }
-}
-
-/// Step counts and switches of the parallax family, in relief-parallax's terms:
-///
-/// | technique | uses |
-/// |---|---|
-/// | steep | `max_steps` layers |
-/// | occlusion, relief, secant | `min_steps..=max_steps` layers by view angle, `refine_steps` bisections / secant steps |
-/// | relaxed cone | `max_steps` cone steps, `refine_steps` bisections |
-/// | cone, maximum mipmap | `budget` iterations |
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ParallaxParams {
-    /// Layers of the linear march when looking straight down.
-    pub min_steps: u32,
-    /// Layers of the linear march at grazing angles (steep: always; relaxed cone: cone steps).
-    pub max_steps: u32,
-    /// Binary-search or secant iterations after the march.
-    pub refine_steps: u32,
-    /// Iteration budget of cone stepping and maximum-mipmap tracing.
-    pub budget: u32,
-    /// Self-shadowing: march from the hit towards each light.
-    pub self_shadow: bool,
-    /// Layers of the shadow march with the light overhead.
-    pub shadow_min_steps: u32,
-    /// Layers of the shadow march with the light at the horizon.
-    pub shadow_max_steps: u32,
-    /// Gain on the deepest blocker: higher is harder and darker.
-    pub shadow_hardness: f32,
-    /// Write the depth of the hit to the depth buffer.
-    pub depth_offset: bool,
-    /// Discard fragments whose hit leaves the unit UV square (for materials that do not tile).
-    pub silhouette: bool,
-}
-
-impl Default for ParallaxParams {
-    fn default() -> Self {
-        Self {
-            min_steps: 8,
-            max_steps: 32,
-            refine_steps: 6,
-            budget: 256,
-            self_shadow: false,
-            shadow_min_steps: 8,
-            shadow_max_steps: 32,
-            shadow_hardness: 8.0,
-            depth_offset: false,
-            silhouette: false,
-        }
-    }
-}
-
 /// Everything a surface looks like: Blinn-Phong colours plus optional baked maps.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Material {
@@ -397,7 +278,7 @@ pub struct Material {
     pub specular: Vec3,
     /// Blinn-Phong specular exponent.
     pub shininess: f32,
-    /// Tangent-space normal map (with mips for Toksvig).
+    /// Tangent-space normal map (with mips for Toksvig); [`Technique::None`] leaves it out.
     pub normal_map: Option<NormalMap>,
     /// Widen the highlight by the normal map's mip variance (Toksvig) when it has mips.
     pub toksvig: bool,
@@ -407,7 +288,7 @@ pub struct Material {
     pub cone_map: Option<ConeMap>,
     /// The relaxed cone map, for [`Technique::RelaxedCone`].
     pub relaxed_cone_map: Option<RelaxedConeMap>,
-    /// The min-max pyramid, for [`Technique::MaximumMipmap`].
+    /// The min-max pyramid, for [`Technique::MaxMip`].
     pub min_max_pyramid: Option<MinMaxPyramid>,
     /// Horizon maps, for horizon-mapped self-shadowing.
     pub horizon_maps: Option<HorizonMaps>,
@@ -438,7 +319,7 @@ impl Default for Material {
             min_max_pyramid: None,
             horizon_maps: None,
             horizon_softness: 0.05,
-            technique: Technique::NormalMapping,
+            technique: Technique::Normal,
             parallax: ParallaxParams::default(),
             edge: Edge::Wrap,
         }
@@ -471,13 +352,13 @@ impl Material {
             return Err(RenderError::invalid("material", format!("technique `{}` needs a height field", t.name())));
         }
         if t == Technique::Cone && self.cone_map.is_none() {
-            return Err(RenderError::invalid("material", "technique `cone` needs an exact cone map"));
+            return Err(RenderError::invalid("material", format!("technique `{t}` needs an exact cone map")));
         }
         if t == Technique::RelaxedCone && self.relaxed_cone_map.is_none() {
-            return Err(RenderError::invalid("material", "technique `relaxed-cone` needs a relaxed cone map"));
+            return Err(RenderError::invalid("material", format!("technique `{t}` needs a relaxed cone map")));
         }
-        if t == Technique::MaximumMipmap && self.min_max_pyramid.is_none() {
-            return Err(RenderError::invalid("material", "technique `maximum-mipmap` needs a min-max pyramid"));
+        if t.needs_min_max() && self.min_max_pyramid.is_none() {
+            return Err(RenderError::invalid("material", format!("technique `{t}` needs a min-max pyramid")));
         }
         let p = &self.parallax;
         if p.max_steps == 0 || p.min_steps == 0 || p.max_steps > 4096 || p.min_steps > 4096 {
@@ -488,9 +369,6 @@ impl Material {
         }
         if p.shadow_min_steps == 0 || p.shadow_max_steps > 4096 || !(p.shadow_hardness.is_finite() && p.shadow_hardness >= 0.0) {
             return Err(RenderError::invalid("material", "shadow steps in 1..=4096, hardness finite and >= 0"));
-        }
-        if t == Technique::MaximumMipmap && self.min_max_pyramid.is_none() {
-            return Err(RenderError::invalid("material", "technique `maximum-mipmap` needs a min-max pyramid"));
         }
         Ok(())
     }

@@ -1,6 +1,7 @@
 //! Pipeline variants: which override constants and entry point a draw's features select.
 
-use crate::material::{Material, Technique};
+use crate::material::Material;
+use crate::technique::Technique;
 
 /// The WGSL source of every pipeline (`shaders/relief.wgsl`, embedded through the crate's
 /// `shaders` link so that it survives `cargo package`).
@@ -32,7 +33,7 @@ impl FeatureSet {
     #[must_use]
     pub fn of(m: &Material) -> Self {
         let parallax = m.technique.is_parallax();
-        let normal_map = m.normal_map.is_some();
+        let normal_map = m.technique.uses_normal_map() && m.normal_map.is_some();
         Self {
             technique: m.technique,
             albedo_map: m.albedo_map.is_some(),
@@ -51,7 +52,7 @@ impl FeatureSet {
     pub fn constants(&self) -> Vec<(&'static str, f64)> {
         let b = |x: bool| if x { 1.0 } else { 0.0 };
         vec![
-            ("TECHNIQUE", f64::from(self.technique.index())),
+            ("TECHNIQUE", f64::from(self.technique.shader_constant())),
             ("HAS_ALBEDO_MAP", b(self.albedo_map)),
             ("HAS_NORMAL_MAP", b(self.normal_map)),
             ("TOKSVIG", b(self.toksvig)),
@@ -137,7 +138,10 @@ pub fn variants() -> Vec<Variant> {
                 depth_offset: bit(5),
                 silhouette: bit(6),
             };
-            if (f.toksvig && !f.normal_map) || (!parallax && (f.self_shadow || f.depth_offset || f.silhouette)) {
+            if (f.toksvig && !f.normal_map)
+                || (!parallax && (f.self_shadow || f.depth_offset || f.silhouette))
+                || (!technique.uses_normal_map() && f.normal_map)
+            {
                 continue;
             }
             out.push(Variant {

@@ -7,10 +7,11 @@ use crate::material::Material;
 use crate::mesh::Mesh;
 use crate::pipeline::FeatureSet;
 use crate::resources::{Level, create_texture};
+use crate::technique::Technique;
 use crate::RenderError;
 use relief_field::Edge;
 
-/// A mesh on the GPU, ready to be added to a [`Scene`]. Cheap to clone.
+/// A mesh on the GPU, ready to be added to a [`crate::Scene`]. Cheap to clone.
 #[derive(Debug, Clone)]
 pub struct GpuMesh {
     pub(crate) vertices: wgpu::Buffer,
@@ -142,7 +143,9 @@ impl Renderer {
         if let Some(a) = &m.albedo_map {
             check_map(self, "albedo map", a.size().0, a.size().1)?;
         }
-        if let Some(n) = &m.normal_map {
+        // `Technique::None` draws with the mesh's normals: its normal map is not even uploaded.
+        let normal_map = m.normal_map.as_ref().filter(|_| m.technique.uses_normal_map());
+        if let Some(n) = normal_map {
             check_map(self, "normal map", n.size().0, n.size().1)?;
         }
         if let Some(s) = &m.height {
@@ -157,7 +160,7 @@ impl Renderer {
                 let bytes: &[u8] = bytemuck::cast_slice(a.texels());
                 d2(create_texture(dev, q, "albedo", wgpu::TextureFormat::Rgba8UnormSrgb, 1, &[Level { width: w, height: h, bytes }]))
             });
-            let normal = m.normal_map.as_ref().map(|n| {
+            let normal = normal_map.map(|n| {
                 let (w, h) = n.size();
                 let data: Vec<Vec<u16>> = n
                     .levels()
@@ -180,10 +183,10 @@ impl Renderer {
             // One cone binding: the exact map (ratio, top) or the relaxed one (ratio), whichever
             // the technique reads.
             let cone_data: Option<(u32, u32, Vec<[f32; 4]>)> = match m.technique {
-                crate::Technique::Cone => m.cone_map.as_ref().map(|c| {
+                Technique::Cone => m.cone_map.as_ref().map(|c| {
                     (c.size().0, c.size().1, c.data().iter().map(|&[r, t]| [r.min(1e6), t, 0.0, 0.0]).collect())
                 }),
-                crate::Technique::RelaxedCone => m.relaxed_cone_map.as_ref().map(|c| {
+                Technique::RelaxedCone => m.relaxed_cone_map.as_ref().map(|c| {
                     (c.size().0, c.size().1, c.ratios().iter().map(|&r| [r.min(1e6), 0.0, 0.0, 0.0]).collect())
                 }),
                 _ => None,
@@ -225,7 +228,7 @@ impl Renderer {
                 (tex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() }), hm.azimuths())
             });
             let mode = address_mode(m.effective_edge());
-            let has_mips = m.normal_map.as_ref().is_some_and(|n| n.levels().len() > 1);
+            let has_mips = normal_map.is_some_and(|n| n.levels().len() > 1);
             let sampler = dev.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some("maps"),
                 address_mode_u: mode,

@@ -221,3 +221,17 @@ fn a_failed_write_names_the_file_and_keeps_the_cause() {
     let cause = err.source().expect("a source").to_string();
     assert!(err.to_string().contains(&path.display().to_string()) && !err.to_string().contains(&cause), "{err} / {cause}");
 }
+
+#[test]
+fn technique_none_ignores_the_normal_map() {
+    let Some(r) = common::renderer("technique none") else { return };
+    let bumpy = scenes::bumpy_material(32, 0.05);
+    let lights = Lights::directional(Vec3::new(0.5, 0.3, 1.0));
+    let none = Material { technique: relief_render::Technique::None, ..bumpy.clone() };
+    let smooth = Material { normal_map: None, ..bumpy.clone() };
+    assert_eq!(relief_render::FeatureSet::of(&none), relief_render::FeatureSet { technique: relief_render::Technique::None, ..relief_render::FeatureSet::of(&smooth) });
+    let drawn = plane_render(&r, &none, lights.clone());
+    assert_eq!(drawn, plane_render(&r, &smooth, lights.clone()), "`none` draws the mesh's normals");
+    // And the normal map does show under `normal` (the check above can fail).
+    assert_ne!(drawn, plane_render(&r, &bumpy, lights));
+}

@@ -54,7 +54,7 @@ fn compare(
     tol: f32,
 ) -> (Agreement, RgbaImage) {
     let tracer = twin::tracer(surface);
-    let cpu = twin::cpu_technique(tech, &m.parallax).expect("a parallax technique");
+    let cpu = tech.cpu(&m.parallax).expect("a parallax technique");
     let probe = r.render_probe(s, SIZE, SIZE).unwrap();
     let mut a = Agreement { pixels: 0, off: 0, worst: 0.0, vis_off: 0, plumbing: 0.0 };
     let mut cpu_image = vec![0u8; (SIZE * SIZE * 4) as usize];

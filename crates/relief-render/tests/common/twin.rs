@@ -5,7 +5,7 @@
 use glam::{Vec2, Vec3};
 use relief_field::Surface;
 use relief_parallax::{Options, Tracer};
-use relief_render::{ConeMap, HorizonMaps, Material, MinMaxPyramid, ParallaxParams, RelaxedConeMap, Technique};
+use relief_render::{ConeMap, HorizonMaps, Material, MinMaxPyramid, RelaxedConeMap, Technique};
 
 /// Which twin test holds a pair equal.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,7 +54,7 @@ pub const PAIRS: &[Pair] = {
         pair("at_t", "relief_parallax::Estimate::at_t", Parallax),
         pair("linear_search", "relief_parallax::techniques::linear_search", Parallax),
         pair("trace_offset", "relief_parallax::techniques::offset", tech(Technique::Offset)),
-        pair("trace_offset_limited", "relief_parallax::techniques::offset_limited", tech(Technique::OffsetLimiting)),
+        pair("trace_offset_limited", "relief_parallax::techniques::offset_limited", tech(Technique::OffsetLimited)),
         pair("trace_steep", "relief_parallax::techniques::steep", tech(Technique::Steep)),
         pair("trace_occlusion", "relief_parallax::techniques::occlusion", tech(Technique::Occlusion)),
         pair("bisect", "relief_parallax::techniques::relief", Parallax),
@@ -77,7 +77,7 @@ pub const PAIRS: &[Pair] = {
         pair("solve_cell", "relief_parallax::cells::solve_cell", Parallax),
         pair("cell_exit", "relief_parallax::cells::cell_exit", Parallax),
         pair("pyramid_max", "relief_parallax::pyramid::MinMaxPyramid::max_at", Parallax),
-        pair("trace_max_mip", "relief_parallax::pyramid::MinMaxPyramid::trace", tech(Technique::MaximumMipmap)),
+        pair("trace_max_mip", "relief_parallax::pyramid::MinMaxPyramid::trace", tech(Technique::MaxMip)),
         pair("trace_cone", "relief_parallax::cone::ConeMap::trace", tech(Technique::Cone)),
         pair("trace", "relief_parallax::Tracer::try_trace", Parallax),
         pair("parallax_shadow", "relief_parallax::shadow::soft_shadow", Parallax),
@@ -98,23 +98,6 @@ pub fn techniques() -> Vec<Technique> {
             _ => None,
         })
         .collect()
-}
-
-/// The relief-parallax technique the shader runs for `t` with `p`.
-pub fn cpu_technique(t: Technique, p: &ParallaxParams) -> Option<relief_parallax::Technique> {
-    use relief_parallax::Technique as C;
-    Some(match t {
-        Technique::NormalMapping => return None,
-        Technique::Offset => C::Offset,
-        Technique::OffsetLimiting => C::OffsetLimited,
-        Technique::Steep => C::Steep { layers: p.max_steps },
-        Technique::Occlusion => C::Occlusion { min_layers: p.min_steps, max_layers: p.max_steps },
-        Technique::Relief => C::Relief { min_layers: p.min_steps, max_layers: p.max_steps, binary_steps: p.refine_steps },
-        Technique::Secant => C::Secant { min_layers: p.min_steps, max_layers: p.max_steps, secant_steps: p.refine_steps },
-        Technique::Cone => C::Cone { max_steps: p.budget },
-        Technique::RelaxedCone => C::RelaxedCone { cone_steps: p.max_steps, binary_steps: p.refine_steps },
-        Technique::MaximumMipmap => C::MaxMip { max_steps: p.budget },
-    })
 }
 
 /// A tracer over `surface` with every map baked.

@@ -328,6 +328,36 @@ impl HorizonMap {
         Ok(Self { width, height, directions, sin_alpha })
     }
 
+    /// Rebuilds a map from its RGBA textures as [`HorizonMap::texture`] gives them with
+    /// [`TextureRange::Signed`] (texture `t`, channel `c` holding direction `4 t + c`): one
+    /// texture per four directions, so 1, 2 or 4 of them.
+    ///
+    /// # Errors
+    /// [`HorizonError::BadDirections`] for another number of textures,
+    /// [`HorizonError::LengthMismatch`] when a texture does not hold `width * height * 4` values,
+    /// [`HorizonError::BadValue`] for a value outside `[-1, 1]` (its index into the stored map).
+    pub fn from_textures(width: u32, height: u32, textures: &[Vec<f32>]) -> Result<Self, HorizonError> {
+        let directions = Directions::try_from_count(4 * textures.len() as u32)?;
+        let texels = width as usize * height as usize;
+        let d = directions.count() as usize;
+        if width == 0 || height == 0 || textures.iter().any(|t| t.len() != texels * 4) {
+            return Err(HorizonError::LengthMismatch {
+                width,
+                height,
+                directions: directions.count(),
+                expected: u64::from(width) * u64::from(height) * u64::from(directions.count()),
+                actual: textures.iter().map(Vec::len).sum(),
+            });
+        }
+        let mut sin_alpha = vec![0.0; texels * d];
+        for (index, texture) in textures.iter().enumerate() {
+            for (texel, rgba) in texture.chunks_exact(4).enumerate() {
+                sin_alpha[texel * d + 4 * index..texel * d + 4 * index + 4].copy_from_slice(rgba);
+            }
+        }
+        Self::from_sin_alpha(width, height, directions, sin_alpha)
+    }
+
     /// Columns.
     #[must_use]
     pub fn width(&self) -> u32 {
@@ -450,5 +480,32 @@ impl HorizonMap {
                 (1.0 - sum / d as f32).clamp(0.0, 1.0)
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use relief_field::{Edge, HeightField, Surface};
+
+    use super::*;
+
+    #[test]
+    fn a_map_rebuilds_from_its_textures() {
+        let field = HeightField::from_fn(7, 5, |i, j| ((i * 3 + j * 5) % 7) as f32 / 7.0).unwrap();
+        let surface = Surface::new(field, 0.05, Edge::Wrap).unwrap();
+        for d in [Directions::Four, Directions::Eight, Directions::Sixteen] {
+            let map = bake_sweep(&surface, &HorizonOptions::new(d));
+            let textures: Vec<Vec<f32>> = (0..d.textures()).map(|k| map.texture(k, TextureRange::Signed).unwrap()).collect();
+            assert_eq!(HorizonMap::from_textures(7, 5, &textures).unwrap(), map, "{d:?}");
+        }
+        let one = vec![0.25f32; 2 * 2 * 4];
+        assert!(HorizonMap::from_textures(2, 2, std::slice::from_ref(&one)).is_ok());
+        assert_eq!(HorizonMap::from_textures(2, 2, &[one.clone(), one.clone(), one.clone()]), Err(HorizonError::BadDirections(12)));
+        assert_eq!(HorizonMap::from_textures(2, 2, &[]), Err(HorizonError::BadDirections(0)));
+        assert!(matches!(HorizonMap::from_textures(2, 2, &[one[..12].to_vec()]), Err(HorizonError::LengthMismatch { .. })));
+        assert!(matches!(HorizonMap::from_textures(0, 2, &[vec![]]), Err(HorizonError::LengthMismatch { .. })));
+        let mut high = one;
+        high[5] = 1.5;
+        assert_eq!(HorizonMap::from_textures(2, 2, &[high]), Err(HorizonError::BadValue { index: 5, value: 1.5 }));
     }
 }

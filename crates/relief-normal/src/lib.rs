@@ -87,6 +87,14 @@ pub enum NormalError {
     /// An option is out of its range.
     #[error("{0}")]
     BadOption(String),
+    /// A mip level's mean-normal length is not a number in `[0, 1]`.
+    #[error("mip level length {value} at texel {index} is not in [0, 1]")]
+    BadMipLength {
+        /// Index into the lengths.
+        index: usize,
+        /// The value.
+        value: f32,
+    },
     /// The integrated heights do not form a height field.
     #[error(transparent)]
     Field(#[from] relief_field::FieldError),

@@ -2,7 +2,7 @@
 
 use glam::Vec3;
 
-use crate::{NormalMap, safe_normalize};
+use crate::{NormalError, NormalMap, check_shape, safe_normalize};
 
 /// One level of a normal map's mip chain.
 ///
@@ -19,6 +19,20 @@ pub struct MipLevel {
 }
 
 impl MipLevel {
+    /// A level from its parts, e.g. as a cache read it back: `length` holds one value in `[0, 1]`
+    /// per texel of `normals`.
+    ///
+    /// # Errors
+    /// [`NormalError::Shape`] when the lengths do not match the normals' size,
+    /// [`NormalError::BadMipLength`] for a value outside `[0, 1]` (or not a number).
+    pub fn new(normals: NormalMap, length: Vec<f32>) -> Result<Self, NormalError> {
+        check_shape(normals.width, normals.height, 1, length.len())?;
+        if let Some((index, &value)) = length.iter().enumerate().find(|(_, v)| !(0.0..=1.0).contains(*v)) {
+            return Err(NormalError::BadMipLength { index, value });
+        }
+        Ok(Self { normals, length })
+    }
+
     /// Toksvig's variance of the normal directions of texel `k`, `σ² = (1 - |N_a|) / |N_a|`.
     ///
     /// # Panics

@@ -277,6 +277,22 @@ fn mips_average_renormalise_and_keep_the_lost_length() {
     }
 }
 
+#[test]
+fn mip_levels_rebuild_from_their_parts() {
+    let map = NormalMap::new(5, 3, (0..15).map(|k| Vec3::new(k as f32 * 0.1 - 0.7, 0.2, 1.0)).collect()).unwrap();
+    for level in map.mip_chain() {
+        let again = MipLevel::new(level.normals.clone(), level.length.clone()).unwrap();
+        assert_eq!(again, level);
+    }
+    let one = NormalMap::flat(2, 2).unwrap();
+    assert!(matches!(MipLevel::new(one.clone(), vec![1.0; 3]), Err(NormalError::Shape { .. })));
+    for bad in [f32::NAN, -0.1, 1.5] {
+        let err = MipLevel::new(one.clone(), vec![1.0, bad, 1.0, 1.0]).expect_err("out of [0, 1]");
+        assert!(matches!(err, NormalError::BadMipLength { index: 1, value } if value.to_bits() == bad.to_bits()), "{err}");
+    }
+    assert!(MipLevel::new(one, vec![0.0, 1.0, 0.5, 1.0]).is_ok());
+}
+
 /// RMS of `a - b` after removing each one's mean.
 fn rms_up_to_constant(a: &[f32], b: &[f32]) -> f64 {
     let ma = a.iter().map(|&x| f64::from(x)).sum::<f64>() / a.len() as f64;

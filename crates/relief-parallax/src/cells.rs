@@ -26,6 +26,11 @@ pub(crate) struct Axis {
 }
 
 impl Axis {
+    /// The axis of `n` texels under `edge`: refused for `n = 0`, which no field has.
+    pub fn of(n: u32, edge: Edge) -> Option<Self> {
+        (n > 0).then_some(Self { n, edge })
+    }
+
     /// Number of map entries along this axis.
     pub fn entries(&self) -> u32 {
         match self.edge {

@@ -77,7 +77,7 @@ use relief_field::{Edge, HeightField};
 
 use crate::cells::{Axis, CellExit, CellRay, cell_exit, exit_t, step_cell};
 use crate::pyramid::MinMaxPyramid;
-use crate::{Estimate, MapKind, RaySetup, Sampler};
+use crate::{Estimate, MapKind, ParallaxError, RaySetup, Sampler};
 
 /// The largest cone ratio stored (UV units per unit height): wider cones step no further in
 /// practice, and a finite cap keeps the shader arithmetic finite.
@@ -172,10 +172,44 @@ impl ConeMap {
         Self { width: ew, height: eh, data, ax, ay }
     }
 
+    /// A cone map from its parts, e.g. as a cache read it back: `(ratio, top)` per entry of a
+    /// `width x height` field's cell layout under `edge`, row-major, as [`ConeMap::as_slice`]
+    /// gives them.
+    ///
+    /// # Errors
+    /// [`ParallaxError::BadMap`] for a zero-sized field, a count other than the layout's entries,
+    /// a ratio that is negative, above [`CONE_CAP`] or not a number, or a top that is not finite.
+    pub fn from_parts(width: u32, height: u32, edge: Edge, data: Vec<[f32; 2]>) -> Result<Self, ParallaxError> {
+        let bad = |reason: String| ParallaxError::BadMap { map: "cone map", reason };
+        let (Some(ax), Some(ay)) = (Axis::of(width, edge), Axis::of(height, edge)) else {
+            return Err(bad(format!("a {width}x{height} field has no cells")));
+        };
+        let (ew, eh) = (ax.entries(), ay.entries());
+        if data.len() as u64 != u64::from(ew) * u64::from(eh) {
+            return Err(bad(format!("{} entries, the layout has {ew}x{eh}", data.len())));
+        }
+        if let Some(e) = data.iter().position(|&[r, top]| !((0.0..=CONE_CAP).contains(&r) && top.is_finite())) {
+            return Err(bad(format!("entry {e} is (ratio {}, top {})", data[e][0], data[e][1])));
+        }
+        Ok(Self { width: ew, height: eh, data, ax, ay })
+    }
+
     /// Entries along `u` and `v` (the cell layout of [`MinMaxPyramid`]).
     #[must_use]
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)
+    }
+
+    /// `(width, height)` of the field the layout was built for, in texels.
+    #[must_use]
+    pub fn field_size(&self) -> (u32, u32) {
+        (self.ax.n, self.ay.n)
+    }
+
+    /// The edge rule the layout was built for.
+    #[must_use]
+    pub fn edge(&self) -> Edge {
+        self.ax.edge
     }
 
     /// `(ratio, top)` per entry, row-major.
@@ -323,10 +357,34 @@ impl RelaxedConeMap {
         Self { width: w, height: h, edge, ratio }
     }
 
+    /// A relaxed cone map from its parts, e.g. as a cache read it back: one ratio per texel of a
+    /// `width x height` field, row-major, read with `edge`, as [`RelaxedConeMap::as_slice`] gives
+    /// them.
+    ///
+    /// # Errors
+    /// [`ParallaxError::BadMap`] for a zero size, a count other than `width * height`, or a ratio
+    /// that is negative, above [`CONE_CAP`] or not a number.
+    pub fn from_parts(width: u32, height: u32, edge: Edge, ratio: Vec<f32>) -> Result<Self, ParallaxError> {
+        let bad = |reason: String| ParallaxError::BadMap { map: "relaxed cone map", reason };
+        if width == 0 || height == 0 || ratio.len() as u64 != u64::from(width) * u64::from(height) {
+            return Err(bad(format!("{} ratios for {width}x{height} texels", ratio.len())));
+        }
+        if let Some(i) = ratio.iter().position(|r| !(0.0..=CONE_CAP).contains(r)) {
+            return Err(bad(format!("texel {i} has ratio {}", ratio[i])));
+        }
+        Ok(Self { width, height, edge, ratio })
+    }
+
     /// `(width, height)`: one ratio per texel.
     #[must_use]
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)
+    }
+
+    /// The edge rule the map is read with.
+    #[must_use]
+    pub fn edge(&self) -> Edge {
+        self.edge
     }
 
     /// The ratios, row-major.

@@ -104,6 +104,14 @@ pub enum ParallaxError {
     /// The technique needs a baked map that [`Tracer::prepare`] has not built.
     #[error("{0} needs its map: call Tracer::prepare first")]
     MissingMap(&'static str),
+    /// Parts handed to a map's `from_parts` (or the pyramid's `from_levels`) do not make one.
+    #[error("not a {map}: {reason}")]
+    BadMap {
+        /// Which map.
+        map: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
 }
 
 /// What the texels of the field mean.

@@ -39,7 +39,7 @@
 use relief_field::{Edge, HeightField};
 
 use crate::cells::{Axis, CellExit, CellRay, cell_exit, clamp_into, exit_t};
-use crate::{Estimate, MapKind, RaySetup, Sampler};
+use crate::{Estimate, MapKind, ParallaxError, RaySetup, Sampler};
 
 /// One level of a [`MinMaxPyramid`].
 #[derive(Debug, Clone, PartialEq)]
@@ -100,6 +100,42 @@ impl MinMaxPyramid {
         Self { levels, ax, ay }
     }
 
+    /// A pyramid from its parts, e.g. as a cache read it back: the levels of a `width x height`
+    /// field's cell layout under `edge`, finest first, as [`MinMaxPyramid::levels`] gives them.
+    ///
+    /// # Errors
+    /// [`ParallaxError::BadMap`] for a zero-sized field, levels of other sizes than the layout's
+    /// (level 0 one entry per cell, each next `ceil(n / 2)` per axis, up to `1 x 1`), a level whose
+    /// `min` or `max` does not hold one value per entry, or a value that is not finite or a
+    /// minimum above its maximum.
+    pub fn from_levels(width: u32, height: u32, edge: Edge, levels: Vec<Level>) -> Result<Self, ParallaxError> {
+        let bad = |reason: String| ParallaxError::BadMap { map: "min-max pyramid", reason };
+        let (Some(ax), Some(ay)) = (Axis::of(width, edge), Axis::of(height, edge)) else {
+            return Err(bad(format!("a {width}x{height} field has no cells")));
+        };
+        let (mut w, mut h) = (ax.entries(), ay.entries());
+        for (k, l) in levels.iter().enumerate() {
+            if (l.width, l.height) != (w, h) {
+                return Err(bad(format!("level {k} is {}x{}, the layout's is {w}x{h}", l.width, l.height)));
+            }
+            let n = w as usize * h as usize;
+            if l.min.len() != n || l.max.len() != n {
+                return Err(bad(format!("level {k} holds {} minima and {} maxima for {n} entries", l.min.len(), l.max.len())));
+            }
+            if let Some(e) = (0..n).find(|&e| !(l.min[e].is_finite() && l.max[e].is_finite() && l.min[e] <= l.max[e])) {
+                return Err(bad(format!("level {k} entry {e} has min {} and max {}", l.min[e], l.max[e])));
+            }
+            if (w, h) == (1, 1) && k + 1 < levels.len() {
+                return Err(bad(format!("{} levels after the 1x1 top", levels.len() - k - 1)));
+            }
+            (w, h) = (w.div_ceil(2), h.div_ceil(2));
+        }
+        if levels.last().is_none_or(|l| (l.width, l.height) != (1, 1)) {
+            return Err(bad(format!("{} levels do not reach the 1x1 top", levels.len())));
+        }
+        Ok(Self { levels, ax, ay })
+    }
+
     /// The levels, finest first.
     #[must_use]
     pub fn levels(&self) -> &[Level] {
@@ -110,6 +146,12 @@ impl MinMaxPyramid {
     #[must_use]
     pub fn edge(&self) -> Edge {
         self.ax.edge
+    }
+
+    /// `(width, height)` of the field the layout was built for, in texels.
+    #[must_use]
+    pub fn field_size(&self) -> (u32, u32) {
+        (self.ax.n, self.ay.n)
     }
 
     pub(crate) fn axes(&self) -> (Axis, Axis) {

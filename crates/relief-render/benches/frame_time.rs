@@ -3,13 +3,11 @@
 //! around submit and wait. Printed with the adapter's name and as a ratio to plain normal mapping,
 //! the only number that means something on a software rasteriser.
 
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat4, Vec3};
 use relief_field::{Edge, Surface};
+use relief_normal::NormalMap;
 use relief_parallax::{Options, Tracer};
-use relief_render::{
-    Camera, ConeMap, Light, Lights, Material, Mesh, MinMaxPyramid, NormalMap, ParallaxParams, RelaxedConeMap,
-    Renderer, RendererOptions, Scene, Technique,
-};
+use relief_render::{Camera, DrawMesh, Light, Lights, Material, ParallaxParams, Renderer, RendererOptions, Scene, Technique};
 
 fn main() {
     let renderer = match Renderer::new(&RendererOptions { timestamps: true, ..Default::default() }) {
@@ -40,20 +38,10 @@ fn main() {
             .collect();
         NormalMap::new(fw, fh, n).expect("normals")
     };
-    let pyramid = tracer.pyramid().map(|p| {
-        MinMaxPyramid::new(
-            p.levels()
-                .iter()
-                .map(|l| (l.width, l.height, l.min.iter().zip(&l.max).map(|(a, b)| Vec2::new(*a, *b)).collect()))
-                .collect(),
-        )
-        .expect("pyramid")
-    });
-    let cones = tracer.cone_map().map(|c| ConeMap::new(c.size().0, c.size().1, c.as_slice().to_vec()).expect("cones"));
-    let relaxed = tracer
-        .relaxed_cone_map()
-        .map(|c| RelaxedConeMap::new(c.size().0, c.size().1, c.as_slice().to_vec()).expect("relaxed"));
-    let mesh = renderer.upload_mesh(&Mesh::plane()).expect("mesh");
+    let pyramid = tracer.pyramid().cloned();
+    let cones = tracer.cone_map().cloned();
+    let relaxed = tracer.relaxed_cone_map().cloned();
+    let mesh = renderer.upload_mesh(&DrawMesh::plane()).expect("mesh");
     // The plane tiled 4 times (a scaled transform keeps UVs in 0..1; the height field wraps).
     let camera = Camera { up: Vec3::Z, ..Camera::looking_at(Vec3::new(0.0, -0.9, 0.65), Vec3::new(0.0, 0.15, 0.0)) };
     let lights = Lights { ambient: Vec3::splat(0.1), lights: vec![Light::Directional { towards: Vec3::new(0.4, 0.6, 0.5), color: Vec3::ONE }] };

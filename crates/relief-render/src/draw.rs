@@ -126,7 +126,7 @@ impl Renderer {
                     let mut row = 0;
                     for (k, l) in pyr.levels().iter().enumerate().take(16) {
                         rows[k / 4][k % 4] = row;
-                        row += l.1;
+                        row += l.height;
                     }
                 }
                 rows

@@ -1,20 +1,21 @@
 //! A headless wgpu renderer for relief: the lecture's Blinn-Phong sphere, made rough by normal
 //! mapping, parallax mapping and horizon mapping, drawn offscreen and read back as an image.
 //!
-//! The renderer *bakes nothing*. It takes already-baked maps (normal map, height field, cone map,
-//! min-max pyramid, horizon maps) and draws them; producing those maps is the job of the
-//! algorithm crates (`relief-normal`, `relief-parallax`, `relief-horizon`). Every shader function
+//! The renderer *bakes nothing*. It takes the algorithm crates' baked products as they are
+//! (`relief_normal::NormalMap` with its `MipLevel`s, the height field's `relief_field::Surface`,
+//! `relief_parallax::{ConeMap, RelaxedConeMap, MinMaxPyramid}`, `relief_horizon::HorizonMap`) and
+//! draws them; producing them is the job of those crates. Every shader function
 //! has a CPU twin in those crates, and this crate's tests hold the two equal pixel by pixel.
 //!
 //! # Quick start
 //!
 //! ```no_run
-//! use relief_render::{Camera, Lights, Material, Mesh, Renderer, RendererOptions, Scene};
+//! use relief_render::{Camera, DrawMesh, Lights, Material, Renderer, RendererOptions, Scene};
 //! use glam::Vec3;
 //!
 //! let renderer = Renderer::new(&RendererOptions::default())?;
 //! println!("rendering on {}", renderer.adapter_info().summary());
-//! let mesh = renderer.upload_mesh(&Mesh::uv_sphere(64, 32))?;
+//! let mesh = renderer.upload_mesh(&DrawMesh::uv_sphere(64, 32))?;
 //! let material = renderer.upload_material(&Material::default())?;
 //! let mut scene = Scene::new(Camera::looking_at(Vec3::new(0.0, 0.0, 3.0), Vec3::ZERO), Lights::default());
 //! scene.add(mesh, material, glam::Mat4::IDENTITY);
@@ -98,8 +99,8 @@ mod upload;
 pub use error::RenderError;
 pub use gpu::{AdapterSummary, GPU_WAIT, Renderer, RendererOptions};
 pub use image::{ProbeImage, ProbeTexel, RgbaImage};
-pub use material::{ColorMap, ConeMap, HorizonMaps, Material, MinMaxPyramid, NormalMap, RelaxedConeMap};
-pub use mesh::{Mesh, Vertex};
+pub use material::{ColorMap, Material};
+pub use mesh::{DrawMesh, Vertex};
 pub use pipeline::{FeatureSet, SHADER_SOURCE, Variant, variants};
 pub use timing::FrameTime;
 pub use upload::{GpuMaterial, GpuMesh};

@@ -19,14 +19,15 @@ pub struct Vertex {
     pub uv: [f32; 2],
 }
 
-/// An indexed triangle mesh (counter-clockwise front faces).
+/// An indexed triangle mesh as the renderer draws it: one vertex list with tangents, triangles
+/// only (counter-clockwise front faces). Uploaded, it is a [`crate::GpuMesh`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct Mesh {
+pub struct DrawMesh {
     vertices: Vec<Vertex>,
     indices: Vec<u32>,
 }
 
-impl Mesh {
+impl DrawMesh {
     /// Checks and wraps vertices and triangle indices.
     ///
     /// # Errors
@@ -51,7 +52,7 @@ impl Mesh {
     /// Builds a mesh from separate attribute arrays (glTF style). Tangents are `[x, y, z, w]`.
     ///
     /// # Errors
-    /// As [`Mesh::new`], and when the arrays differ in length.
+    /// As [`DrawMesh::new`], and when the arrays differ in length.
     pub fn from_attributes(
         positions: &[Vec3],
         normals: &[Vec3],
@@ -176,7 +177,7 @@ impl Mesh {
         Self::shape(&relief_tangent::shapes::torus(segments, sides, mirrored), 1.0)
     }
 
-    /// A plane of side 2 (as [`Mesh::plane`]) whose left half (`x < 0`) mirrors the right half's
+    /// A plane of side 2 (as [`DrawMesh::plane`]) whose left half (`x < 0`) mirrors the right half's
     /// UVs: `u` runs from 0 at the centre to 1 at both outer edges, so MikkTSpace gives the left
     /// half a tangent along `-x` with `w = -1`, which exercises the bitangent sign.
     #[must_use]
@@ -204,7 +205,7 @@ impl Mesh {
 mod tests {
     use super::*;
 
-    fn check_frames(m: &Mesh) {
+    fn check_frames(m: &DrawMesh) {
         for v in m.vertices() {
             let n = Vec3::from_array(v.normal);
             let t = Vec4::from_array(v.tangent);
@@ -223,7 +224,7 @@ mod tests {
 
     /// The tangent must point along +u and the bitangent cross(N, T) * w along +v, measured from
     /// the triangles' own UV gradients.
-    fn check_uv_alignment(m: &Mesh) {
+    fn check_uv_alignment(m: &DrawMesh) {
         for tri in m.indices().chunks_exact(3) {
             let v = |k: u32| m.vertices()[k as usize];
             let (a, b, c) = (v(tri[0]), v(tri[1]), v(tri[2]));
@@ -245,12 +246,12 @@ mod tests {
     #[test]
     fn built_in_shapes_have_consistent_frames_and_winding() {
         for (name, m) in [
-            ("sphere", Mesh::uv_sphere(24, 12)),
-            ("plane", Mesh::plane()),
-            ("mirrored", Mesh::mirrored_plane()),
-            ("cube", Mesh::cube()),
-            ("torus", Mesh::torus(24, 12, false)),
-            ("mirrored torus", Mesh::torus(24, 12, true)),
+            ("sphere", DrawMesh::uv_sphere(24, 12)),
+            ("plane", DrawMesh::plane()),
+            ("mirrored", DrawMesh::mirrored_plane()),
+            ("cube", DrawMesh::cube()),
+            ("torus", DrawMesh::torus(24, 12, false)),
+            ("mirrored torus", DrawMesh::torus(24, 12, true)),
         ] {
             assert!(!m.indices().is_empty(), "{name}");
             check_frames(&m);
@@ -260,19 +261,19 @@ mod tests {
 
     #[test]
     fn mirrored_plane_has_both_handednesses() {
-        let m = Mesh::mirrored_plane();
+        let m = DrawMesh::mirrored_plane();
         let ws: Vec<f32> = m.vertices().iter().map(|v| v.tangent[3]).collect();
         assert!(ws.contains(&1.0) && ws.contains(&-1.0));
     }
 
     #[test]
     fn rejects_bad_meshes() {
-        let v = Mesh::plane().vertices().to_vec();
-        assert!(Mesh::new(v.clone(), vec![0, 1]).is_err());
-        assert!(Mesh::new(v.clone(), vec![0, 1, 99]).is_err());
+        let v = DrawMesh::plane().vertices().to_vec();
+        assert!(DrawMesh::new(v.clone(), vec![0, 1]).is_err());
+        assert!(DrawMesh::new(v.clone(), vec![0, 1, 99]).is_err());
         let mut bad = v.clone();
         bad[0].uv[0] = f32::NAN;
-        assert!(Mesh::new(bad, vec![0, 1, 2]).is_err());
-        assert!(Mesh::new(v, vec![0, 1, 2]).is_ok());
+        assert!(DrawMesh::new(bad, vec![0, 1, 2]).is_err());
+        assert!(DrawMesh::new(v, vec![0, 1, 2]).is_ok());
     }
 }

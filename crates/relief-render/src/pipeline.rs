@@ -38,9 +38,9 @@ impl FeatureSet {
             technique: m.technique,
             albedo_map: m.albedo_map.is_some(),
             normal_map,
-            toksvig: normal_map && m.toksvig && m.normal_map.as_ref().is_some_and(|n| n.levels().len() > 1),
+            toksvig: normal_map && m.toksvig && !m.normal_mips.is_empty(),
             self_shadow: parallax && m.parallax.self_shadow,
-            horizon: m.horizon_maps.is_some(),
+            horizon: m.horizon_map.is_some(),
             depth_offset: parallax && m.parallax.depth_offset,
             silhouette: parallax && m.parallax.silhouette,
         }

@@ -4,10 +4,11 @@ use std::sync::Arc;
 
 use crate::gpu::Renderer;
 use crate::material::Material;
-use crate::mesh::Mesh;
+use crate::mesh::DrawMesh;
 use crate::pipeline::FeatureSet;
 use crate::resources::{Level, create_texture};
 use crate::technique::Technique;
+use relief_horizon::TextureRange;
 use crate::RenderError;
 use relief_field::Edge;
 
@@ -101,7 +102,7 @@ impl Renderer {
     /// [`RenderError::Invalid`] for a mesh larger than the device's largest buffer;
     /// [`RenderError::Gpu`] when the device runs out of memory; [`RenderError::DeviceLost`] when it
     /// is lost.
-    pub fn upload_mesh(&self, mesh: &Mesh) -> Result<GpuMesh, RenderError> {
+    pub fn upload_mesh(&self, mesh: &DrawMesh) -> Result<GpuMesh, RenderError> {
         use wgpu::util::DeviceExt;
         // wgpu panics when it cannot map a buffer it refused to create, so a mesh larger than the
         // device's buffers is refused here, as an error.
@@ -146,14 +147,27 @@ impl Renderer {
         // `Technique::None` draws with the mesh's normals: its normal map is not even uploaded.
         let normal_map = m.normal_map.as_ref().filter(|_| m.technique.uses_normal_map());
         if let Some(n) = normal_map {
-            check_map(self, "normal map", n.size().0, n.size().1)?;
+            check_map(self, "normal map", n.width(), n.height())?;
         }
         if let Some(s) = &m.height {
             check_map(self, "height field", s.field.width(), s.field.height())?;
         }
         if let Some(p) = &m.min_max_pyramid {
-            check_map(self, "min-max pyramid (all levels stacked)", p.levels()[0].0, p.levels().iter().map(|l| l.1).sum())?;
+            check_map(self, "min-max pyramid (all levels stacked)", p.levels()[0].width, p.levels().iter().map(|l| l.height).sum())?;
         }
+        // relief-horizon's own RGBA packing, one array layer per texture: layer t, channel c
+        // holds direction 4 t + c.
+        let horizon_layers = match &m.horizon_map {
+            Some(hm) => {
+                let mut data = Vec::new();
+                for k in 0..hm.directions().textures() {
+                    let layer = hm.texture(k, TextureRange::Signed).map_err(|e| RenderError::invalid("horizon map", e.to_string()))?;
+                    data.extend(layer);
+                }
+                Some((hm, data))
+            }
+            None => None,
+        };
         let inner = self.scoped("material upload", || {
             let albedo = m.albedo_map.as_ref().map(|a| {
                 let (w, h) = a.size();
@@ -161,11 +175,12 @@ impl Renderer {
                 d2(create_texture(dev, q, "albedo", wgpu::TextureFormat::Rgba8UnormSrgb, 1, &[Level { width: w, height: h, bytes }]))
             });
             let normal = normal_map.map(|n| {
-                let (w, h) = n.size();
-                let data: Vec<Vec<u16>> = n
-                    .levels()
-                    .iter()
-                    .map(|l| l.iter().flat_map(|v| [f16_bits(v.x), f16_bits(v.y), f16_bits(v.z), f16_bits(1.0)]).collect())
+                let (w, h) = (n.width(), n.height());
+                let texel = |v: glam::Vec3| [f16_bits(v.x), f16_bits(v.y), f16_bits(v.z), f16_bits(1.0)];
+                // Coarser levels hold the unnormalised mean (direction times length): its
+                // shortening is the variance Toksvig's factor reads.
+                let data: Vec<Vec<u16>> = std::iter::once(n.as_slice().iter().flat_map(|&v| texel(v)).collect())
+                    .chain(m.normal_mips.iter().map(|l| l.normals.as_slice().iter().zip(&l.length).flat_map(|(&v, &len)| texel(v * len)).collect()))
                     .collect();
                 let levels: Vec<Level<'_>> = data
                     .iter()
@@ -184,10 +199,10 @@ impl Renderer {
             // the technique reads.
             let cone_data: Option<(u32, u32, Vec<[f32; 4]>)> = match m.technique {
                 Technique::Cone => m.cone_map.as_ref().map(|c| {
-                    (c.size().0, c.size().1, c.data().iter().map(|&[r, t]| [r.min(1e6), t, 0.0, 0.0]).collect())
+                    (c.size().0, c.size().1, c.as_slice().iter().map(|&[r, t]| [r.min(1e6), t, 0.0, 0.0]).collect())
                 }),
                 Technique::RelaxedCone => m.relaxed_cone_map.as_ref().map(|c| {
-                    (c.size().0, c.size().1, c.ratios().iter().map(|&r| [r.min(1e6), 0.0, 0.0, 0.0]).collect())
+                    (c.size().0, c.size().1, c.as_slice().iter().map(|&r| [r.min(1e6), 0.0, 0.0, 0.0]).collect())
                 }),
                 _ => None,
             };
@@ -197,38 +212,30 @@ impl Renderer {
             // The pyramid's levels halve by ceil(n / 2), which mip levels do not: stack them in
             // one atlas instead, level k starting at row `pyramid_rows[k]`.
             let pyramid = m.min_max_pyramid.as_ref().map(|p| {
-                let w0 = p.levels()[0].0;
-                let rows: u32 = p.levels().iter().map(|l| l.1).sum();
+                let w0 = p.levels()[0].width;
+                let rows: u32 = p.levels().iter().map(|l| l.height).sum();
                 let mut data = vec![[0f32; 4]; (w0 * rows) as usize];
                 let mut row = 0;
-                for (w, h, t) in p.levels() {
-                    for y in 0..*h {
-                        for x in 0..*w {
-                            let v = t[(y * w + x) as usize];
-                            data[((row + y) * w0 + x) as usize] = [v.x, v.y, 0.0, 0.0];
+                for l in p.levels() {
+                    for y in 0..l.height {
+                        for x in 0..l.width {
+                            let e = (y * l.width + x) as usize;
+                            data[((row + y) * w0 + x) as usize] = [l.min[e], l.max[e], 0.0, 0.0];
                         }
                     }
-                    row += h;
+                    row += l.height;
                 }
                 let level = Level { width: w0, height: rows, bytes: bytemuck::cast_slice(&data) };
                 (d2(create_texture(dev, q, "pyramid", wgpu::TextureFormat::Rgba32Float, 1, &[level])), p.levels().len() as u32)
             });
-            let horizon = m.horizon_maps.as_ref().map(|hm| {
-                let (w, h) = hm.size();
-                let dirs = hm.azimuths() as usize;
-                let layers = dirs.div_ceil(4);
-                // Layer t, channel c holds direction 4 t + c (relief-horizon's packing).
-                let mut data = vec![0f32; layers * w as usize * h as usize * 4];
-                for (texel, vals) in hm.data().chunks_exact(dirs).enumerate() {
-                    for (k, v) in vals.iter().enumerate() {
-                        data[((k / 4) * (w as usize * h as usize) + texel) * 4 + k % 4] = *v;
-                    }
-                }
-                let tex = create_texture(dev, q, "horizon", wgpu::TextureFormat::Rgba32Float, layers as u32, &[Level { width: w, height: h, bytes: bytemuck::cast_slice(&data) }]);
-                (tex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() }), hm.azimuths())
+            let horizon = horizon_layers.as_ref().map(|(hm, data)| {
+                let (w, h) = (hm.width(), hm.height());
+                let layers = hm.directions().textures() as u32;
+                let tex = create_texture(dev, q, "horizon", wgpu::TextureFormat::Rgba32Float, layers, &[Level { width: w, height: h, bytes: bytemuck::cast_slice(data) }]);
+                (tex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() }), hm.directions().count())
             });
             let mode = address_mode(m.effective_edge());
-            let has_mips = normal_map.is_some_and(|n| n.levels().len() > 1);
+            let has_mips = normal_map.is_some() && !m.normal_mips.is_empty();
             let sampler = dev.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some("maps"),
                 address_mode_u: mode,

@@ -8,11 +8,11 @@ mod common;
 
 use glam::{Mat4, Vec3};
 use relief_io::gltf::{GltfFile, PrimitiveSpec, TangentOptions};
-use relief_render::{Camera, Lights, Material, Mesh, Renderer, RgbaImage, Scene};
+use relief_render::{Camera, Lights, Material, DrawMesh, Renderer, RgbaImage, Scene};
 
 const SIZE: u32 = 96;
 
-fn render(r: &Renderer, mesh: &Mesh, material: &Material) -> RgbaImage {
+fn render(r: &Renderer, mesh: &DrawMesh, material: &Material) -> RgbaImage {
     let mut scene = Scene::new(
         Camera::looking_at(Vec3::new(0.4, 1.6, 2.6), Vec3::ZERO),
         Lights::directional(Vec3::new(-1.0, 1.0, 1.2)),
@@ -31,13 +31,12 @@ fn gltf_meshes_render_as_the_built_in_meshes() {
     // a lost tangent w) must be told apart, so the comparison below can fail.
     let flipped = {
         let n = material.normal_map.as_ref().unwrap();
-        let (w, h) = n.size();
-        let negated: Vec<Vec3> = n.levels()[0].iter().map(|v| Vec3::new(v.x, -v.y, v.z)).collect();
-        Material { normal_map: Some(relief_render::NormalMap::new(w, h, negated).unwrap()), ..material.clone() }
+        let negated: Vec<Vec3> = n.as_slice().iter().map(|v| Vec3::new(v.x, -v.y, v.z)).collect();
+        Material { normal_map: Some(relief_normal::NormalMap::new(n.width(), n.height(), negated).unwrap()), ..material.clone() }
     };
     for (name, shape, built_in) in [
-        ("sphere", relief_tangent::shapes::uv_sphere(48, 24), Mesh::uv_sphere(48, 24)),
-        ("mirrored torus", relief_tangent::shapes::torus(48, 24, true), Mesh::torus(48, 24, true)),
+        ("sphere", relief_tangent::shapes::uv_sphere(48, 24), DrawMesh::uv_sphere(48, 24)),
+        ("mirrored torus", relief_tangent::shapes::torus(48, 24, true), DrawMesh::torus(48, 24, true)),
     ] {
         let reference = render(&r, &built_in, &material);
         let bare = GltfFile::from_primitives(&[PrimitiveSpec::new(&shape)]);
@@ -47,7 +46,7 @@ fn gltf_meshes_render_as_the_built_in_meshes() {
         for (file, doc) in [("bare.glb", &bare), ("tangents.gltf", &tangents)] {
             let path = dir.join(format!("{}-{file}", name.replace(' ', "-")));
             doc.write(&path).unwrap();
-            let mesh = Mesh::from_gltf(&path, 0, 0).unwrap();
+            let mesh = DrawMesh::from_gltf(&path, 0, 0).unwrap();
             let image = render(&r, &mesh, &material);
             let (flip, _) = common::flip(&reference, &image);
             eprintln!("glTF {name} ({file}): FLIP mean {:.5} p99 {:.4} against the built-in mesh", flip.mean, flip.p99);

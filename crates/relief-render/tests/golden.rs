@@ -55,14 +55,14 @@ fn golden_comparison_itself_catches_a_change() {
 use common::twin as twin_maps;
 use glam::{Mat4, Vec3};
 use relief_field::{Edge, Surface};
-use relief_render::{Camera, Light, Lights, Material, Mesh, Scene, Technique};
+use relief_render::{Camera, Light, Lights, Material, DrawMesh, Scene, Technique};
 
 fn plane_scene(r: &relief_render::Renderer, m: &Material, eye: Vec3, light: Vec3) -> Scene {
     let mut s = Scene::new(
         Camera { up: Vec3::Z, ..Camera::looking_at(eye, Vec3::new(0.0, 0.2, 0.0)) },
         Lights { ambient: Vec3::splat(0.1), lights: vec![Light::Directional { towards: light, color: Vec3::ONE }] },
     );
-    s.add(r.upload_mesh(&Mesh::plane()).unwrap(), r.upload_material(m).unwrap(), Mat4::IDENTITY);
+    s.add(r.upload_mesh(&DrawMesh::plane()).unwrap(), r.upload_material(m).unwrap(), Mat4::IDENTITY);
     s
 }
 
@@ -101,7 +101,7 @@ fn golden_horizon_shadows_three_light_angles() {
     let map = relief_horizon::bake_sweep(&surface, &relief_horizon::HorizonOptions::new(relief_horizon::Directions::Eight));
     let m = Material {
         normal_map: Some(scenes::lecture_normals(&surface.field, 0.05)),
-        horizon_maps: Some(twin_maps::horizon_maps(&map)),
+        horizon_map: Some(map),
         horizon_softness: 0.04,
         ..Material::default()
     };

@@ -4,9 +4,8 @@ mod common;
 
 use common::scenes;
 use glam::{Mat4, Vec3};
-use relief_render::{
-    ColorMap, Light, Lights, Material, Mesh, NormalMap, RenderError, Renderer, RendererOptions, Scene,
-};
+use relief_normal::NormalMap;
+use relief_render::{ColorMap, DrawMesh, Light, Lights, Material, RenderError, Renderer, RendererOptions, Scene};
 
 fn covered(img: &relief_render::RgbaImage, background: [u8; 4]) -> usize {
     img.as_bytes().chunks_exact(4).filter(|p| *p != background).count()
@@ -69,10 +68,10 @@ fn every_built_in_mesh_renders_with_a_normal_map() {
     let Some(r) = common::renderer("meshes") else { return };
     let mat = r.upload_material(&scenes::bumpy_material(64, 0.02)).unwrap();
     for (name, mesh) in [
-        ("sphere", Mesh::uv_sphere(32, 16)),
-        ("plane", Mesh::plane()),
-        ("cube", Mesh::cube()),
-        ("torus", Mesh::torus(32, 16, false)),
+        ("sphere", DrawMesh::uv_sphere(32, 16)),
+        ("plane", DrawMesh::plane()),
+        ("cube", DrawMesh::cube()),
+        ("torus", DrawMesh::torus(32, 16, false)),
     ] {
         let mut scene = Scene::new(
             relief_render::Camera::looking_at(Vec3::new(1.5, 2.0, 3.5), Vec3::ZERO),
@@ -141,7 +140,7 @@ fn mirrored_uvs_do_not_flip_the_normal_map() {
     // would point the mirrored half's normals to -y and darken it.
     let lean = Vec3::new(0.0, 0.5, 0.8).normalize();
     let mat = Material { normal_map: Some(NormalMap::new(4, 4, vec![lean; 16]).unwrap()), specular: Vec3::ZERO, ..Material::default() };
-    let mesh = r.upload_mesh(&Mesh::mirrored_plane()).unwrap();
+    let mesh = r.upload_mesh(&DrawMesh::mirrored_plane()).unwrap();
     let mut scene = Scene::new(
         relief_render::Camera::looking_at(Vec3::new(0.0, 0.0, 2.5), Vec3::ZERO),
         Lights { ambient: Vec3::ZERO, lights: vec![Light::Directional { towards: Vec3::new(0.0, 1.0, 0.4), color: Vec3::ONE }] },
@@ -162,7 +161,7 @@ fn mirrored_uvs_do_not_flip_the_normal_map() {
     // Flat normals under the same light are darker: the lean is really applied.
     let flat = Material { specular: Vec3::ZERO, ..Material::default() };
     let mut s2 = Scene::new(scene.camera, scene.lights.clone());
-    s2.add(r.upload_mesh(&Mesh::mirrored_plane()).unwrap(), r.upload_material(&flat).unwrap(), Mat4::IDENTITY);
+    s2.add(r.upload_mesh(&DrawMesh::mirrored_plane()).unwrap(), r.upload_material(&flat).unwrap(), Mat4::IDENTITY);
     let flat_img = r.render(&s2, 64, 64).unwrap();
     assert!(f32::from(flat_img.pixel(40, 32)[0]) + 10.0 < right, "flat {:?} vs leaning {right}", flat_img.pixel(40, 32));
 }
@@ -234,4 +233,29 @@ fn technique_none_ignores_the_normal_map() {
     assert_eq!(drawn, plane_render(&r, &smooth, lights.clone()), "`none` draws the mesh's normals");
     // And the normal map does show under `normal` (the check above can fail).
     assert_ne!(drawn, plane_render(&r, &bumpy, lights));
+}
+
+#[test]
+fn toksvig_reads_the_normal_maps_mip_chain() {
+    let Some(r) = common::renderer("toksvig") else { return };
+    let base = scenes::bumpy_material(64, 0.05);
+    let chain = base.normal_map.as_ref().unwrap().mip_chain();
+    let with_mips = Material { normal_mips: chain[1..].to_vec(), shininess: 200.0, ..base.clone() };
+    assert!(relief_render::FeatureSet::of(&with_mips).toksvig);
+    assert!(!relief_render::FeatureSet::of(&Material { toksvig: false, ..with_mips.clone() }).toksvig);
+    assert!(!relief_render::FeatureSet::of(&Material { normal_mips: Vec::new(), ..with_mips.clone() }).toksvig);
+    // A level of the wrong size is refused.
+    let wrong = Material { normal_mips: chain[2..].to_vec(), ..with_mips.clone() };
+    assert!(matches!(r.upload_material(&wrong), Err(RenderError::Invalid { .. })));
+    // Seen from afar the bumps are minified: the mip levels' shortened means widen and dim the
+    // highlight, which the same mips without Toksvig do not.
+    let far = |m: &Material| {
+        let scene = scenes::plane_scene(&r, m, Vec3::new(0.0, 0.0, 40.0), Lights::directional(Vec3::new(0.0, 0.0, 1.0)));
+        r.render(&scene, 32, 32).unwrap()
+    };
+    let on = far(&with_mips);
+    let off = far(&Material { toksvig: false, ..with_mips });
+    assert_ne!(on, off, "Toksvig changes nothing");
+    let centre = |img: &relief_render::RgbaImage| img.pixel(16, 16)[0];
+    assert!(centre(&on) < centre(&off), "the highlight's peak is dimmer with Toksvig: {} vs {}", centre(&on), centre(&off));
 }

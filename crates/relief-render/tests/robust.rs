@@ -7,7 +7,8 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use common::scenes;
-use relief_render::{HorizonMaps, Material, Mesh, RenderError, Renderer, RendererOptions, GPU_WAIT};
+use relief_horizon::{Directions, HorizonMap};
+use relief_render::{DrawMesh, GPU_WAIT, Material, RenderError, Renderer, RendererOptions};
 
 /// A renderer whose device is asked for small limits, modelling a small GPU; `None` (with a
 /// SKIP line) without an adapter.
@@ -54,10 +55,10 @@ fn dummy_view(r: &Renderer) -> wgpu::TextureView {
 fn a_mesh_beyond_the_buffer_limit_is_an_error_not_a_panic() {
     let Some(r) = small_device("buffer limit", |l| l.max_buffer_size = 1 << 20) else { return };
     // 257 x 129 vertices of 48 bytes: 1.6 MB, over the 1 MiB buffers.
-    let big = Mesh::uv_sphere(256, 128);
+    let big = DrawMesh::uv_sphere(256, 128);
     let err = r.upload_mesh(&big).expect_err("mesh over the buffer limit");
     assert!(matches!(err, RenderError::Invalid { what: "mesh", .. }), "{err}");
-    assert!(r.upload_mesh(&Mesh::uv_sphere(16, 8)).is_ok());
+    assert!(r.upload_mesh(&DrawMesh::uv_sphere(16, 8)).is_ok());
 }
 
 #[test]
@@ -65,14 +66,14 @@ fn a_texture_the_device_cannot_create_is_caught_by_the_error_scope() {
     // 16 horizon directions are 4 array layers; this device allows 2. Nothing checks that before
     // wgpu does, so the error comes from the validation scope around the upload.
     let Some(r) = small_device("array layers", |l| l.max_texture_array_layers = 2) else { return };
-    let (w, h, dirs) = (8, 8, 16);
-    let horizon = HorizonMaps::new(w, h, dirs, vec![0.1; (w * h * dirs) as usize]).unwrap();
-    let m = Material { horizon_maps: Some(horizon), ..scenes::bumpy_material(8, 0.02) };
+    let (w, h) = (8, 8);
+    let horizon = HorizonMap::from_sin_alpha(w, h, Directions::Sixteen, vec![0.1; (w * h * 16) as usize]).unwrap();
+    let m = Material { horizon_map: Some(horizon), ..scenes::bumpy_material(8, 0.02) };
     let err = r.upload_material(&m).expect_err("4 layers on a 2-layer device");
     assert!(matches!(err, RenderError::Gpu { during: "material upload", .. }), "{err}");
     // Four directions fit in one layer.
-    let ok = HorizonMaps::new(w, h, 4, vec![0.1; (w * h * 4) as usize]).unwrap();
-    assert!(r.upload_material(&Material { horizon_maps: Some(ok), ..scenes::bumpy_material(8, 0.02) }).is_ok());
+    let ok = HorizonMap::from_sin_alpha(w, h, Directions::Four, vec![0.1; (w * h * 4) as usize]).unwrap();
+    assert!(r.upload_material(&Material { horizon_map: Some(ok), ..scenes::bumpy_material(8, 0.02) }).is_ok());
 }
 
 #[test]

@@ -9,7 +9,7 @@ use common::twin;
 use glam::{Mat4, Vec3};
 use relief_field::{Edge, Surface};
 use relief_parallax::Fragment;
-use relief_render::{Camera, Light, Lights, Material, Mesh, Renderer, RgbaImage, Scene, Technique};
+use relief_render::{Camera, Light, Lights, Material, DrawMesh, Renderer, RgbaImage, Scene, Technique};
 
 const SIZE: u32 = 48;
 
@@ -27,7 +27,7 @@ fn scene(r: &Renderer, material: &Material, eye: Vec3, light: Vec3) -> Scene {
         Camera { up: if eye.x.abs() + eye.y.abs() < 1e-3 { Vec3::Y } else { Vec3::Z }, ..Camera::looking_at(eye, Vec3::ZERO) },
         Lights { ambient: Vec3::splat(0.1), lights: vec![Light::Directional { towards: light, color: Vec3::ONE }] },
     );
-    s.add(r.upload_mesh(&Mesh::plane()).unwrap(), r.upload_material(material).unwrap(), Mat4::IDENTITY);
+    s.add(r.upload_mesh(&DrawMesh::plane()).unwrap(), r.upload_material(material).unwrap(), Mat4::IDENTITY);
     s
 }
 
@@ -173,7 +173,7 @@ fn horizon_shadows_match_their_cpu_twin() {
     let map = relief_horizon::bake_sweep(&surface, &relief_horizon::HorizonOptions::new(relief_horizon::Directions::Eight));
     let softness = 0.05;
     let material = Material {
-        horizon_maps: Some(twin::horizon_maps(&map)),
+        horizon_map: Some(map.clone()),
         horizon_softness: softness,
         height: None,
         edge: Edge::Wrap,

@@ -3,7 +3,8 @@
 use glam::{Mat4, Vec3};
 use relief_field::procedural::{Bumps, Generator};
 use relief_field::{Edge, HeightField, Surface};
-use relief_render::{Camera, Lights, Material, Mesh, NormalMap, Renderer, Scene};
+use relief_normal::NormalMap;
+use relief_render::{Camera, DrawMesh, Lights, Material, Renderer, Scene};
 
 /// The lecture's bumps on a `size x size` field.
 pub fn bumps(size: u32) -> HeightField {
@@ -28,7 +29,7 @@ pub fn lecture_normals(field: &HeightField, amplitude: f32) -> NormalMap {
 
 /// The bumpy sphere of the lecture, camera on +z.
 pub fn bumpy_sphere(r: &Renderer, material: &Material) -> Scene {
-    let mesh = r.upload_mesh(&Mesh::uv_sphere(64, 32)).unwrap();
+    let mesh = r.upload_mesh(&DrawMesh::uv_sphere(64, 32)).unwrap();
     let mat = r.upload_material(material).unwrap();
     let mut scene = Scene::new(Camera::looking_at(Vec3::new(0.0, 0.0, 3.2), Vec3::ZERO), Lights::directional(Vec3::new(-1.0, 1.0, 1.2)));
     scene.add(mesh, mat, Mat4::IDENTITY);
@@ -43,7 +44,7 @@ pub fn bumpy_material(size: u32, amplitude: f32) -> Material {
 
 /// The plane (`z = 0`, facing +z, side 2) seen from `eye`.
 pub fn plane_scene(r: &Renderer, material: &Material, eye: Vec3, lights: Lights) -> Scene {
-    let mesh = r.upload_mesh(&Mesh::plane()).unwrap();
+    let mesh = r.upload_mesh(&DrawMesh::plane()).unwrap();
     let mat = r.upload_material(material).unwrap();
     let mut scene = Scene::new(Camera::looking_at(eye, Vec3::ZERO), lights);
     scene.add(mesh, mat, Mat4::IDENTITY);

@@ -2,10 +2,10 @@
 //! crates (relief-parallax, relief-horizon) to the renderer's materials, and relief-render's CPU
 //! Blinn-Phong (`relief_render::twin`) under the names the tests use.
 
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 use relief_field::Surface;
 use relief_parallax::{Options, Tracer};
-use relief_render::{ConeMap, HorizonMaps, Material, MinMaxPyramid, RelaxedConeMap, Technique};
+use relief_render::{Material, Technique};
 
 /// Which twin test holds a pair equal.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -109,28 +109,10 @@ pub fn tracer(surface: &Surface) -> Tracer<'_> {
 
 /// Hands the tracer's baked maps to a material.
 pub fn with_maps(mut m: Material, tracer: &Tracer<'_>) -> Material {
-    if let Some(p) = tracer.pyramid() {
-        let levels = p
-            .levels()
-            .iter()
-            .map(|l| (l.width, l.height, l.min.iter().zip(&l.max).map(|(a, b)| Vec2::new(*a, *b)).collect()))
-            .collect();
-        m.min_max_pyramid = Some(MinMaxPyramid::new(levels).expect("pyramid"));
-    }
-    if let Some(c) = tracer.cone_map() {
-        let (w, h) = c.size();
-        m.cone_map = Some(ConeMap::new(w, h, c.as_slice().to_vec()).expect("cone map"));
-    }
-    if let Some(c) = tracer.relaxed_cone_map() {
-        let (w, h) = c.size();
-        m.relaxed_cone_map = Some(RelaxedConeMap::new(w, h, c.as_slice().to_vec()).expect("relaxed cone map"));
-    }
+    m.min_max_pyramid = tracer.pyramid().cloned();
+    m.cone_map = tracer.cone_map().cloned();
+    m.relaxed_cone_map = tracer.relaxed_cone_map().cloned();
     m
-}
-
-/// A horizon map as the renderer takes it.
-pub fn horizon_maps(map: &relief_horizon::HorizonMap) -> HorizonMaps {
-    HorizonMaps::new(map.width(), map.height(), map.directions().count(), map.as_slice().to_vec()).expect("horizon")
 }
 
 // Each test binary uses some of these (as with the rest of `common`).

@@ -66,7 +66,7 @@
 //! draw      ─▶ timing, uniforms, upload, scene, resources, pipeline, mesh, gpu
 //! timing    ─▶ gpu                       (FrameTime, the GPU timestamp queries)
 //! scene     ─▶ upload                    (Camera, Light, Lights, Scene)
-//! upload    ─▶ gpu, resources, pipeline, material, mesh   (GpuMesh, GpuMaterial)
+//! upload    ─▶ gpu, resources, pipeline, material, technique, mesh   (GpuMesh, GpuMaterial)
 //! gpu       ─▶ resources, pipeline       (Renderer: adapter, device, error scopes, waits)
 //! resources ─▶ uniforms, pipeline        (formats, bind layout, shader module, textures)
 //! uniforms                               (the uniform block's layout)

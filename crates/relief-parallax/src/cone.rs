@@ -75,8 +75,8 @@ use glam::Vec2;
 use rayon::prelude::*;
 use relief_field::{Edge, HeightField};
 
-use crate::cells::{Axis, CellRay, exit_t, solve_cell};
-use crate::pyramid::{MinMaxPyramid, step_cell};
+use crate::cells::{Axis, CellExit, CellRay, cell_exit, exit_t, step_cell};
+use crate::pyramid::MinMaxPyramid;
 use crate::{Estimate, MapKind, ParallaxError, RaySetup, Sampler};
 
 /// The largest cone ratio stored (UV units per unit height): wider cones step no further in
@@ -172,21 +172,24 @@ impl ConeMap {
         Self { width: ew, height: eh, data, ax, ay }
     }
 
-    /// Rebuilds a map from stored parts (as [`ConeMap::as_slice`] gave them) for a field of
-    /// `field_size` texels under `edge`: the inverse of storing it, for caches.
+    /// A cone map from its parts, e.g. as a cache read it back: `(ratio, top)` per entry of a
+    /// `width x height` field's cell layout under `edge`, row-major, as [`ConeMap::as_slice`]
+    /// gives them.
     ///
     /// # Errors
-    /// [`ParallaxError::BadParts`] when the entry count is not the cell layout's, a ratio is not
-    /// in `[0, CONE_CAP]` or a top height is not finite.
-    pub fn from_parts(field_size: (u32, u32), edge: Edge, data: Vec<[f32; 2]>) -> Result<Self, ParallaxError> {
-        let bad = |reason: String| ParallaxError::BadParts { map: "cone map", reason };
-        let (ax, ay) = (Axis { n: field_size.0, edge }, Axis { n: field_size.1, edge });
+    /// [`ParallaxError::BadMap`] for a zero-sized field, a count other than the layout's entries,
+    /// a ratio that is negative, above [`CONE_CAP`] or not a number, or a top that is not finite.
+    pub fn from_parts(width: u32, height: u32, edge: Edge, data: Vec<[f32; 2]>) -> Result<Self, ParallaxError> {
+        let bad = |reason: String| ParallaxError::BadMap { map: "cone map", reason };
+        let (Some(ax), Some(ay)) = (Axis::of(width, edge), Axis::of(height, edge)) else {
+            return Err(bad(format!("a {width}x{height} field has no cells")));
+        };
         let (ew, eh) = (ax.entries(), ay.entries());
-        if field_size.0 == 0 || field_size.1 == 0 || data.len() as u64 != u64::from(ew) * u64::from(eh) {
-            return Err(bad(format!("{} entries do not fit a {}x{} field ({ew}x{eh} cells)", data.len(), field_size.0, field_size.1)));
+        if data.len() as u64 != u64::from(ew) * u64::from(eh) {
+            return Err(bad(format!("{} entries, the layout has {ew}x{eh}", data.len())));
         }
-        if let Some(k) = data.iter().position(|[r, t]| !((0.0..=CONE_CAP).contains(r) && t.is_finite())) {
-            return Err(bad(format!("entry {k} holds {:?}", data[k])));
+        if let Some(e) = data.iter().position(|&[r, top]| !((0.0..=CONE_CAP).contains(&r) && top.is_finite())) {
+            return Err(bad(format!("entry {e} is (ratio {}, top {})", data[e][0], data[e][1])));
         }
         Ok(Self { width: ew, height: eh, data, ax, ay })
     }
@@ -195,6 +198,18 @@ impl ConeMap {
     #[must_use]
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)
+    }
+
+    /// `(width, height)` of the field the layout was built for, in texels.
+    #[must_use]
+    pub fn field_size(&self) -> (u32, u32) {
+        (self.ax.n, self.ay.n)
+    }
+
+    /// The edge rule the layout was built for.
+    #[must_use]
+    pub fn edge(&self) -> Edge {
+        self.ax.edge
     }
 
     /// `(ratio, top)` per entry, row-major.
@@ -247,18 +262,10 @@ impl ConeMap {
                     continue;
                 }
             }
-            let corners = [s.texel(ix, iy), s.texel(ix + 1, iy), s.texel(ix, iy + 1), s.texel(ix + 1, iy + 1)];
-            samples += 4;
-            if let Some(th) = solve_cell(&cr, ix, iy, corners, t, t_exit.min(1.0)) {
-                return Estimate::at_t(ray, th, samples);
+            match cell_exit(s, &cr, (ax, ay), (ix, iy), t, t_exit, tx <= ty, (xr, yr), true, &mut samples) {
+                CellExit::Hit(th) => return Estimate::at_t(ray, th, samples),
+                CellExit::Next { t: tn, cell } => (t, (ix, iy)) = (tn, cell),
             }
-            if t_exit >= 1.0 {
-                return Estimate::at_t(ray, 1.0, samples);
-            }
-            t = t_exit.max(t);
-            (ix, iy) = step_cell(&cr, t, tx <= ty, xr, yr);
-            ix = ax.canonical(ix);
-            iy = ay.canonical(iy);
         }
         let mut e = Estimate::at_t(ray, t, samples);
         e.exhausted = true;
@@ -350,19 +357,20 @@ impl RelaxedConeMap {
         Self { width: w, height: h, edge, ratio }
     }
 
-    /// Rebuilds a map from stored ratios (as [`RelaxedConeMap::as_slice`] gave them), one per
-    /// texel of a `width x height` field under `edge`: the inverse of storing it, for caches.
+    /// A relaxed cone map from its parts, e.g. as a cache read it back: one ratio per texel of a
+    /// `width x height` field, row-major, read with `edge`, as [`RelaxedConeMap::as_slice`] gives
+    /// them.
     ///
     /// # Errors
-    /// [`ParallaxError::BadParts`] for a zero size, a wrong count or a ratio outside
-    /// `[0, CONE_CAP]`.
+    /// [`ParallaxError::BadMap`] for a zero size, a count other than `width * height`, or a ratio
+    /// that is negative, above [`CONE_CAP`] or not a number.
     pub fn from_parts(width: u32, height: u32, edge: Edge, ratio: Vec<f32>) -> Result<Self, ParallaxError> {
-        let bad = |reason: String| ParallaxError::BadParts { map: "relaxed cone map", reason };
+        let bad = |reason: String| ParallaxError::BadMap { map: "relaxed cone map", reason };
         if width == 0 || height == 0 || ratio.len() as u64 != u64::from(width) * u64::from(height) {
-            return Err(bad(format!("{} ratios do not fit {width}x{height} texels", ratio.len())));
+            return Err(bad(format!("{} ratios for {width}x{height} texels", ratio.len())));
         }
-        if let Some(k) = ratio.iter().position(|r| !(0.0..=CONE_CAP).contains(r)) {
-            return Err(bad(format!("ratio {k} is {}", ratio[k])));
+        if let Some(i) = ratio.iter().position(|r| !(0.0..=CONE_CAP).contains(r)) {
+            return Err(bad(format!("texel {i} has ratio {}", ratio[i])));
         }
         Ok(Self { width, height, edge, ratio })
     }
@@ -371,6 +379,12 @@ impl RelaxedConeMap {
     #[must_use]
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)
+    }
+
+    /// The edge rule the map is read with.
+    #[must_use]
+    pub fn edge(&self) -> Edge {
+        self.edge
     }
 
     /// The ratios, row-major.

@@ -38,7 +38,7 @@
 
 use relief_field::{Edge, HeightField};
 
-use crate::cells::{Axis, CellRay, FAR, exit_t, solve_cell};
+use crate::cells::{Axis, CellExit, CellRay, cell_exit, clamp_into, exit_t};
 use crate::{Estimate, MapKind, ParallaxError, RaySetup, Sampler};
 
 /// One level of a [`MinMaxPyramid`].
@@ -100,33 +100,38 @@ impl MinMaxPyramid {
         Self { levels, ax, ay }
     }
 
-    /// Rebuilds a pyramid from stored levels (as [`MinMaxPyramid::levels`] gave them) for a field
-    /// of `field_size` texels under `edge`: the inverse of storing it, for caches.
+    /// A pyramid from its parts, e.g. as a cache read it back: the levels of a `width x height`
+    /// field's cell layout under `edge`, finest first, as [`MinMaxPyramid::levels`] gives them.
     ///
     /// # Errors
-    /// [`ParallaxError::BadParts`] when level 0 is not the cell layout's size, a level is not
-    /// half the one below (rounding up) or the chain does not end at `1 x 1`, or a value is not
-    /// finite or has `min > max`.
-    pub fn from_levels(field_size: (u32, u32), edge: Edge, levels: Vec<Level>) -> Result<Self, ParallaxError> {
-        let bad = |reason: String| ParallaxError::BadParts { map: "min-max pyramid", reason };
-        let (ax, ay) = (Axis { n: field_size.0, edge }, Axis { n: field_size.1, edge });
-        let mut want = (ax.entries(), ay.entries());
-        if field_size.0 == 0 || field_size.1 == 0 || levels.is_empty() {
-            return Err(bad(format!("no levels for a {}x{} field", field_size.0, field_size.1)));
-        }
+    /// [`ParallaxError::BadMap`] for a zero-sized field, levels of other sizes than the layout's
+    /// (level 0 one entry per cell, each next `ceil(n / 2)` per axis, up to `1 x 1`), a level whose
+    /// `min` or `max` does not hold one value per entry, or a value that is not finite or a
+    /// minimum above its maximum.
+    pub fn from_levels(width: u32, height: u32, edge: Edge, levels: Vec<Level>) -> Result<Self, ParallaxError> {
+        let bad = |reason: String| ParallaxError::BadMap { map: "min-max pyramid", reason };
+        let (Some(ax), Some(ay)) = (Axis::of(width, edge), Axis::of(height, edge)) else {
+            return Err(bad(format!("a {width}x{height} field has no cells")));
+        };
+        let (mut w, mut h) = (ax.entries(), ay.entries());
         for (k, l) in levels.iter().enumerate() {
-            let n = u64::from(l.width) * u64::from(l.height);
-            if (l.width, l.height) != want || l.min.len() as u64 != n || l.max.len() as u64 != n {
-                return Err(bad(format!("level {k} is {}x{} with {} values, expected {}x{}", l.width, l.height, l.min.len(), want.0, want.1)));
+            if (l.width, l.height) != (w, h) {
+                return Err(bad(format!("level {k} is {}x{}, the layout's is {w}x{h}", l.width, l.height)));
             }
-            if let Some(i) = (0..l.min.len()).find(|&i| !(l.min[i].is_finite() && l.max[i].is_finite() && l.min[i] <= l.max[i])) {
-                return Err(bad(format!("level {k} entry {i} holds ({}, {})", l.min[i], l.max[i])));
+            let n = w as usize * h as usize;
+            if l.min.len() != n || l.max.len() != n {
+                return Err(bad(format!("level {k} holds {} minima and {} maxima for {n} entries", l.min.len(), l.max.len())));
             }
-            want = (want.0.div_ceil(2), want.1.div_ceil(2));
+            if let Some(e) = (0..n).find(|&e| !(l.min[e].is_finite() && l.max[e].is_finite() && l.min[e] <= l.max[e])) {
+                return Err(bad(format!("level {k} entry {e} has min {} and max {}", l.min[e], l.max[e])));
+            }
+            if (w, h) == (1, 1) && k + 1 < levels.len() {
+                return Err(bad(format!("{} levels after the 1x1 top", levels.len() - k - 1)));
+            }
+            (w, h) = (w.div_ceil(2), h.div_ceil(2));
         }
-        let last = levels.last().expect("checked nonempty");
-        if (last.width, last.height) != (1, 1) {
-            return Err(bad(format!("the chain ends at {}x{}, not 1x1", last.width, last.height)));
+        if levels.last().is_none_or(|l| (l.width, l.height) != (1, 1)) {
+            return Err(bad(format!("{} levels do not reach the 1x1 top", levels.len())));
         }
         Ok(Self { levels, ax, ay })
     }
@@ -141,6 +146,12 @@ impl MinMaxPyramid {
     #[must_use]
     pub fn edge(&self) -> Edge {
         self.ax.edge
+    }
+
+    /// `(width, height)` of the field the layout was built for, in texels.
+    #[must_use]
+    pub fn field_size(&self) -> (u32, u32) {
+        (self.ax.n, self.ay.n)
     }
 
     pub(crate) fn axes(&self) -> (Axis, Axis) {
@@ -198,20 +209,11 @@ impl MinMaxPyramid {
             } else {
                 true
             };
-            if below {
-                let corners = [s.texel(ix, iy), s.texel(ix + 1, iy), s.texel(ix, iy + 1), s.texel(ix + 1, iy + 1)];
-                samples += 4;
-                if let Some(th) = solve_cell(&cr, ix, iy, corners, t, t_exit.min(1.0)) {
-                    return Estimate::at_t(ray, th, samples);
-                }
+            let node = ((xlo, xhi), (ylo, yhi));
+            match cell_exit(s, &cr, (ax, ay), (ix, iy), t, t_exit, tx <= ty, node, below, &mut samples) {
+                CellExit::Hit(th) => return Estimate::at_t(ray, th, samples),
+                CellExit::Next { t: tn, cell } => (t, (ix, iy)) = (tn, cell),
             }
-            if t_exit >= 1.0 {
-                return Estimate::at_t(ray, 1.0, samples);
-            }
-            t = t_exit.max(t);
-            (ix, iy) = step_cell(&cr, t, tx <= ty, (xlo, xhi), (ylo, yhi));
-            ix = ax.canonical(ix);
-            iy = ay.canonical(iy);
             level = (level + 1).min(top);
         }
         let mut e = Estimate::at_t(ray, t, samples);
@@ -219,29 +221,3 @@ impl MinMaxPyramid {
         e
     }
 }
-
-/// Clamps a cell index into the node range `[lo, hi)`.
-#[inline]
-pub(crate) fn clamp_into(c: i64, lo: i64, hi: i64) -> i64 {
-    c.clamp(lo, (hi - 1).max(lo))
-}
-
-/// The cell entered when the ray leaves the node `x in [xlo, xhi)`, `y in [ylo, yhi)` at `t` across
-/// the x side (`across_x`) or the y side.
-pub(crate) fn step_cell(
-    cr: &CellRay,
-    t: f32,
-    across_x: bool,
-    (xlo, xhi): (i64, i64),
-    (ylo, yhi): (i64, i64),
-) -> (i64, i64) {
-    let (cx, cy) = cr.cell(t);
-    if across_x {
-        let ix = if cr.dx > 0.0 { xhi } else { xlo - 1 };
-        (ix.clamp(-FAR, FAR), clamp_into(cy, ylo, yhi))
-    } else {
-        let iy = if cr.dy > 0.0 { yhi } else { ylo - 1 };
-        (clamp_into(cx, xlo, xhi), iy.clamp(-FAR, FAR))
-    }
-}
-

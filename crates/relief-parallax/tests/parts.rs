@@ -1,52 +1,74 @@
-//! Maps rebuilt from their stored parts are the maps that were stored, and bad parts are refused.
+//! The baked maps rebuild from their parts (as a cache reads them back), and parts that do not
+//! make a map are refused with a typed error.
 
 use relief_field::{Edge, HeightField};
-use relief_parallax::cone::{ConeMap, RelaxedConeMap};
-use relief_parallax::pyramid::{Level, MinMaxPyramid};
-use relief_parallax::{MapKind, ParallaxError};
+use relief_parallax::{ConeMap, MapKind, MinMaxPyramid, ParallaxError, RelaxedConeMap, test_surfaces};
 
-fn field() -> HeightField {
-    let (w, h) = (7, 5);
-    let data = (0..w * h).map(|k| ((k * 37 % 11) as f32) / 10.0).collect();
-    HeightField::new(w, h, data).unwrap()
+const EDGES: [Edge; 3] = [Edge::Clamp, Edge::Wrap, Edge::Mirror];
+
+fn fields() -> Vec<HeightField> {
+    vec![test_surfaces::bricks(16), test_surfaces::noise(5, 3), HeightField::new(1, 1, vec![0.5]).unwrap()]
 }
 
 #[test]
-fn every_map_round_trips_through_its_parts_under_every_edge() {
-    let f = field();
-    for edge in [Edge::Clamp, Edge::Wrap, Edge::Mirror] {
-        let cone = ConeMap::bake(&f, edge, MapKind::Height);
-        assert_eq!(ConeMap::from_parts(f.size(), edge, cone.as_slice().to_vec()).unwrap(), cone, "{edge:?}");
-        let relaxed = RelaxedConeMap::bake(&f, edge, MapKind::Height);
-        let (w, h) = relaxed.size();
-        assert_eq!(RelaxedConeMap::from_parts(w, h, edge, relaxed.as_slice().to_vec()).unwrap(), relaxed);
-        let pyramid = MinMaxPyramid::new(&f, edge, MapKind::Height);
-        assert_eq!(MinMaxPyramid::from_levels(f.size(), edge, pyramid.levels().to_vec()).unwrap(), pyramid);
+fn every_map_rebuilds_from_its_parts() {
+    for field in fields() {
+        for edge in EDGES {
+            let pyramid = MinMaxPyramid::new(&field, edge, MapKind::Height);
+            let (w, h) = pyramid.field_size();
+            assert_eq!((w, h), field.size());
+            let again = MinMaxPyramid::from_levels(w, h, pyramid.edge(), pyramid.levels().to_vec()).unwrap();
+            assert_eq!(again, pyramid, "{edge:?}");
+
+            let cones = ConeMap::bake_with(&pyramid, &field, MapKind::Height);
+            let (fw, fh) = cones.field_size();
+            let again = ConeMap::from_parts(fw, fh, cones.edge(), cones.as_slice().to_vec()).unwrap();
+            assert_eq!(again, cones, "{edge:?}");
+
+            let relaxed = RelaxedConeMap::bake(&field, edge, MapKind::Height);
+            let (rw, rh) = relaxed.size();
+            let again = RelaxedConeMap::from_parts(rw, rh, relaxed.edge(), relaxed.as_slice().to_vec()).unwrap();
+            assert_eq!(again, relaxed, "{edge:?}");
+        }
     }
 }
 
-#[test]
-fn parts_that_do_not_fit_are_refused() {
-    let f = field();
-    let cone = ConeMap::bake(&f, Edge::Wrap, MapKind::Height);
-    let bad = |r: Result<ConeMap, ParallaxError>| assert!(matches!(r, Err(ParallaxError::BadParts { .. })));
-    // The wrap layout has w x h entries; clamp needs (w + 1) x (h + 1).
-    bad(ConeMap::from_parts(f.size(), Edge::Clamp, cone.as_slice().to_vec()));
-    let mut nan = cone.as_slice().to_vec();
-    nan[3][0] = f32::NAN;
-    bad(ConeMap::from_parts(f.size(), Edge::Wrap, nan));
-    let mut negative = cone.as_slice().to_vec();
-    negative[0][0] = -1.0;
-    bad(ConeMap::from_parts(f.size(), Edge::Wrap, negative));
-    bad(ConeMap::from_parts((0, 5), Edge::Wrap, vec![]));
-    assert!(RelaxedConeMap::from_parts(2, 2, Edge::Wrap, vec![1.0; 3]).is_err());
-    assert!(RelaxedConeMap::from_parts(1, 1, Edge::Wrap, vec![f32::INFINITY]).is_err());
+fn is_bad_map(r: Result<impl std::fmt::Debug, ParallaxError>) -> bool {
+    matches!(r, Err(ParallaxError::BadMap { .. }))
+}
 
-    let pyramid = MinMaxPyramid::new(&f, Edge::Wrap, MapKind::Height);
-    let mut levels = pyramid.levels().to_vec();
-    assert!(MinMaxPyramid::from_levels(f.size(), Edge::Wrap, levels[..levels.len() - 1].to_vec()).is_err(), "cut short");
-    levels[0].min[2] = levels[0].max[2] + 0.5;
-    assert!(MinMaxPyramid::from_levels(f.size(), Edge::Wrap, levels).is_err(), "min above max");
-    let one = Level { width: 1, height: 1, min: vec![0.0], max: vec![1.0] };
-    assert!(MinMaxPyramid::from_levels(f.size(), Edge::Wrap, vec![one]).is_err(), "level 0 of the wrong size");
+#[test]
+fn parts_that_make_no_map_are_refused() {
+    let field = test_surfaces::bricks(8);
+    // Wrap: 8 x 8 entries; Clamp: 9 x 9.
+    let cones = ConeMap::bake(&field, Edge::Wrap, MapKind::Height).as_slice().to_vec();
+    assert!(ConeMap::from_parts(8, 8, Edge::Wrap, cones.clone()).is_ok());
+    assert!(is_bad_map(ConeMap::from_parts(8, 8, Edge::Clamp, cones.clone())), "the clamped layout has 9x9 entries");
+    assert!(is_bad_map(ConeMap::from_parts(0, 8, Edge::Wrap, vec![])));
+    for bad in [[-1.0, 0.5], [f32::NAN, 0.5], [2e6, 0.5], [1.0, f32::INFINITY]] {
+        let mut data = cones.clone();
+        data[3] = bad;
+        assert!(is_bad_map(ConeMap::from_parts(8, 8, Edge::Wrap, data)), "{bad:?}");
+    }
+
+    let ratios = RelaxedConeMap::bake(&field, Edge::Wrap, MapKind::Height).as_slice().to_vec();
+    assert!(is_bad_map(RelaxedConeMap::from_parts(8, 7, Edge::Wrap, ratios.clone())));
+    let mut negative = ratios;
+    negative[0] = -0.5;
+    assert!(is_bad_map(RelaxedConeMap::from_parts(8, 8, Edge::Wrap, negative)));
+
+    let levels = MinMaxPyramid::new(&field, Edge::Clamp, MapKind::Height).levels().to_vec();
+    assert!(MinMaxPyramid::from_levels(8, 8, Edge::Clamp, levels.clone()).is_ok());
+    assert!(is_bad_map(MinMaxPyramid::from_levels(8, 8, Edge::Wrap, levels.clone())), "9x9 entries are not the wrapped layout");
+    assert!(is_bad_map(MinMaxPyramid::from_levels(8, 8, Edge::Clamp, levels[..levels.len() - 1].to_vec())), "no top");
+    assert!(is_bad_map(MinMaxPyramid::from_levels(8, 8, Edge::Clamp, vec![])));
+    let mut extra = levels.clone();
+    extra.push(extra.last().unwrap().clone());
+    assert!(is_bad_map(MinMaxPyramid::from_levels(8, 8, Edge::Clamp, extra)), "a level above the top");
+    let mut swapped = levels.clone();
+    swapped[1].min[0] = swapped[1].max[0] + 0.1;
+    assert!(is_bad_map(MinMaxPyramid::from_levels(8, 8, Edge::Clamp, swapped)));
+    let mut short = levels;
+    short[0].max.pop();
+    assert!(is_bad_map(MinMaxPyramid::from_levels(8, 8, Edge::Clamp, short)));
 }

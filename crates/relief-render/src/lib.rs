@@ -1,20 +1,21 @@
 //! A headless wgpu renderer for relief: the lecture's Blinn-Phong sphere, made rough by normal
 //! mapping, parallax mapping and horizon mapping, drawn offscreen and read back as an image.
 //!
-//! The renderer *bakes nothing*. It takes already-baked maps (normal map, height field, cone map,
-//! min-max pyramid, horizon maps) and draws them; producing those maps is the job of the
-//! algorithm crates (`relief-normal`, `relief-parallax`, `relief-horizon`). Every shader function
+//! The renderer *bakes nothing*. It takes the algorithm crates' baked products as they are
+//! (`relief_normal::NormalMap` with its `MipLevel`s, the height field's `relief_field::Surface`,
+//! `relief_parallax::{ConeMap, RelaxedConeMap, MinMaxPyramid}`, `relief_horizon::HorizonMap`) and
+//! draws them; producing them is the job of those crates. Every shader function
 //! has a CPU twin in those crates, and this crate's tests hold the two equal pixel by pixel.
 //!
 //! # Quick start
 //!
 //! ```no_run
-//! use relief_render::{Camera, Lights, Material, Mesh, Renderer, RendererOptions, Scene};
+//! use relief_render::{Camera, DrawMesh, Lights, Material, Renderer, RendererOptions, Scene};
 //! use glam::Vec3;
 //!
 //! let renderer = Renderer::new(&RendererOptions::default())?;
 //! println!("rendering on {}", renderer.adapter_info().summary());
-//! let mesh = renderer.upload_mesh(&Mesh::uv_sphere(64, 32))?;
+//! let mesh = renderer.upload_mesh(&DrawMesh::uv_sphere(64, 32))?;
 //! let material = renderer.upload_material(&Material::default())?;
 //! let mut scene = Scene::new(Camera::looking_at(Vec3::new(0.0, 0.0, 3.0), Vec3::ZERO), Lights::default());
 //! scene.add(mesh, material, glam::Mat4::IDENTITY);
@@ -52,29 +53,59 @@
 //! constants. Each draw's pipeline is specialised for its [`FeatureSet`], so a normal-mapped mesh
 //! neither compiles nor runs parallax or horizon code. [`variants`] lists every specialisation,
 //! and [`SHADER_SOURCE`] is the source, so tools can validate all of them offline.
+//!
+//! # Modules
+//!
+//! Each module has one job. An arrow is a dependency: an import, or a call of a method that the
+//! other module adds to [`Renderer`]. There is no circle: every arrow points down the list
+//! (`tests/modules.rs` checks the imports).
+//!
+//! ```text
+//! frame     ─▶ draw, timing, resources, pipeline, scene, gpu   (render_to_view, time_frames)
+//! readback  ─▶ draw, resources, pipeline, image, scene, gpu    (render, render_probe)
+//! draw      ─▶ timing, uniforms, upload, scene, resources, pipeline, mesh, gpu
+//! timing    ─▶ gpu                       (FrameTime, the GPU timestamp queries)
+//! scene     ─▶ upload                    (Camera, Light, Lights, Scene)
+//! upload    ─▶ gpu, resources, pipeline, material, technique, mesh   (GpuMesh, GpuMaterial)
+//! gpu       ─▶ resources, pipeline       (Renderer: adapter, device, error scopes, waits)
+//! resources ─▶ uniforms, pipeline        (formats, bind layout, shader module, textures)
+//! uniforms                               (the uniform block's layout)
+//! pipeline  ─▶ material, technique       (FeatureSet, variants, SHADER_SOURCE)
+//! twin      ─▶ material                  (CPU twins of the shading)
+//! material  ─▶ technique                 (Material, the maps it carries)
+//! technique                              (Technique's table, ParallaxParams)
+//! mesh, image                            (the other inputs and outputs)
+//! error                                  (RenderError, used by all)
+//! ```
 #![deny(missing_docs)]
 
+mod draw;
 mod error;
+mod frame;
 mod gpu;
 mod image;
 mod material;
 mod mesh;
 mod pipeline;
-mod render;
+mod readback;
+mod resources;
 mod scene;
+mod technique;
+mod timing;
 pub mod twin;
+mod uniforms;
+mod upload;
 
 pub use error::RenderError;
-pub use gpu::{AdapterSummary, Renderer, RendererOptions};
+pub use gpu::{AdapterSummary, GPU_WAIT, Renderer, RendererOptions};
 pub use image::{ProbeImage, ProbeTexel, RgbaImage};
-pub use material::{
-    ColorMap, ConeMap, HorizonMaps, Material, MinMaxPyramid, NormalMap, ParallaxParams, RelaxedConeMap,
-    Technique,
-};
-pub use mesh::{Mesh, Vertex};
+pub use material::{ColorMap, Material};
+pub use mesh::{DrawMesh, Vertex};
 pub use pipeline::{FeatureSet, SHADER_SOURCE, Variant, variants};
-pub use render::{FrameTime, GPU_WAIT, GpuMaterial, GpuMesh};
+pub use timing::FrameTime;
+pub use upload::{GpuMaterial, GpuMesh};
 pub use scene::{Camera, Light, Lights, Scene};
+pub use technique::{ParallaxParams, Technique};
 
 pub use relief_field::Edge;
 pub use wgpu;

@@ -9,7 +9,7 @@ use common::twin;
 use glam::{Mat4, Vec3};
 use relief_field::{Edge, Surface};
 use relief_parallax::Fragment;
-use relief_render::{Camera, Light, Lights, Material, Mesh, Renderer, RgbaImage, Scene, Technique};
+use relief_render::{Camera, Light, Lights, Material, DrawMesh, Renderer, RgbaImage, Scene, Technique};
 
 const SIZE: u32 = 48;
 
@@ -27,7 +27,7 @@ fn scene(r: &Renderer, material: &Material, eye: Vec3, light: Vec3) -> Scene {
         Camera { up: if eye.x.abs() + eye.y.abs() < 1e-3 { Vec3::Y } else { Vec3::Z }, ..Camera::looking_at(eye, Vec3::ZERO) },
         Lights { ambient: Vec3::splat(0.1), lights: vec![Light::Directional { towards: light, color: Vec3::ONE }] },
     );
-    s.add(r.upload_mesh(&Mesh::plane()).unwrap(), r.upload_material(material).unwrap(), Mat4::IDENTITY);
+    s.add(r.upload_mesh(&DrawMesh::plane()).unwrap(), r.upload_material(material).unwrap(), Mat4::IDENTITY);
     s
 }
 
@@ -54,7 +54,7 @@ fn compare(
     tol: f32,
 ) -> (Agreement, RgbaImage) {
     let tracer = twin::tracer(surface);
-    let cpu = twin::cpu_technique(tech, &m.parallax).expect("a parallax technique");
+    let cpu = tech.cpu(&m.parallax).expect("a parallax technique");
     let probe = r.render_probe(s, SIZE, SIZE).unwrap();
     let mut a = Agreement { pixels: 0, off: 0, worst: 0.0, vis_off: 0, plumbing: 0.0 };
     let mut cpu_image = vec![0u8; (SIZE * SIZE * 4) as usize];
@@ -100,6 +100,16 @@ fn compare(
 }
 
 #[test]
+fn the_pairs_name_every_parallax_technique_once() {
+    let listed = twin::techniques();
+    let all: Vec<Technique> = Technique::ALL.into_iter().filter(|t| t.is_parallax()).collect();
+    assert_eq!(listed.len(), all.len(), "{listed:?}");
+    for t in all {
+        assert_eq!(listed.iter().filter(|l| **l == t).count(), 1, "{t:?} in {listed:?}");
+    }
+}
+
+#[test]
 fn every_parallax_technique_matches_its_cpu_twin() {
     let Some(r) = common::renderer("parallax twin") else { return };
     if !common::probe_supported(&r) {
@@ -112,7 +122,7 @@ fn every_parallax_technique_matches_its_cpu_twin() {
     ] {
         let surface = Surface::new(field, 0.06, edge).unwrap();
         let tracer = twin::tracer(&surface);
-        for tech in Technique::ALL.into_iter().filter(|t| t.is_parallax()) {
+        for tech in twin::techniques() {
             let base = Material {
                 height: Some(surface.clone()),
                 albedo: Vec3::ONE,
@@ -163,7 +173,7 @@ fn horizon_shadows_match_their_cpu_twin() {
     let map = relief_horizon::bake_sweep(&surface, &relief_horizon::HorizonOptions::new(relief_horizon::Directions::Eight));
     let softness = 0.05;
     let material = Material {
-        horizon_maps: Some(twin::horizon_maps(&map)),
+        horizon_map: Some(map.clone()),
         horizon_softness: softness,
         height: None,
         edge: Edge::Wrap,

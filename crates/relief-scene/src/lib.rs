@@ -100,7 +100,6 @@ pub mod plan;
 pub mod product;
 pub mod render;
 mod scene;
-mod technique;
 
 pub use bake::{BakeError, Baked, Bakers, Outcome, StageBakers, execute};
 pub use cache::{Cache, Map, MapShapeError};

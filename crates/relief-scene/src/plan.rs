@@ -9,7 +9,9 @@ use relief_normal::Filter;
 
 use crate::cache::Cache;
 use crate::hash::{Key, KeyHasher};
-use crate::{HeightSource, Scene, SceneError, Shadows, Technique};
+use relief_render::Technique;
+
+use crate::{HeightSource, Scene, SceneError, Shadows};
 
 /// What a plan serves: a picture, or files for another program. Each bakes only what it uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

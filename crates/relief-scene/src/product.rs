@@ -4,7 +4,7 @@
 
 use glam::Vec3;
 use relief_field::{Edge, HeightField};
-use relief_horizon::{Directions, HorizonMap, TextureRange};
+use relief_horizon::{HorizonMap, TextureRange};
 use relief_normal::{MipLevel, NormalMap};
 use relief_parallax::cone::{ConeMap, RelaxedConeMap};
 use relief_parallax::pyramid::{Level, MinMaxPyramid};
@@ -176,7 +176,7 @@ impl ProductData {
                 for m in &maps {
                     shape(m, 4)?;
                     let normals = NormalMap::from_stored(m.width, m.height, vec3s(&m.data, 4))?;
-                    levels.push(MipLevel { normals, length: m.data.chunks_exact(4).map(|c| c[3]).collect() });
+                    levels.push(MipLevel::new(normals, m.data.chunks_exact(4).map(|c| c[3]).collect())?);
                 }
                 if levels.is_empty() {
                     return Err(stored("no levels".into()));
@@ -187,7 +187,7 @@ impl ProductData {
                 let m = one(maps)?;
                 shape(&m, 2)?;
                 let l = layout()?;
-                ProductData::ConeMap(ConeMap::from_parts(l.field_size, l.edge, m.data.chunks_exact(2).map(|p| [p[0], p[1]]).collect())?)
+                ProductData::ConeMap(ConeMap::from_parts(l.field_size.0, l.field_size.1, l.edge, m.data.chunks_exact(2).map(|p| [p[0], p[1]]).collect())?)
             }
             Product::ConeMap { relaxed: true } => {
                 let m = one(maps)?;
@@ -202,10 +202,9 @@ impl ProductData {
                     let (min, max) = m.data.chunks_exact(2).map(|p| (p[0], p[1])).unzip();
                     levels.push(Level { width: m.width, height: m.height, min, max });
                 }
-                ProductData::MinMaxPyramid(MinMaxPyramid::from_levels(l.field_size, l.edge, levels)?)
+                ProductData::MinMaxPyramid(MinMaxPyramid::from_levels(l.field_size.0, l.field_size.1, l.edge, levels)?)
             }
             Product::HorizonMaps { directions } => {
-                let d = Directions::try_from_count(directions)?;
                 let first = maps.first().ok_or_else(|| stored("no textures".into()))?;
                 let (w, h) = (first.width, first.height);
                 for m in &maps {
@@ -214,8 +213,11 @@ impl ProductData {
                         return Err(stored("textures of different sizes".into()));
                     }
                 }
-                let textures: Vec<&[f32]> = maps.iter().map(|m| m.data.as_slice()).collect();
-                ProductData::HorizonMap(HorizonMap::from_textures(w, h, d, &textures)?)
+                let map = HorizonMap::from_textures(w, h, &maps.into_iter().map(|m| m.data).collect::<Vec<_>>())?;
+                if map.directions().count() != directions {
+                    return Err(stored(format!("{} directions, expected {directions}", map.directions().count())));
+                }
+                ProductData::HorizonMap(map)
             }
             Product::AmbientOcclusion => {
                 let m = one(maps)?;

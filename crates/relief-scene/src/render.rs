@@ -11,17 +11,16 @@
 
 use std::path::Path;
 
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat4, Vec3};
 use relief_field::Surface;
 use relief_render::{
-    ColorMap, ConeMap, GpuMaterial, GpuMesh, HorizonMaps, Lights, Material as RMaterial, Mesh as RMesh,
-    MinMaxPyramid, NormalMap, ParallaxParams, RelaxedConeMap, RenderError, Renderer, RgbaImage, Technique as RTechnique,
+    ColorMap, DrawMesh, GpuMaterial, GpuMesh, Lights, Material, ParallaxParams, RenderError, Renderer, RgbaImage, Technique,
 };
 
 use crate::bake::Baked;
 use crate::plan::{Plan, Purpose, SceneMaps};
 use crate::product::ProductData;
-use crate::{Albedo, MeshSource, Primitive, Scene, Shadows, Technique};
+use crate::{Albedo, MeshSource, Primitive, Scene, Shadows};
 
 /// Why a baked scene could not be turned into a picture.
 #[derive(Debug, thiserror::Error)]
@@ -55,41 +54,24 @@ fn map_error(what: impl Into<String>, source: impl Into<crate::Cause>) -> Render
     RenderSceneError::Map { what: what.into(), source: source.into() }
 }
 
-/// The renderer's technique for a scene's.
-#[must_use]
-pub fn technique(t: Technique) -> RTechnique {
-    match t {
-        Technique::None | Technique::Normal => RTechnique::NormalMapping,
-        Technique::Offset => RTechnique::Offset,
-        Technique::OffsetLimited => RTechnique::OffsetLimiting,
-        Technique::Steep => RTechnique::Steep,
-        Technique::Pom => RTechnique::Occlusion,
-        Technique::Relief => RTechnique::Relief,
-        Technique::Secant => RTechnique::Secant,
-        Technique::Cone => RTechnique::Cone,
-        Technique::RelaxedCone => RTechnique::RelaxedCone,
-        Technique::MaxMip => RTechnique::MaximumMipmap,
-    }
-}
-
 /// The meshes of a scene with their object-to-world transform, UVs scaled by the material's
 /// `uv_scale`.
 ///
 /// # Errors
 /// [`RenderSceneError::Render`] when a glTF primitive cannot be loaded.
-pub fn meshes(scene: &Scene) -> Result<Vec<(RMesh, Mat4)>, RenderSceneError> {
+pub fn meshes(scene: &Scene) -> Result<Vec<(DrawMesh, Mat4)>, RenderSceneError> {
     let parts = match &scene.mesh {
         MeshSource::Primitive(p) => {
             let (mesh, transform) = match p {
-                Primitive::Sphere => (RMesh::uv_sphere(64, 32), Mat4::IDENTITY),
+                Primitive::Sphere => (DrawMesh::uv_sphere(64, 32), Mat4::IDENTITY),
                 // The renderer's plane is side 2 in xy facing +z; the scene's is a unit quad in xz
                 // facing +y. Turning +z to +y sends +v to -z: the top of the picture lies far.
                 Primitive::Plane => (
-                    RMesh::plane(),
+                    DrawMesh::plane(),
                     Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2) * Mat4::from_scale(Vec3::splat(0.5)),
                 ),
-                Primitive::Cube => (RMesh::cube(), Mat4::from_scale(Vec3::splat(0.5))),
-                Primitive::Torus => (RMesh::torus(64, 32, false), Mat4::IDENTITY),
+                Primitive::Cube => (DrawMesh::cube(), Mat4::from_scale(Vec3::splat(0.5))),
+                Primitive::Torus => (DrawMesh::torus(64, 32, false), Mat4::IDENTITY),
             };
             vec![(mesh, transform)]
         }
@@ -104,7 +86,7 @@ pub fn meshes(scene: &Scene) -> Result<Vec<(RMesh, Mat4)>, RenderSceneError> {
                 if placed.is_empty() {
                     continue;
                 }
-                let mesh = RMesh::from_gltf(path, p.mesh, p.primitive)?;
+                let mesh = DrawMesh::from_gltf(path, p.mesh, p.primitive)?;
                 parts.extend(placed.into_iter().map(|t| (mesh.clone(), t)));
             }
             if parts.is_empty() {
@@ -119,14 +101,14 @@ pub fn meshes(scene: &Scene) -> Result<Vec<(RMesh, Mat4)>, RenderSceneError> {
     }
     parts
         .into_iter()
-        .map(|(m, t)| -> Result<(RMesh, Mat4), RenderSceneError> {
+        .map(|(m, t)| -> Result<(DrawMesh, Mat4), RenderSceneError> {
             // A uniform UV scale keeps the tangent frame's directions, so the tangents stay.
             let vertices = m
                 .vertices()
                 .iter()
                 .map(|v| relief_render::Vertex { uv: [v.uv[0] * scale, v.uv[1] * scale], ..*v })
                 .collect();
-            Ok((RMesh::new(vertices, m.indices().to_vec())?, t))
+            Ok((DrawMesh::new(vertices, m.indices().to_vec())?, t))
         })
         .collect()
 }
@@ -159,32 +141,19 @@ fn albedo_map(path: &Path) -> Result<ColorMap, RenderSceneError> {
     Ok(ColorMap::new(r.width, r.height, texels)?)
 }
 
-/// The renderer's normal map with its mip chain: each level holds the unnormalised mean of the
-/// level-0 normals it covers (relief-normal's `mip_chain`), whose shortening below 1 where they
-/// disagree is what the renderer's Toksvig gloss correction reads.
-fn with_mips(levels: &[relief_normal::MipLevel]) -> Result<NormalMap, RenderSceneError> {
-    let first = levels.first().ok_or_else(|| map_error("normal map mip chain", "no levels"))?;
-    let (w, h) = (first.normals.width(), first.normals.height());
-    let levels = levels
-        .iter()
-        .map(|l| l.normals.as_slice().iter().zip(&l.length).map(|(&n, &len)| n * len).collect())
-        .collect();
-    Ok(NormalMap::with_mips(w, h, levels)?)
-}
-
 /// The renderer's material for one planned scene, from the maps of `run`.
 ///
 /// # Errors
 /// [`RenderSceneError::Map`] when a map the plan names is missing or has the wrong shape, or a
 /// file the scene names cannot be read; [`RenderSceneError::Render`] when the renderer refuses a map.
-pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<RMaterial, RenderSceneError> {
+pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<Material, RenderSceneError> {
     let m = &scene.material;
-    let mut out = RMaterial {
+    let mut out = Material {
         specular: Vec3::splat(m.specular),
         shininess: m.shininess,
-        technique: technique(scene.technique),
+        technique: scene.technique,
         edge: m.edge,
-        ..RMaterial::default()
+        ..Material::default()
     };
     match &m.albedo {
         Albedo::Color(c) => out.albedo = *c,
@@ -198,32 +167,28 @@ pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<RMateria
         out.height = Some(Surface::new(field.clone(), m.amplitude, m.edge).map_err(|e| map_error("height field", e))?);
     }
     if scene.technique.uses_normal_map() {
-        out.normal_map = match baked(run, maps.normal_mips, "normal map mip chain")? {
-            Some(ProductData::NormalMips(levels)) => Some(with_mips(levels)?),
+        // The chain's level 0 is the map itself; the renderer takes the levels below it apart,
+        // so that a minified map is filtered and Toksvig reads the means' shortening.
+        match baked(run, maps.normal_mips, "normal map mip chain")? {
+            Some(ProductData::NormalMips(levels)) => {
+                let (first, rest) = levels.split_first().ok_or_else(|| map_error("normal map mip chain", "no levels"))?;
+                out.normal_map = Some(first.normals.clone());
+                out.normal_mips = rest.to_vec();
+            }
             Some(_) => return Err(map_error("normal map mip chain", "the bake is another product")),
-            None => None,
-        };
+            None => {}
+        }
     }
     match baked(run, maps.cone, "cone map")? {
-        Some(ProductData::RelaxedConeMap(c)) => {
-            let (w, h) = c.size();
-            out.relaxed_cone_map = Some(RelaxedConeMap::new(w, h, c.as_slice().to_vec())?);
-        }
-        Some(ProductData::ConeMap(c)) => {
-            let (w, h) = c.size();
-            out.cone_map = Some(ConeMap::new(w, h, c.as_slice().to_vec())?);
-        }
+        Some(ProductData::RelaxedConeMap(c)) => out.relaxed_cone_map = Some(c.clone()),
+        Some(ProductData::ConeMap(c)) => out.cone_map = Some(c.clone()),
         Some(_) => return Err(map_error("cone map", "the bake is another product")),
         None => {}
     }
-    if let Some(p) = baked(run, maps.min_max, "min-max pyramid")? {
-        let ProductData::MinMaxPyramid(p) = p else { return Err(map_error("min-max pyramid", "the bake is another product")) };
-        let levels: Vec<(u32, u32, Vec<Vec2>)> = p
-            .levels()
-            .iter()
-            .map(|l| (l.width, l.height, l.min.iter().zip(&l.max).map(|(a, b)| Vec2::new(*a, *b)).collect()))
-            .collect();
-        out.min_max_pyramid = Some(MinMaxPyramid::new(levels)?);
+    match baked(run, maps.min_max, "min-max pyramid")? {
+        Some(ProductData::MinMaxPyramid(p)) => out.min_max_pyramid = Some(p.clone()),
+        Some(_) => return Err(map_error("min-max pyramid", "the bake is another product")),
+        None => {}
     }
     let p = &scene.params;
     let mut params = ParallaxParams::default();
@@ -234,7 +199,7 @@ pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<RMateria
             params.max_steps = p.steps;
             params.refine_steps = p.refine_steps;
         }
-        Technique::Pom | Technique::Relief | Technique::Secant => {
+        Technique::Occlusion | Technique::Relief | Technique::Secant => {
             params.min_steps = p.min_steps;
             params.max_steps = p.max_steps.max(p.min_steps);
             params.refine_steps = p.refine_steps;
@@ -252,8 +217,7 @@ pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<RMateria
             let Some(ProductData::HorizonMap(hz)) = baked(run, maps.horizon, "horizon maps")? else {
                 return Err(map_error("horizon maps", "not planned"));
             };
-            let (w, h) = (hz.width(), hz.height());
-            out.horizon_maps = Some(HorizonMaps::new(w, h, hz.directions().count(), hz.as_slice().to_vec())?);
+            out.horizon_map = Some(hz.clone());
             out.horizon_softness = softness;
         }
     }
@@ -266,9 +230,9 @@ pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<RMateria
 #[derive(Debug, Clone)]
 pub struct Prepared {
     /// The meshes with their object-to-world transforms.
-    pub meshes: Vec<(RMesh, Mat4)>,
+    pub meshes: Vec<(DrawMesh, Mat4)>,
     /// The material shared by every mesh.
-    pub material: RMaterial,
+    pub material: Material,
     /// The camera.
     pub camera: relief_render::Camera,
     /// The lights.

@@ -13,8 +13,9 @@ use relief_parallax::cone::{ConeMap, RelaxedConeMap};
 use relief_parallax::pyramid::MinMaxPyramid;
 use relief_scene::{
     AmbientOcclusionMap, BakeError, Bakers, Cache, Outcome, Plan, Product, ProductData, Purpose, Scene, StageBakers,
-    Technique, execute,
+    execute,
 };
+use relief_render::Technique;
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("relief-scene-plan-{name}-{}", std::process::id()));

@@ -83,18 +83,23 @@ fn scene_normal_maps_carry_their_mip_chain() {
     baked_for_render("bumpy-sphere.toml", |scene, plan, run| {
         let prepared = prepare(scene, plan, 0, run).unwrap();
         let map = prepared.material.normal_map.as_ref().expect("the normal technique has a normal map");
-        let (w, h) = map.size();
-        let levels = map.levels();
-        assert_eq!(levels.len() as u32, 32 - w.max(h).leading_zeros(), "{w}x{h}: a full chain down to 1x1");
-        assert_eq!(levels.last().unwrap().len(), 1);
+        let (w, h) = (map.width(), map.height());
+        // The unnormalised mean of each level: the normal times its length.
+        let means = |l: &relief_normal::MipLevel| -> Vec<glam::Vec3> {
+            l.normals.as_slice().iter().zip(&l.length).map(|(n, len)| *n * *len).collect()
+        };
+        let mips = &prepared.material.normal_mips;
+        assert_eq!(mips.len() as u32 + 1, 32 - w.max(h).leading_zeros(), "{w}x{h}: a full chain down to 1x1");
+        assert_eq!(mips.last().unwrap().length.len(), 1);
         // Level 1 texel (0, 0) is the mean of level 0's top-left 2x2 block (even sizes: equal weights).
         assert!(w % 2 == 0 && h % 2 == 0, "{w}x{h}");
-        let l0 = &levels[0];
+        let l0 = map.as_slice();
         let mean = (l0[0] + l0[1] + l0[w as usize] + l0[w as usize + 1]) / 4.0;
-        assert!((levels[1][0] - mean).length() < 1e-5, "{:?} vs {mean:?}", levels[1][0]);
-        let shortest = levels[1].iter().map(|n| n.length()).fold(1.0f32, f32::min);
+        let level1 = means(&mips[0]);
+        assert!((level1[0] - mean).length() < 1e-5, "{:?} vs {mean:?}", level1[0]);
+        let shortest = level1.iter().map(|n| n.length()).fold(1.0f32, f32::min);
         assert!(shortest < 0.999, "the bumps make some level-1 means shorter than 1 ({shortest})");
-        assert!(levels.iter().flatten().all(|n| n.is_finite() && n.length() <= 1.0 + 1e-5));
+        assert!(mips.iter().flat_map(means).all(|n| n.is_finite() && n.length() <= 1.0 + 1e-5));
     });
 }
 
@@ -107,20 +112,11 @@ fn a_render_bakes_only_what_it_draws() {
         assert!(!plan.bakes.iter().any(|b| b.product == Product::AmbientOcclusion));
         assert_eq!(run.products.len(), plan.bakes.len());
         let prepared = prepare(scene, plan, 0, run).unwrap();
-        assert!(prepared.material.horizon_maps.is_some());
+        assert!(prepared.material.horizon_map.is_some());
         let export = Plan::new(scene, &Cache::new(std::env::temp_dir()), Purpose::Export).unwrap();
         assert!(export.scenes[0].ambient_occlusion.is_some(), "the export plan keeps the AO map");
         assert!(matches!(prepare(scene, &export, 0, run), Err(relief_scene::render::RenderSceneError::NotForRender)));
     });
-}
-
-#[test]
-fn technique_mapping_covers_every_technique() {
-    // Every scene technique maps to a renderer technique of the same family.
-    for t in relief_scene::Technique::ALL {
-        let r = relief_scene::render::technique(t);
-        assert_eq!(r.is_parallax(), t.is_parallax(), "{t} -> {}", r.name());
-    }
 }
 
 #[test]

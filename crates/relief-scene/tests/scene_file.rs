@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 
 use relief_field::Edge;
 use relief_field::procedural::Generator;
-use relief_render::Light;
-use relief_scene::{Albedo, HeightSource, MeshSource, Primitive, Scene, SceneError, Shadows, Technique};
+use relief_render::{Light, Technique};
+use relief_scene::{Albedo, HeightSource, MeshSource, Primitive, Scene, SceneError, Shadows};
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("relief-scene-file-{name}-{}", std::process::id()));
@@ -85,7 +85,7 @@ fn a_full_scene_reads_as_written() {
         }
         other => panic!("{other:?}"),
     }
-    assert_eq!(s.technique, Technique::Pom);
+    assert_eq!(s.technique, Technique::Occlusion);
     assert_eq!((s.params.min_steps, s.params.max_steps), (4, 16));
     assert_eq!(s.shadows, Shadows::Horizon { directions: 16, softness: 0.1, max_distance: None });
     assert_eq!(s.lights.lights.len(), 2);
@@ -212,7 +212,7 @@ fn a_tangent_space_technique_on_a_mesh_without_uvs_is_explained() {
     let ok = parse(&d, "[mesh]\ngltf = \"blob.gltf\"\n[technique]\nname = \"none\"\n").unwrap();
     assert!(!ok.mesh.has_uv());
     // And the command-line override is checked the same way.
-    let e = ok.with_technique(Technique::Pom).unwrap_err();
+    let e = ok.with_technique(Technique::Occlusion).unwrap_err();
     assert!(e.to_string().contains("TEXCOORD_0"), "{e}");
 }
 

@@ -17,8 +17,8 @@ use relief_field::{Edge, HeightField, Surface};
 use relief_parallax::{Options, Tracer};
 use relief_render::twin::{blinn_phong, srgb_decode, srgb_encode};
 use relief_render::{
-    Camera, ColorMap, ConeMap, Light, Lights, Material, Mesh, MinMaxPyramid, NormalMap, ParallaxParams,
-    RelaxedConeMap, Renderer, RendererOptions, RgbaImage, Scene, Technique,
+    Camera, ColorMap, DrawMesh, Light, Lights, Material, ParallaxParams, Renderer, RendererOptions, RgbaImage, Scene,
+    Technique,
 };
 
 use crate::Config;
@@ -102,8 +102,8 @@ fn flip(reference: &RgbaImage, test: &RgbaImage) -> (f32, f32) {
 fn ground_truth(scene: &Scene, surface: &Surface, material: &Material, light: Vec3, size: u32) -> (RgbaImage, usize) {
     let truth = relief_truth::Scene::new(relief_truth::height_mesh(surface, 1)).expect("a finite mesh");
     let normals = material.normal_map.as_ref().expect("the scene has a normal map");
-    let (nw, nh) = normals.size();
-    let level = &normals.levels()[0];
+    let (nw, nh) = (normals.width(), normals.height());
+    let level = normals.as_slice();
     let colors = material.albedo_map.as_ref().expect("the scene has an albedo map");
     let (cw, ch) = colors.size();
     let bg = scene.background;
@@ -157,14 +157,11 @@ pub fn measure(cfg: &Config) -> RenderStudy {
     let base = Material {
         albedo: Vec3::ONE,
         albedo_map: Some(height_colors(&field)),
-        normal_map: Some(NormalMap::new(normals.width(), normals.height(), normals.as_slice().to_vec()).expect("unit normals")),
+        normal_map: Some(normals),
         height: Some(surface.clone()),
-        min_max_pyramid: tracer.pyramid().map(|p| {
-            let levels = p.levels().iter().map(|l| (l.width, l.height, l.min.iter().zip(&l.max).map(|(a, b)| Vec2::new(*a, *b)).collect())).collect();
-            MinMaxPyramid::new(levels).expect("pyramid")
-        }),
-        cone_map: tracer.cone_map().map(|c| ConeMap::new(c.size().0, c.size().1, c.as_slice().to_vec()).expect("cones")),
-        relaxed_cone_map: tracer.relaxed_cone_map().map(|c| RelaxedConeMap::new(c.size().0, c.size().1, c.as_slice().to_vec()).expect("relaxed cones")),
+        min_max_pyramid: tracer.pyramid().cloned(),
+        cone_map: tracer.cone_map().cloned(),
+        relaxed_cone_map: tracer.relaxed_cone_map().cloned(),
         parallax: ParallaxParams { self_shadow: true, ..Default::default() },
         edge: Edge::Wrap,
         ..Material::default()
@@ -177,7 +174,7 @@ pub fn measure(cfg: &Config) -> RenderStudy {
             Camera { up: Vec3::Z, ..Camera::looking_at(eye, Vec3::ZERO) },
             Lights { ambient: Vec3::splat(0.1), lights: vec![Light::Directional { towards: light, color: Vec3::ONE }] },
         );
-        s.add(renderer.upload_mesh(&Mesh::plane())?, renderer.upload_material(m)?, Mat4::IDENTITY);
+        s.add(renderer.upload_mesh(&DrawMesh::plane())?, renderer.upload_material(m)?, Mat4::IDENTITY);
         Ok(s)
     };
     let mut study = RenderStudy {
@@ -194,7 +191,8 @@ pub fn measure(cfg: &Config) -> RenderStudy {
     };
     let (truth, covered) = ground_truth(&probe, &surface, &base, light, size);
     study.covered = covered;
-    for technique in Technique::ALL {
+    // Every technique that reads the maps (`none` draws the bare mesh, which the study does not score).
+    for technique in Technique::ALL.into_iter().filter(|t| *t != Technique::None) {
         let m = Material { technique, ..base.clone() };
         let row = make(&m).and_then(|s| {
             let image = renderer.render(&s, size, size)?;

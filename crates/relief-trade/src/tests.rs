@@ -39,10 +39,11 @@ fn tiny_study_fills_every_section() {
     if study.render.adapter.is_some() {
         // Every technique rendered; exact tracing beats flat normal mapping against the truth.
         let r = &study.render;
-        assert_eq!(r.rows.len(), relief_render::Technique::ALL.len(), "{:?}", r.skipped);
+        // `none` draws the bare mesh and is not scored.
+        assert_eq!(r.rows.len(), relief_render::Technique::ALL.len() - 1, "{:?}", r.skipped);
         assert!(r.covered > 0 && r.rows.iter().all(|x| x.flip_mean.is_finite() && x.frame_ms > 0.0));
         let by = |name: &str| r.rows.iter().find(|x| x.technique == name).expect(name).flip_mean;
-        assert!(by("maximum-mipmap") < by("normal"), "maxmip {} vs normal {}", by("maximum-mipmap"), by("normal"));
+        assert!(by("maxmip") < by("normal"), "maxmip {} vs normal {}", by("maxmip"), by("normal"));
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

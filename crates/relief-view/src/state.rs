@@ -3,8 +3,8 @@
 //! [`Action`]s; applying one says what the window must do about it ([`Effect`]).
 
 use glam::{Mat3, Vec3};
-use relief_render::Light;
-use relief_scene::{Scene, Shadows, Technique};
+use relief_render::{Light, Technique};
+use relief_scene::{Scene, Shadows};
 use winit::keyboard::{Key, NamedKey};
 
 /// Degrees the light turns per arrow-key press.
@@ -444,7 +444,7 @@ mod tests {
 
     #[test]
     fn steps_amplitude_and_shadows_change_the_scene_and_ask_for_a_rebuild() {
-        let mut s = ViewState::new(sphere().with_technique(Technique::Pom).unwrap());
+        let mut s = ViewState::new(sphere().with_technique(Technique::Occlusion).unwrap());
         let p = s.scene.params;
         assert_eq!(s.apply(Action::MoreSteps), Effect::Rebuild);
         assert_eq!((s.scene.params.min_steps, s.scene.params.max_steps), (p.min_steps * 2, p.max_steps * 2));

@@ -147,7 +147,7 @@ mod tests {
         let (g, result, baked, _) = ready(&rx);
         assert_eq!(g, 1);
         let prepared = result.expect("prepared");
-        assert!(prepared.material.horizon_maps.is_some() && prepared.material.height.is_some());
+        assert!(prepared.material.horizon_map.is_some() && prepared.material.height.is_some());
         assert!(baked > 0, "a fresh cache bakes");
         // The same scene again: everything from the cache.
         baker.request(2, scene(0.02));

@@ -14,7 +14,8 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use relief_render::{RenderError, Renderer, RendererOptions, RgbaImage};
-use relief_scene::{Cache, Plan, Scene, Technique};
+use relief_render::Technique;
+use relief_scene::{Cache, Plan, Scene};
 use x11rb::connection::Connection;
 use x11rb::protocol::xproto::{AtomEnum, ConfigureWindowAux, ConnectionExt as _, ImageFormat, InputFocus};
 use x11rb::protocol::xtest::ConnectionExt as _;
@@ -356,7 +357,7 @@ fn window_matches_headless_render() {
     conn.set_input_focus(InputFocus::PARENT, window, x11rb::CURRENT_TIME).unwrap();
     conn.flush().unwrap();
     let normal = headless(&renderer, &file, &cache, Technique::Normal, SIZE);
-    let pom = headless(&renderer, &file, &cache, Technique::Pom, SIZE);
+    let pom = headless(&renderer, &file, &cache, Technique::Occlusion, SIZE);
 
     // First as opened: the status line at the foot over the headless picture, which fills the
     // rest; the title names the technique.
@@ -407,7 +408,7 @@ fn window_matches_headless_render() {
     conn.flush().unwrap();
     wait_for(&lines, &mut viewer, &format!("frame at {}x{}", small.0, small.1));
     let resized = settled(&conn, window, small);
-    let d = flip_mean(&headless(&renderer, &file, &cache, Technique::Pom, small), &resized);
+    let d = flip_mean(&headless(&renderer, &file, &cache, Technique::Occlusion, small), &resized);
     assert!(d <= FLIP_MEAN_MAX, "after the resize the window differs from the headless render: FLIP mean {d}");
 
     // Hidden and shown again (X's minimise, without a window manager): drawn again, the same.
@@ -417,7 +418,7 @@ fn window_matches_headless_render() {
     conn.map_window(window).unwrap();
     conn.set_input_focus(InputFocus::PARENT, window, x11rb::CURRENT_TIME).unwrap();
     conn.flush().unwrap();
-    let reference = headless(&renderer, &file, &cache, Technique::Pom, small);
+    let reference = headless(&renderer, &file, &cache, Technique::Occlusion, small);
     let end = Instant::now() + PATIENCE;
     let mut d = f32::INFINITY;
     while Instant::now() < end {
@@ -430,7 +431,7 @@ fn window_matches_headless_render() {
 
     // Dragging with the left button orbits the camera: the picture changes; r puts the scene's
     // camera back, and with it the headless picture.
-    let reference = headless(&renderer, &file, &cache, Technique::Pom, small);
+    let reference = headless(&renderer, &file, &cache, Technique::Occlusion, small);
     let at = conn.translate_coordinates(window, root, 0, 0).unwrap().reply().unwrap();
     let (x0, y0) = (at.dst_x + 96, at.dst_y + 80);
     const MOTION: u8 = 6;

@@ -4,7 +4,8 @@
 
 use std::path::PathBuf;
 
-use relief_scene::{Cache, MeshSource, Plan, Purpose, Scene, Technique};
+use relief_render::Technique;
+use relief_scene::{Cache, MeshSource, Plan, Purpose, Scene};
 
 use crate::error::{CliError, CliResult};
 

@@ -16,7 +16,7 @@ use crate::SceneError;
 use crate::error::{Source, line_column};
 use relief_io::gltf::GltfInfo;
 
-pub use crate::technique::Technique;
+use relief_render::Technique;
 
 /// The picture size of a scene without `[output] size`.
 pub(crate) const DEFAULT_SIZE: (u32, u32) = (800, 600);

@@ -15,6 +15,10 @@
 //! | [`Bumps`] | a grid of smooth round bumps: the lecture's bumpy sphere |
 //! | [`Waves`] | sine waves, `sin * sin` or a sum, with integer frequencies |
 //!
+//! The hash is SplitMix64's; [`SplitMix64`] is the same hash as a seeded stream, for whoever needs
+//! random samples that never change (the workspace's tests, benchmarks and trade study draw theirs
+//! from it).
+//!
 //! Parameters outside their documented range are clamped into it (a NaN becomes the default), so
 //! a generator never returns NaN, infinity or a value outside `[0, 1]`; the only error is a zero
 //! size.
@@ -33,20 +37,68 @@ use crate::{FieldError, HeightField};
 
 use std::f32::consts::TAU;
 
-/// SplitMix64's finaliser: a well-mixed 64-bit hash of `z`.
+/// SplitMix64's increment (the golden ratio in 64 bits).
+const GOLDEN_GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// SplitMix64's step and finaliser: a well-mixed 64-bit hash of `z` (the generator's output for
+/// the state `z`).
 #[inline]
 fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = z.wrapping_add(GOLDEN_GAMMA);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
 }
 
+/// The top 24 bits of `h` as a float in `[0, 1)`: every value exact in `f32`.
+#[inline]
+fn unit_f32(h: u64) -> f32 {
+    (h >> 40) as f32 / (1u64 << 24) as f32
+}
+
 /// A hash of a lattice point and a seed, as a float in `[0, 1)`.
 #[inline]
 fn lattice(x: u32, y: u32, seed: u64, salt: u64) -> f32 {
-    let h = mix(seed ^ mix((u64::from(x) << 32 | u64::from(y)) ^ salt.wrapping_mul(0xA24B_AED4_963E_E407)));
-    (h >> 40) as f32 / (1u64 << 24) as f32
+    unit_f32(mix(seed ^ mix((u64::from(x) << 32 | u64::from(y)) ^ salt.wrapping_mul(0xA24B_AED4_963E_E407))))
+}
+
+/// SplitMix64 (Steele, Lea and Flood 2014): a small seeded generator whose stream is fixed by its
+/// definition, so random samples (test inputs, study samples, lattice values) are the same on
+/// every machine and in every version. Not for cryptography.
+///
+/// ```
+/// use relief_field::procedural::SplitMix64;
+///
+/// let mut rng = SplitMix64::new(0);
+/// // The reference implementation's first output for seed 0.
+/// assert_eq!(rng.next_u64(), 0xE220_A839_7B1D_CDAF);
+/// let x = rng.f32();
+/// assert!((0.0..1.0).contains(&x));
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SplitMix64 {
+    state: u64,
+}
+
+impl SplitMix64 {
+    /// A generator whose first output is the hash of `seed + gamma`.
+    #[must_use]
+    pub fn new(seed: u64) -> Self {
+        Self { state: seed }
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        let z = self.state;
+        self.state = z.wrapping_add(GOLDEN_GAMMA);
+        mix(z)
+    }
+
+    /// A uniform float in `[0, 1)`: the top 24 bits of [`next_u64`](Self::next_u64), so every
+    /// value is a multiple of `2^-24`.
+    pub fn f32(&mut self) -> f32 {
+        unit_f32(self.next_u64())
+    }
 }
 
 /// A finite float inside `[lo, hi]`, or `default` when `v` is NaN.
@@ -485,6 +537,21 @@ mod tests {
                 shape: WaveShape::Sum,
             }),
         ]
+    }
+
+    #[test]
+    fn splitmix64_is_the_reference_stream() {
+        // Vigna's splitmix64.c from seed 0, and from the trade study's seed: the stream the
+        // workspace's samples were drawn from before this type existed.
+        let three = |seed| {
+            let mut rng = SplitMix64::new(seed);
+            [rng.next_u64(), rng.next_u64(), rng.next_u64()]
+        };
+        assert_eq!(three(0), [0xE220_A839_7B1D_CDAF, 0x6E78_9E6A_A1B9_65F4, 0x06C4_5D18_8009_454F]);
+        assert_eq!(three(0x7EAD_E5EE_D), [0x4A2C_3EF7_E8E0_B64C, 0x1B82_69E4_3F4C_161E, 0xEA80_C0A6_FA0F_E17D]);
+        let mut rng = SplitMix64::new(0);
+        assert_eq!(rng.f32(), (0xE220_A839_7B1D_CDAFu64 >> 40) as f32 / 16_777_216.0);
+        assert!((0..1000).all(|_| (0.0..1.0).contains(&rng.f32())));
     }
 
     #[test]

@@ -24,13 +24,13 @@ fn row(name: &str, d: Directions, s: &Stats) {
     println!(
         "| {name:<26} | {:>2} | {:>6.2} | {:>6.2} | {:>7.2} | {:>11.3} | {:>7.3} | {:>7.3} | {:>5.1} |",
         d.count(),
-        s.mean_err,
-        s.p95_err,
-        100.0 * s.mismatch,
-        100.0 * s.mismatch_outside_band,
+        s.score.mean_err,
+        s.score.p95_err,
+        100.0 * s.score.mismatch,
+        100.0 * s.score.mismatch_outside_band,
         s.stored_mean_err,
         s.stored_max_err,
-        s.mean_alpha,
+        s.score.mean_true,
     );
 }
 

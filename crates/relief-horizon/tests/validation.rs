@@ -25,11 +25,11 @@ fn smooth_field_matches_ray_traced_shadows() {
     let s4 = run(&surface, Directions::Four, 1);
     let s8 = run(&surface, Directions::Eight, 2);
     let s16 = run(&surface, Directions::Sixteen, 3);
-    assert!(s16.mismatch_outside_band == 0.0, "{s16:?}");
-    assert!(s8.mismatch_outside_band <= 0.005, "{s8:?}");
-    assert!(s4.mean_err <= 1.0 && s8.mean_err <= 0.6 && s16.mean_err <= 0.32);
-    assert!(s16.p95_err <= 1.0, "{s16:?}");
-    assert!(s16.mean_err < s8.mean_err && s8.mean_err < s4.mean_err);
+    assert!(s16.score.mismatch_outside_band == 0.0, "{s16:?}");
+    assert!(s8.score.mismatch_outside_band <= 0.005, "{s8:?}");
+    assert!(s4.score.mean_err <= 1.0 && s8.score.mean_err <= 0.6 && s16.score.mean_err <= 0.32);
+    assert!(s16.score.p95_err <= 1.0, "{s16:?}");
+    assert!(s16.score.mean_err < s8.score.mean_err && s8.score.mean_err < s4.score.mean_err);
     // At the stored azimuths, rays leave exactly from a vertex along the grid (the edge-slip
     // case). On the axes the bake and the mesh are the same surface, so they must agree to the
     // bisection's precision; a ray slipping through a shared edge would show up as tens of
@@ -45,7 +45,7 @@ fn rough_clamped_field_matches_ray_traced_shadows() {
     let surface = Surface::new(common::waves(32, 32, 10, 8, 5), 0.05, Edge::Clamp).unwrap();
     let s8 = run(&surface, Directions::Eight, 4);
     let s16 = run(&surface, Directions::Sixteen, 5);
-    assert!(s16.mismatch_outside_band <= 0.005, "{s16:?}");
-    assert!(s8.mean_err <= 1.2 && s16.mean_err <= 0.75, "{s8:?} {s16:?}");
+    assert!(s16.score.mismatch_outside_band <= 0.005, "{s16:?}");
+    assert!(s8.score.mean_err <= 1.2 && s16.score.mean_err <= 0.75, "{s8:?} {s16:?}");
 }
 

@@ -3,6 +3,7 @@
 //! arguments, so a table made today can be made again.
 
 use relief_field::HeightField;
+use relief_field::procedural::SplitMix64;
 
 /// Smooth waves: `0.5 + 0.25 sin(4 pi x) cos(6 pi y) + 0.25 sin(2 pi (x + y))` at texel centres
 /// `x = (i + 0.5) / n`; tiles seamlessly.
@@ -48,16 +49,8 @@ pub fn bricks(n: u32) -> HeightField {
 pub fn noise(n: u32, seed: u64) -> HeightField {
     let n = n.max(1);
     let lattice = |cells: u32, salt: u64| -> Vec<f32> {
-        let mut state = seed ^ salt.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        (0..cells * cells)
-            .map(|_| {
-                state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-                let mut z = state;
-                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-                ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-            })
-            .collect()
+        let mut rng = SplitMix64::new(seed ^ salt.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        (0..cells * cells).map(|_| rng.f32()).collect()
     };
     let octave = |vals: &[f32], cells: u32, x: f32, y: f32| -> f32 {
         let (fx, fy) = (x * cells as f32, y * cells as f32);

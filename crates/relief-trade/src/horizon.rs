@@ -1,18 +1,18 @@
 //! Horizon: D = 4, 8, 16 with both bakers, against shadow rays traced with obvhs (relief-truth).
 
-use glam::{Vec2, Vec3};
-use rayon::prelude::*;
-use relief_field::procedural::Rocks;
+use relief_field::procedural::{Rocks, SplitMix64};
 use relief_field::{Edge, Surface};
 use relief_horizon::{Directions, HorizonMap, HorizonOptions, Method, bake, shadow};
-use relief_truth::{Scene, height_mesh};
+use relief_truth::horizon::{HorizonTruth, mean_true_horizon, score};
 
+use crate::Config;
 use crate::chart::{Chart, Point};
 use crate::report::{Markdown, median_per_call, sig};
-use crate::{Config, Rng};
 
 /// Amplitude of the test surface, UV units: tall enough that many texels are shadowed.
 pub const AMPLITUDE: f32 = 0.05;
+/// Bisection steps per true horizon: ~2e-4 degrees.
+const HALVINGS: u32 = 20;
 
 /// One bake measured.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,87 +44,18 @@ pub struct HorizonStudy {
     pub rows: Vec<HorizonRow>,
 }
 
-/// The true horizon elevation in degrees from `origin` at azimuth `phi` (radians): the lowest
-/// elevation whose ray escapes, by bisection on shadow rays.
-fn true_alpha(scene: &Scene, origin: Vec3, phi: f32) -> f32 {
-    let dir = |e: f32| {
-        let (se, ce) = e.to_radians().sin_cos();
-        Vec3::new(ce * phi.cos(), ce * phi.sin(), se)
-    };
-    let (mut lo, mut hi) = (-80.0f32, 89.5f32);
-    if scene.occluded(origin, dir(hi), f32::INFINITY) {
-        return hi;
-    }
-    if !scene.occluded(origin, dir(lo), f32::INFINITY) {
-        return lo;
-    }
-    for _ in 0..20 {
-        let mid = 0.5 * (lo + hi);
-        if scene.occluded(origin, dir(mid), f32::INFINITY) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
-}
-
-/// The map's horizon at azimuth `phi` (radians), interpolated between the stored directions as
-/// the shader does.
-fn map_alpha(sins: &[f32], phi: f32) -> f32 {
-    let d = sins.len();
-    if d == 0 {
-        return -90.0;
-    }
-    let s = phi.sin().atan2(phi.cos()) * (d as f32 / std::f32::consts::TAU);
-    let f0 = s.floor();
-    let k0 = (f0 as i64).rem_euclid(d as i64) as usize;
-    let hs = sins[k0] + (sins[(k0 + 1) % d] - sins[k0]) * (s - f0);
-    hs.clamp(-1.0, 1.0).asin().to_degrees()
-}
-
-struct Sample {
-    i: u32,
-    j: u32,
-    phi: f32,
-    light: Vec3,
-    alpha: f32,
-    ray_lit: bool,
-}
-
 /// Bakes and scores every direction count with both bakers.
 #[must_use]
 pub fn measure(cfg: &Config) -> HorizonStudy {
     let n = cfg.horizon_size;
     let field = Rocks::default().generate(n, n).unwrap_or_else(|_| relief_field::HeightField::flat(1, 1, 0.0).expect("1x1"));
     let surface = Surface::new(field, AMPLITUDE, Edge::Wrap).expect("a positive amplitude is valid");
-    let (w, h) = surface.field.size();
     let mut rows = Vec::new();
-    let Ok(scene) = Scene::new(height_mesh(&surface, 1)) else {
+    let Ok(truth) = HorizonTruth::flat(&surface, HALVINGS) else {
         return HorizonStudy { size: n, samples: 0, mean_true_deg: 0.0, rows };
     };
-    let mut rng = Rng::new(cfg.seed);
-    let picks: Vec<(u32, u32, f32, f32)> = (0..cfg.horizon_samples)
-        .map(|_| {
-            let i = (rng.f32() * w as f32) as u32 % w;
-            let j = (rng.f32() * h as f32) as u32 % h;
-            (i, j, rng.f32() * std::f32::consts::TAU, rng.f32() * 45.0)
-        })
-        .collect();
-    let texel = 1.0 / w.max(h) as f32;
-    let samples: Vec<Sample> = picks
-        .par_iter()
-        .map(|&(i, j, phi, e)| {
-            let uv = Vec2::new((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32);
-            // Lifted 1e-4 texel off the vertex so a ray does not start inside its own triangles.
-            let o = uv.extend(surface.texel_height(i64::from(i), i64::from(j))) + Vec3::Z * (1e-4 * texel);
-            let (se, ce) = e.to_radians().sin_cos();
-            let light = Vec3::new(ce * phi.cos(), ce * phi.sin(), se);
-            Sample { i, j, phi, light, alpha: true_alpha(&scene, o, phi), ray_lit: !scene.occluded(o, light, f32::INFINITY) }
-        })
-        .collect();
-    let ns = samples.len().max(1) as f64;
-    let mean_true = samples.iter().map(|s| f64::from(s.alpha)).sum::<f64>() / ns;
+    // Traced once; every bake is scored at the same samples.
+    let samples = truth.samples(cfg.horizon_samples, &mut SplitMix64::new(cfg.seed));
     for d in [Directions::Four, Directions::Eight, Directions::Sixteen] {
         for (name, method) in [("sweep", Method::Sweep), ("march", Method::March)] {
             let opts = HorizonOptions::new(d);
@@ -132,26 +63,18 @@ pub fn measure(cfg: &Config) -> HorizonStudy {
             let secs = median_per_call(cfg.reps, cfg.batch_secs, || {
                 std::hint::black_box(bake(&surface, &opts, method));
             });
-            let mut errs: Vec<f64> = Vec::with_capacity(samples.len());
-            let mut mismatch = 0usize;
-            for s in &samples {
-                let sins = map.sin_alpha(s.i, s.j);
-                errs.push(f64::from((map_alpha(sins, s.phi) - s.alpha).abs()));
-                let map_lit = shadow(sins, s.light, 0.0) == 1.0;
-                mismatch += usize::from(map_lit != s.ray_lit);
-            }
-            errs.sort_by(f64::total_cmp);
+            let s = score(&samples, |i, j| map.sin_alpha(i, j), |sins, light| shadow(sins, light, 0.0) == 1.0);
             rows.push(HorizonRow {
                 directions: d.count(),
                 method: name,
                 bake_ms: secs * 1e3,
-                mean_err_deg: errs.iter().sum::<f64>() / ns,
-                p95_err_deg: errs.get(errs.len() * 95 / 100).copied().unwrap_or(0.0),
-                mismatch: mismatch as f64 / ns,
+                mean_err_deg: s.mean_err,
+                p95_err_deg: s.p95_err,
+                mismatch: s.mismatch,
             });
         }
     }
-    HorizonStudy { size: n, samples: samples.len(), mean_true_deg: mean_true, rows }
+    HorizonStudy { size: n, samples: samples.len(), mean_true_deg: mean_true_horizon(&samples), rows }
 }
 
 /// The chart: bake time against the mean horizon error.

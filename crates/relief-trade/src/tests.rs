@@ -48,16 +48,6 @@ fn tiny_study_fills_every_section() {
 }
 
 #[test]
-fn rng_is_deterministic() {
-    let (mut a, mut b) = (Rng::new(5), Rng::new(5));
-    for _ in 0..10 {
-        let x = a.f32();
-        assert_eq!(x, b.f32());
-        assert!((0.0..1.0).contains(&x));
-    }
-}
-
-#[test]
 fn presets_resolve_per_angle() {
     let s = parallax::presets();
     let godot = s.iter().find(|s| s.label.starts_with("Godot")).unwrap();

@@ -16,6 +16,8 @@
 //!   measuring where a flat tangent-plane assumption breaks on curved geometry.
 //! * [`Scene`] holds a [`Mesh`] and its BVH and answers [`Scene::occluded`] (shadow rays) and
 //!   [`Scene::first_hit`].
+//! * [`horizon`] finds true horizons by bisection on shadow rays and scores a baked horizon map
+//!   (given as its `sin(alpha)` values, so no baker is a dependency) at seeded random samples.
 //!
 //! # Watertight rays
 //!
@@ -45,6 +47,8 @@
 //! assert!((hit.t - 1.0).abs() < 1e-5 && hit.normal.z > 0.99);
 //! ```
 #![deny(missing_docs)]
+
+pub mod horizon;
 
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::aabb::Aabb;

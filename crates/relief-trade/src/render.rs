@@ -13,13 +13,14 @@
 //! parallax feature).
 
 use glam::{Mat4, Vec2, Vec3};
-use relief_field::{Edge, HeightField, Surface};
+use relief_field::{Edge, Surface};
 use relief_parallax::{Options, Tracer};
 use relief_render::twin::{blinn_phong, srgb_decode, srgb_encode};
 use relief_render::{
-    Camera, ColorMap, ConeMap, Light, Lights, Material, Mesh, MinMaxPyramid, NormalMap, ParallaxParams,
+    Camera, ConeMap, Light, Lights, Material, Mesh, MinMaxPyramid, NormalMap, ParallaxParams,
     RelaxedConeMap, Renderer, RendererOptions, RgbaImage, Scene, Technique,
 };
+use relief_testkit::{Flip, height_colors};
 
 use crate::Config;
 use crate::report::{Markdown, sig};
@@ -65,16 +66,6 @@ pub struct RenderStudy {
     pub rows: Vec<RenderRow>,
 }
 
-fn height_colors(field: &HeightField) -> ColorMap {
-    // Colour by height, so that where a view ray landed shows in the picture.
-    let texels = field
-        .as_slice()
-        .iter()
-        .map(|h| [(40.0 + 215.0 * h) as u8, (200.0 - 120.0 * h) as u8, (255.0 * (1.0 - h)) as u8, 255])
-        .collect();
-    ColorMap::new(field.width(), field.height(), texels).expect("a colour per texel")
-}
-
 /// Bilinear between texel centres, tiled, as the renderer's repeat sampler filters.
 fn bilinear<T: Copy>(w: u32, h: u32, uv: Vec2, at: impl Fn(u32, u32) -> T, lerp: impl Fn(T, T, f32) -> T) -> T {
     let (x, y) = (uv.x * w as f32 - 0.5, uv.y * h as f32 - 0.5);
@@ -84,18 +75,6 @@ fn bilinear<T: Copy>(w: u32, h: u32, uv: Vec2, at: impl Fn(u32, u32) -> T, lerp:
     let a = lerp(f(i, j), f(i + 1, j), x - x0);
     let b = lerp(f(i, j + 1), f(i + 1, j + 1), x - x0);
     lerp(a, b, y - y0)
-}
-
-fn flip(reference: &RgbaImage, test: &RgbaImage) -> (f32, f32) {
-    let rgb = |i: &RgbaImage| -> Vec<u8> { i.as_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() };
-    let (w, h) = (reference.width(), reference.height());
-    let err = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference)),
-        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test)),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    let mut pool = nv_flip::FlipPool::from_image(&err);
-    (pool.mean(), pool.get_percentile(0.95, false))
 }
 
 /// The ground truth of `scene`'s view of the plane: obvhs primary and shadow rays.
@@ -203,7 +182,8 @@ pub fn measure(cfg: &Config) -> RenderStudy {
         });
         match row {
             Ok((image, frame_ms)) => {
-                let (flip_mean, flip_p95) = flip(&truth, &image);
+                let mut flip = Flip::compare(&truth, &image).expect("the truth is rendered at the image's size");
+                let (flip_mean, flip_p95) = (flip.mean(), flip.percentile(0.95));
                 study.rows.push(RenderRow { technique: technique.name().to_string(), flip_mean, flip_p95, frame_ms });
             }
             Err(e) => {

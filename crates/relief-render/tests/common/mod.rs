@@ -5,13 +5,14 @@
 use std::path::{Path, PathBuf};
 
 use relief_render::{Renderer, RendererOptions, RgbaImage};
+use relief_testkit::Flip;
 
 pub mod scenes;
 pub mod twin;
 
 /// The renderer on the adapter the environment selects, or `None` (with a clear message) when
-/// the machine has none: those tests are then skipped, not failed. CI installs lavapipe, so they
-/// do run there.
+/// the machine has none: those tests are then skipped, not failed, except under
+/// `RELIEF_REQUIRE_GPU=1` (CI), where that is a failure.
 pub fn renderer(test: &str) -> Option<Renderer> {
     match Renderer::new(&RendererOptions::default()) {
         Ok(r) => {
@@ -19,7 +20,7 @@ pub fn renderer(test: &str) -> Option<Renderer> {
             Some(r)
         }
         Err(e @ relief_render::RenderError::NoAdapter { .. }) => {
-            eprintln!("SKIPPED {test}: no graphics adapter ({e})");
+            relief_testkit::skip(&format!("SKIPPED {test}: no graphics adapter ({e})"));
             None
         }
         Err(e) => panic!("{test}: renderer creation failed: {e}"),
@@ -55,40 +56,17 @@ pub struct FlipStats {
     pub max: f32,
 }
 
-fn rgb(img: &RgbaImage) -> Vec<u8> {
-    img.as_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
-}
-
 /// FLIP of `test` against `reference` (same size), with the error map as an RGBA picture.
 pub fn flip(reference: &RgbaImage, test: &RgbaImage) -> (FlipStats, Vec<u8>) {
-    assert_eq!((reference.width(), reference.height()), (test.width(), test.height()), "image sizes differ");
-    let (w, h) = (reference.width(), reference.height());
-    let err = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference)),
-        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test)),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    let mut pool = nv_flip::FlipPool::from_image(&err);
-    let stats = FlipStats {
-        mean: pool.mean(),
-        p95: pool.get_percentile(0.95, false),
-        p99: pool.get_percentile(0.99, false),
-        max: pool.max_value(),
-    };
-    let lut = err.apply_color_lut(&nv_flip::magma_lut()).to_vec();
-    let rgba = lut.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
-    (stats, rgba)
+    let mut f = Flip::compare(reference, test).unwrap_or_else(|e| panic!("{e}"));
+    let stats = FlipStats { mean: f.mean(), p95: f.percentile(0.95), p99: f.percentile(0.99), max: f.max() };
+    (stats, f.error_rgba())
 }
 
 /// Evaluates the checks; `Err` lists the ones that failed.
 pub fn evaluate(stats: &FlipStats, reference: &RgbaImage, test: &RgbaImage, checks: &[Check]) -> Result<(), String> {
     assert!(!checks.is_empty(), "a comparison with no checks proves nothing");
-    let err = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(reference.width(), reference.height(), &rgb(reference)),
-        nv_flip::FlipImageRgb8::with_data(test.width(), test.height(), &rgb(test)),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    let mut pool = nv_flip::FlipPool::from_image(&err);
+    let mut f = Flip::compare(reference, test).map_err(|e| e.to_string())?;
     let mut failed = Vec::new();
     for c in checks {
         match *c {
@@ -98,7 +76,7 @@ pub fn evaluate(stats: &FlipStats, reference: &RgbaImage, test: &RgbaImage, chec
                 }
             }
             Check::Percentile { percentile, threshold } => {
-                let v = pool.get_percentile(percentile, false);
+                let v = f.percentile(percentile);
                 if v > threshold {
                     failed.push(format!("p{} {v:.5} > {threshold}", percentile * 100.0));
                 }

@@ -1,6 +1,7 @@
 //! `relief demo -o DIR`: every tile and the contact sheet are PNGs of the expected size, normal
 //! mapping changes the sphere, and parallax changes the brick plane. Without a graphics adapter
-//! the program must fail with the renderer's one-line message, and the test then says it skipped.
+//! the program must fail with the renderer's one-line message, and the test then says it skipped
+//! (or fails, under `RELIEF_REQUIRE_GPU=1`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -51,7 +52,7 @@ fn demo_writes_tiles_sheet_and_plan() {
         assert!(stderr.contains("no graphics adapter") && stderr.contains("mesa-vulkan-drivers"), "stderr: {stderr}");
         assert_eq!(stderr.trim().lines().count(), 1, "stderr: {stderr}");
         assert!(!out.join("contact-sheet.png").exists());
-        eprintln!("SKIPPED demo_writes_tiles_sheet_and_plan: {}", stderr.trim());
+        relief_testkit::skip(&format!("SKIPPED demo_writes_tiles_sheet_and_plan: {}", stderr.trim()));
         return;
     }
     assert!(stdout.contains("rendering on"), "stdout: {stdout}");
@@ -142,7 +143,7 @@ fn render_writes_a_scene_then_hits_the_cache() {
     let first = run();
     let stderr = String::from_utf8_lossy(&first.stderr);
     if !first.status.success() && stderr.contains("no graphics adapter") {
-        eprintln!("SKIPPED render_writes_a_scene_then_hits_the_cache: {}", stderr.trim());
+        relief_testkit::skip(&format!("SKIPPED render_writes_a_scene_then_hits_the_cache: {}", stderr.trim()));
         return;
     }
     assert!(first.status.success(), "{stderr}");

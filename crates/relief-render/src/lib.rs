@@ -55,6 +55,7 @@
 #![deny(missing_docs)]
 
 mod error;
+pub mod font;
 mod gpu;
 mod image;
 mod material;

@@ -88,6 +88,7 @@
 
 pub mod bake;
 pub mod cache;
+pub mod demo;
 mod error;
 pub mod export;
 pub mod gltf_probe;

@@ -1,5 +1,6 @@
 //! Every example scene in scenes/ plans, bakes and renders (small), and the pictures show
-//! something: the mesh covers pixels and is lit. Skipped, with a message, without an adapter.
+//! something: the mesh covers pixels and is lit. Skipped, with a message, without an adapter
+//! (a failure under `RELIEF_REQUIRE_GPU=1`, as in CI).
 
 use std::path::{Path, PathBuf};
 
@@ -15,7 +16,7 @@ fn renderer(test: &str) -> Option<Renderer> {
     match Renderer::new(&RendererOptions::default()) {
         Ok(r) => Some(r),
         Err(e @ RenderError::NoAdapter { .. }) => {
-            eprintln!("SKIPPED {test}: no graphics adapter ({e})");
+            relief_testkit::skip(&format!("SKIPPED {test}: no graphics adapter ({e})"));
             None
         }
         Err(e) => panic!("{test}: renderer creation failed: {e}"),

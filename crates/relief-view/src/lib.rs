@@ -42,7 +42,6 @@
 #![deny(missing_docs)]
 
 mod app;
-pub mod font;
 pub mod overlay;
 pub mod state;
 pub mod worker;

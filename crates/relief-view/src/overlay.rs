@@ -1,7 +1,7 @@
 //! Text over the picture: the status line at the foot and the key help, rasterised with the
 //! built-in font into a window-sized RGBA texture and blended over the frame in a second pass.
 
-use crate::font;
+use relief_render::font;
 
 const SHADER: &str = r"
 @group(0) @binding(0) var overlay: texture_2d<f32>;

@@ -5,7 +5,8 @@
 //! This test binary has its own `main` (`harness = false`) and is also the viewer it starts: run
 //! with `RELIEF_VIEW_CHILD_SCENE` set, it opens [`relief_view::run`] on that scene instead of
 //! testing. Without `Xvfb` on PATH (Debian package `xvfb`) or without a graphics adapter the
-//! window test prints a `SKIP` line and passes; the no-display test always runs.
+//! window test prints a `SKIP` line and passes (fails under `RELIEF_REQUIRE_GPU=1`, as in CI); the
+//! no-display test always runs.
 
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -34,28 +35,11 @@ const FLIP_MEAN_MAX: f32 = 0.005;
 /// rasteriser, debug build, shared machine). Only a bound against a hang, not a speed check.
 const PATIENCE: Duration = Duration::from_secs(240);
 
-/// A grazing brick wall: parallax techniques differ from plain normal mapping at a glance.
-const SCENE: &str = r#"
-[camera]
-eye = [0.0, 0.35, 1.0]
-target = [0.0, 0.0, 0.05]
-fov = 50
-[mesh]
-primitive = "plane"
-[material]
-albedo = [0.62, 0.3, 0.22]
-amplitude = 0.05
-edge = "wrap"
-uv_scale = 2.0
-[material.procedural]
-size = 64
-bricks = { columns = 4, rows = 8, mortar = 0.12, mortar_depth = 0.7, bevel = 0.15 }
-[technique]
-name = "normal"
-[[light]]
-kind = "directional"
-direction = [-0.5, -0.7, -0.4]
-"#;
+/// A grazing brick wall (the demo's, shown with plain normal mapping): parallax techniques differ
+/// from plain normal mapping at a glance.
+fn scene_text() -> String {
+    relief_scene::demo::bricks("normal", "")
+}
 
 fn main() {
     if let Some(scene) = std::env::var_os(CHILD_SCENE) {
@@ -108,7 +92,7 @@ fn scratch(name: &str) -> PathBuf {
 fn no_display_is_one_line() {
     let dir = scratch("nodisplay");
     let scene = dir.join("scene.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::write(&scene, scene_text()).unwrap();
     let out = Command::new(std::env::current_exe().unwrap())
         .env(CHILD_SCENE, &scene)
         .env(CHILD_CACHE, dir.join("cache"))
@@ -283,14 +267,7 @@ fn bottom(img: &RgbaImage, rows: u32) -> RgbaImage {
 }
 
 fn flip_mean(reference: &RgbaImage, test: &RgbaImage) -> f32 {
-    let rgb = |i: &RgbaImage| i.as_bytes().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
-    let (w, h) = (reference.width(), reference.height());
-    let err = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference)),
-        nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test)),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    nv_flip::FlipPool::from_image(&err).mean()
+    relief_testkit::Flip::compare(reference, test).unwrap_or_else(|e| panic!("{e}")).mean()
 }
 
 /// A PNG as a picture (relief-io keeps row 0 at the bottom; pictures start at the top).
@@ -317,13 +294,13 @@ fn render_scene(renderer: &Renderer, scene: &Scene, cache: &Cache, size: (u32, u
 
 fn window_matches_headless_render() {
     if !on_path("Xvfb") {
-        println!("SKIP viewer under Xvfb: `Xvfb` is not on PATH (Debian: apt-get install xvfb); the window was not tested");
+        relief_testkit::skip("SKIP viewer under Xvfb: `Xvfb` is not on PATH (Debian: apt-get install xvfb); the window was not tested");
         return;
     }
     let renderer = match Renderer::new(&RendererOptions::default()) {
         Ok(r) => r,
         Err(e @ RenderError::NoAdapter { .. }) => {
-            println!("SKIP viewer under Xvfb: no graphics adapter ({e})");
+            relief_testkit::skip(&format!("SKIP viewer under Xvfb: no graphics adapter ({e})"));
             return;
         }
         Err(e) => panic!("renderer: {e}"),
@@ -331,7 +308,7 @@ fn window_matches_headless_render() {
     eprintln!("  headless reference on {}", renderer.adapter_info().summary());
     let dir = scratch("xvfb");
     let file = dir.join("bricks.toml");
-    std::fs::write(&file, SCENE).unwrap();
+    std::fs::write(&file, scene_text()).unwrap();
     let cache = Cache::new(dir.join("cache"));
 
     let (_xvfb, display) = start_xvfb();

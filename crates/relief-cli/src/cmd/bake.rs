@@ -9,19 +9,9 @@ use std::path::PathBuf;
 use relief_field::Edge;
 use relief_scene::{HeightSource, Plan, Scene, Shadows, StageBakers};
 
-use crate::cmd::plan::{cache_arg, technique_arg};
+use crate::cmd::args::EdgeArg;
+use crate::cmd::plan::{cache_arg, technique_arg, with_technique_arg};
 use crate::error::{CliError, CliResult};
-
-/// Edge rule for reads past the border.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum EdgeArg {
-    /// The map tiles (`GL_REPEAT`).
-    Wrap,
-    /// The border repeats outward (`GL_CLAMP_TO_EDGE`).
-    Clamp,
-    /// The map tiles mirrored (`GL_MIRRORED_REPEAT`).
-    Mirror,
-}
 
 /// Self-shadowing to bake for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -86,11 +76,7 @@ pub fn run(args: Args) -> CliResult {
                 "--amplitude, --edge, --depth, --shadows and --directions describe a height map; a scene file sets them itself",
             ));
         }
-        let scene = Scene::load(&args.input).map_err(CliError::failed)?;
-        match technique {
-            Some(t) => scene.with_technique(t).map_err(CliError::usage)?,
-            None => scene,
-        }
+        with_technique_arg(Scene::load(&args.input).map_err(CliError::failed)?, technique)?
     } else {
         let Some(technique) = technique else {
             return Err(CliError::usage("a height map needs --technique T (or pass a scene file)"));
@@ -112,11 +98,7 @@ pub fn run(args: Args) -> CliResult {
             ShadowsArg::Parallax => Shadows::Parallax { softness: 0.05 },
             ShadowsArg::Horizon => Shadows::Horizon { directions, softness: 0.05, max_distance: None },
         };
-        let edge = match args.edge.unwrap_or(EdgeArg::Wrap) {
-            EdgeArg::Wrap => Edge::Wrap,
-            EdgeArg::Clamp => Edge::Clamp,
-            EdgeArg::Mirror => Edge::Mirror,
-        };
+        let edge = args.edge.map_or(Edge::Wrap, Edge::from);
         let amplitude = args.amplitude.unwrap_or(0.05);
         Scene::for_height(HeightSource::File(args.input.clone()), technique, shadows, amplitude, edge, args.depth)
             .map_err(CliError::usage)?

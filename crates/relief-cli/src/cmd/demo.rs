@@ -6,13 +6,12 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use relief_render::RgbaImage;
-use relief_scene::{Plan, Scene};
+use relief_render::{RgbaImage, font};
+use relief_scene::{Plan, Scene, demo};
 
 use crate::cmd::plan::cache_arg;
 use crate::cmd::render::{bake, bake_summary, renderer};
 use crate::error::{CliError, CliResult};
-use relief_view::font;
 
 /// Arguments of `relief demo`.
 #[derive(Debug, clap::Args)]
@@ -34,53 +33,9 @@ pub struct Tile {
     pub file: &'static str,
     /// The label drawn on the contact sheet.
     pub label: &'static str,
-    /// The scene text (TOML).
+    /// The scene text (TOML): one of relief-scene's demo scenes with a technique.
     pub toml: String,
 }
-
-const SPHERE: &str = r#"
-[camera]
-eye = [0.0, 0.0, 3.2]
-target = [0.0, 0.0, 0.0]
-fov = 40
-[mesh]
-primitive = "sphere"
-[material]
-albedo = [0.75, 0.2, 0.15]
-amplitude = 0.008
-specular = 0.6
-shininess = 48
-[material.procedural]
-size = 256
-bumps = { columns = 16, rows = 8, radius = 0.42 }
-[[light]]
-kind = "directional"
-direction = [-0.6, -0.5, -0.6]
-"#;
-
-// A plane seen about 17 degrees above its surface: parallax shows most at grazing angles.
-const BRICKS: &str = r#"
-[camera]
-eye = [0.0, 0.3, 1.0]
-target = [0.0, 0.0, 0.05]
-fov = 50
-[mesh]
-primitive = "plane"
-[material]
-albedo = [0.62, 0.3, 0.22]
-amplitude = 0.05
-edge = "wrap"
-uv_scale = 2.0
-[material.procedural]
-size = 256
-bricks = { columns = 4, rows = 8, mortar = 0.12, mortar_depth = 0.7, bevel = 0.15, jitter = 0.15, seed = 1 }
-"#;
-
-const OVERHEAD_LIGHT: &str = r#"
-[[light]]
-kind = "directional"
-direction = [-0.5, -0.7, -0.4]
-"#;
 
 // About 14 degrees above the surface, from the side: long self-shadows.
 const LOW_LIGHT: &str = r#"
@@ -93,25 +48,22 @@ intensity = 1.4
 /// The tiles of the demo, in the lecture's order.
 #[must_use]
 pub fn tiles() -> Vec<Tile> {
-    let technique = |name: &str, extra: &str| format!("[technique]\nname = \"{name}\"\n{extra}");
-    let bricks = |name: &str, extra: &str| format!("{BRICKS}{}{OVERHEAD_LIGHT}", technique(name, extra));
+    let sphere = |name: &str| demo::with_technique(demo::SPHERE, name, "", "");
     let pom = "min_steps = 8\nmax_steps = 32\n";
     let relief = "min_steps = 8\nmax_steps = 32\nrefine_steps = 6\n";
+    let horizon = format!("[shadows]\nkind = \"horizon\"\ndirections = 8\nsoftness = 0.04\n{LOW_LIGHT}");
     vec![
-        Tile { file: "01-sphere-smooth", label: "Blinn-Phong", toml: format!("{SPHERE}{}", technique("none", "")) },
-        Tile { file: "02-sphere-normal", label: "normal map", toml: format!("{SPHERE}{}", technique("normal", "")) },
-        Tile { file: "03-bricks-none", label: "no parallax", toml: bricks("normal", "") },
-        Tile { file: "04-bricks-offset-limited", label: "offset limit", toml: bricks("offset-limited", "") },
-        Tile { file: "05-bricks-pom", label: "POM", toml: bricks("pom", pom) },
-        Tile { file: "06-bricks-relief", label: "relief", toml: bricks("relief", relief) },
-        Tile { file: "07-bricks-maxmip", label: "max mipmap", toml: bricks("maxmip", "steps = 96\n") },
+        Tile { file: "01-sphere-smooth", label: "Blinn-Phong", toml: sphere("none") },
+        Tile { file: "02-sphere-normal", label: "normal map", toml: sphere("normal") },
+        Tile { file: "03-bricks-none", label: "no parallax", toml: demo::bricks("normal", "") },
+        Tile { file: "04-bricks-offset-limited", label: "offset limit", toml: demo::bricks("offset-limited", "") },
+        Tile { file: "05-bricks-pom", label: "POM", toml: demo::bricks("pom", pom) },
+        Tile { file: "06-bricks-relief", label: "relief", toml: demo::bricks("relief", relief) },
+        Tile { file: "07-bricks-maxmip", label: "max mipmap", toml: demo::bricks("maxmip", "steps = 96\n") },
         Tile {
             file: "08-bricks-horizon",
             label: "horizon shadow",
-            toml: format!(
-                "{BRICKS}{}[shadows]\nkind = \"horizon\"\ndirections = 8\nsoftness = 0.04\n{LOW_LIGHT}",
-                technique("relief", relief)
-            ),
+            toml: demo::with_technique(demo::BRICKS, "relief", relief, &horizon),
         },
     ]
 }

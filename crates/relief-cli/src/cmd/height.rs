@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use relief_io::{Encoding, Limits, Raster};
 use relief_normal::{InverseOptions, NormalMap, Threads, YConvention};
 
-use super::normal::{EdgeArg, extension};
+use crate::cmd::args::EdgeArg;
+use crate::cmd::normal::extension;
 use crate::error::{CliError, CliResult};
 
 /// Arguments of `relief height`.

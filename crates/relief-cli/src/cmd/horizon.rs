@@ -7,20 +7,12 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-use relief_field::{Edge, Surface};
+use relief_field::Surface;
 use relief_horizon::{Directions, HorizonMap, HorizonOptions, Method, TextureRange};
 use relief_io::{Encoding, HeightReadOptions, Raster};
 
+use crate::cmd::args::EdgeArg;
 use crate::error::{CliError, CliResult};
-
-/// Edge rule for reads past the border.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum EdgeArg {
-    /// The map tiles (`GL_REPEAT`).
-    Wrap,
-    /// The border repeats outward (`GL_CLAMP_TO_EDGE`).
-    Clamp,
-}
 
 /// Which baker.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -110,11 +102,7 @@ pub fn run(args: Args) -> CliResult {
 
     let field = relief_io::read_height(&args.height, &HeightReadOptions::default())
         .map_err(|e| CliError::file(&args.height, e))?;
-    let edge = match args.edge {
-        EdgeArg::Wrap => Edge::Wrap,
-        EdgeArg::Clamp => Edge::Clamp,
-    };
-    let surface = Surface::new(field, args.amplitude, edge).map_err(CliError::usage)?;
+    let surface = Surface::new(field, args.amplitude, args.edge.into()).map_err(CliError::usage)?;
     let method = match args.method {
         MethodArg::Sweep => Method::Sweep,
         MethodArg::March => Method::March,

@@ -1,5 +1,7 @@
-//! One module per subcommand. Each has an `Args` (clap) and a `run`.
+//! One module per subcommand. Each has an `Args` (clap) and a `run`; `args` holds the argument
+//! types several share.
 
+pub mod args;
 pub mod bake;
 pub mod demo;
 pub mod height;

@@ -2,10 +2,11 @@
 
 use std::path::{Path, PathBuf};
 
-use relief_field::{Edge, Surface};
+use relief_field::Surface;
 use relief_io::{Encoding, HeightChannel, HeightRange, HeightReadOptions, Raster};
 use relief_normal::{Filter, NormalEncoding, NormalMap, NormalOptions, Threads, YConvention};
 
+use crate::cmd::args::EdgeArg;
 use crate::error::{CliError, CliResult};
 
 /// Arguments of `relief normal`.
@@ -63,27 +64,6 @@ pub enum FilterArg {
     Scharr,
     /// Prewitt 3x3.
     Prewitt,
-}
-
-/// `--edge`.
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-pub enum EdgeArg {
-    /// Repeat the border texel.
-    Clamp,
-    /// Tile.
-    Wrap,
-    /// Tile, mirroring every other copy.
-    Mirror,
-}
-
-impl From<EdgeArg> for Edge {
-    fn from(e: EdgeArg) -> Self {
-        match e {
-            EdgeArg::Clamp => Edge::Clamp,
-            EdgeArg::Wrap => Edge::Wrap,
-            EdgeArg::Mirror => Edge::Mirror,
-        }
-    }
 }
 
 /// `--format`.

@@ -5,10 +5,11 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec2;
 use rayon::prelude::*;
-use relief_field::{Edge, Surface};
+use relief_field::Surface;
 use relief_io::{Encoding, HeightReadOptions, Raster};
 use relief_parallax::{Fragment, Hit, MapKind, Options, Technique, Tracer};
 
+use crate::cmd::args::EdgeArg;
 use crate::error::{CliError, CliResult};
 
 /// Arguments of `relief parallax`.
@@ -29,9 +30,9 @@ pub struct Args {
     /// Relief height in UV units (1 = as tall as the texture is wide).
     #[arg(long, default_value_t = 0.05)]
     pub amplitude: f32,
-    /// Reads past the border: wrap (tile), clamp or mirror.
-    #[arg(long, default_value = "wrap")]
-    pub edge: String,
+    /// Reads past the border.
+    #[arg(long, value_enum, default_value_t = EdgeArg::Wrap)]
+    pub edge: EdgeArg,
     /// The map is a depth map (white = deep).
     #[arg(long)]
     pub depth: bool,
@@ -74,12 +75,6 @@ pub fn run(args: Args) -> CliResult {
     if !(args.amplitude.is_finite() && args.amplitude >= 0.0) {
         return Err(CliError::usage(format!("--amplitude must be finite and >= 0, got {}", args.amplitude)));
     }
-    let edge = match args.edge.as_str() {
-        "wrap" => Edge::Wrap,
-        "clamp" => Edge::Clamp,
-        "mirror" => Edge::Mirror,
-        other => return Err(CliError::usage(format!("--edge is wrap, clamp or mirror, got '{other}'"))),
-    };
     if !has_ext(&args.output, "exr") {
         return Err(CliError::usage(format!("-o must name an .exr file, got {}", args.output.display())));
     }
@@ -99,7 +94,7 @@ pub fn run(args: Args) -> CliResult {
     let field = relief_io::read_height(&args.height, &HeightReadOptions::default())
         .map_err(CliError::failed)?;
     let (w, h) = field.size();
-    let surface = Surface::new(field, args.amplitude, edge).map_err(CliError::failed)?;
+    let surface = Surface::new(field, args.amplitude, args.edge.into()).map_err(CliError::failed)?;
     let options = Options { map: if args.depth { MapKind::Depth } else { MapKind::Height }, ..Options::default() };
     let mut tracer = Tracer::new(&surface, options).map_err(CliError::failed)?;
     tracer.prepare(technique);

@@ -29,6 +29,15 @@ pub fn technique_arg(name: &str) -> Result<Technique, CliError> {
     })
 }
 
+/// `scene` drawn with `technique` where the command line named one (parsed by [`technique_arg`]
+/// before any file is read, so a bad name is a usage error first).
+pub fn with_technique_arg(scene: Scene, technique: Option<Technique>) -> Result<Scene, CliError> {
+    match technique {
+        Some(t) => scene.with_technique(t).map_err(CliError::usage),
+        None => Ok(scene),
+    }
+}
+
 /// The cache folder: the flag, else the default.
 pub fn cache_arg(dir: Option<PathBuf>) -> Cache {
     Cache::new(dir.unwrap_or_else(Cache::default_dir))
@@ -37,10 +46,7 @@ pub fn cache_arg(dir: Option<PathBuf>) -> Cache {
 /// Runs `relief plan`.
 pub fn run(args: Args) -> CliResult {
     let technique = args.technique.as_deref().map(technique_arg).transpose()?;
-    let mut scene = Scene::load(&args.scene).map_err(CliError::failed)?;
-    if let Some(t) = technique {
-        scene = scene.with_technique(t).map_err(CliError::usage)?;
-    }
+    let scene = with_technique_arg(Scene::load(&args.scene).map_err(CliError::failed)?, technique)?;
     let cache = cache_arg(args.cache);
     let plan = Plan::new(&scene, &cache).map_err(CliError::failed)?;
     println!(

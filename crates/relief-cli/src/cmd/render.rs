@@ -8,7 +8,7 @@ use std::time::Instant;
 use relief_render::{Renderer, RendererOptions};
 use relief_scene::{Albedo, Baked, Cache, HeightSource, Outcome, Plan, Scene, StageBakers};
 
-use crate::cmd::plan::{cache_arg, technique_arg};
+use crate::cmd::plan::{cache_arg, technique_arg, with_technique_arg};
 use crate::error::{CliError, CliResult};
 
 /// Arguments of `relief render`.
@@ -115,10 +115,7 @@ pub fn scene_inputs(scene: &Scene, scene_file: &Path) -> Vec<PathBuf> {
 pub fn run(args: Args) -> CliResult {
     let technique = args.technique.as_deref().map(technique_arg).transpose()?;
     let size = args.size.as_deref().map(size_arg).transpose()?;
-    let mut scene = Scene::load(&args.scene).map_err(CliError::failed)?;
-    if let Some(t) = technique {
-        scene = scene.with_technique(t).map_err(CliError::usage)?;
-    }
+    let scene = with_technique_arg(Scene::load(&args.scene).map_err(CliError::failed)?, technique)?;
     let (width, height) = size.unwrap_or(scene.size);
     let inputs = scene_inputs(&scene, &args.scene);
     let refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use relief_scene::Scene;
 
-use crate::cmd::plan::{cache_arg, technique_arg};
+use crate::cmd::plan::{cache_arg, technique_arg, with_technique_arg};
 use crate::cmd::render::size_arg;
 use crate::error::{CliError, CliResult};
 
@@ -45,7 +45,7 @@ fn demo_sphere() -> Result<Scene, CliError> {
 pub fn run(args: Args) -> CliResult {
     let technique = args.technique.as_deref().map(technique_arg).transpose()?;
     let size = args.size.as_deref().map(size_arg).transpose()?;
-    let (mut scene, title) = match &args.scene {
+    let (scene, title) = match &args.scene {
         Some(path) => {
             let scene = Scene::load(path).map_err(CliError::failed)?;
             let name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
@@ -53,10 +53,7 @@ pub fn run(args: Args) -> CliResult {
         }
         None => (demo_sphere()?, "demo sphere".to_string()),
     };
-    if let Some(t) = technique {
-        scene = scene.with_technique(t).map_err(CliError::usage)?;
-    }
-    let mut options = relief_view::ViewOptions::new(scene, title);
+    let mut options = relief_view::ViewOptions::new(with_technique_arg(scene, technique)?, title);
     options.size = size;
     options.cache = cache_arg(args.cache);
     options.screenshots = args.screenshots;

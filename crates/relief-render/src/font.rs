@@ -1,7 +1,7 @@
-//! A built-in 5x7 bitmap font, so that the overlay (and `relief demo`'s contact sheet) needs no
-//! font file. Upper-case letters, digits and the punctuation the status line and help use; lower
-//! case is drawn as upper case
-//! and anything else as a blank.
+//! A built-in 5x7 bitmap font for labels on RGBA pixels (the viewer's overlay, `relief demo`'s
+//! contact sheet), so that nothing needs a font file. Upper-case letters, digits and the
+//! punctuation the viewer's status line and help use; lower case is drawn as upper case and
+//! anything else as a blank.
 
 /// Glyph width in font pixels.
 pub const GLYPH_W: u32 = 5;

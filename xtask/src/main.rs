@@ -4,7 +4,11 @@
 //! * `cargo xtask bench`   the benchmarks (release), with their tables.
 //! * `cargo xtask shaders` parse and validate every `.wgsl` under `shaders/` with naga.
 //! * `cargo xtask bless`   rewrite the golden images after a deliberate change.
+//! * `cargo xtask trade`   the speed/accuracy trade study (release): `target/trade/REPORT.md`.
 //! * `cargo xtask fuzz`    the cargo-fuzz targets for `--seconds N` each (nightly + cargo-fuzz).
+//!
+//! With `RELIEF_REQUIRE_GPU=1` (CI sets it) a test that would skip for want of a graphics adapter
+//! or Xvfb fails instead, and so does `test` when Xvfb is missing.
 
 mod fuzz;
 mod shaders;
@@ -79,40 +83,43 @@ fn test(rest: &[String]) -> Result<(), String> {
 
     // The renderer's tests run once more on the other software path, so both stay green: the
     // first pass takes the default adapter (lavapipe where Vulkan is installed), this one GL.
-    if project_root().join("crates/relief-render").exists() {
-        let mut gl = cargo();
-        gl.env("WGPU_BACKEND", "gl").args(["test", "--package", "relief-render", "--lib", "--tests"]);
-        run("renderer tests on GL (llvmpipe through EGL)", gl)?;
-        ran.push("WGPU_BACKEND=gl cargo test -p relief-render".into());
+    let mut gl = cargo();
+    gl.env("WGPU_BACKEND", "gl").args(["test", "--package", "relief-render", "--lib", "--tests"]);
+    run("renderer tests on GL (llvmpipe through EGL)", gl)?;
+    ran.push("WGPU_BACKEND=gl cargo test -p relief-render".into());
 
-        // The viewer end to end under Xvfb: the workspace pass above ran it on the default
-        // adapter (or it printed SKIP); here once more on GL, and loudly skipped without Xvfb.
-        if project_root().join("crates/relief-view").exists() {
-            if on_path("Xvfb") {
-                let mut view = cargo();
-                view.env("WGPU_BACKEND", "gl").args(["test", "--package", "relief-view", "--test", "xvfb"]);
-                run("viewer under Xvfb on GL", view)?;
-                ran.push("WGPU_BACKEND=gl cargo test -p relief-view --test xvfb (viewer under Xvfb)".into());
-            } else {
-                let why = "SKIPPED viewer under Xvfb: Xvfb is not on PATH (Debian: apt-get install xvfb; .ci/run installs it)";
-                println!("xtask: {why}");
-                ran.push(why.into());
-            }
+    // The viewer end to end under Xvfb: the workspace pass above ran it on the default adapter
+    // (or it printed SKIP); here once more on GL, and loudly skipped without Xvfb (a failure
+    // under RELIEF_REQUIRE_GPU=1).
+    if on_path("Xvfb") {
+        let mut view = cargo();
+        view.env("WGPU_BACKEND", "gl").args(["test", "--package", "relief-view", "--test", "xvfb"]);
+        run("viewer under Xvfb on GL", view)?;
+        ran.push("WGPU_BACKEND=gl cargo test -p relief-view --test xvfb (viewer under Xvfb)".into());
+    } else {
+        let why = "SKIPPED viewer under Xvfb: Xvfb is not on PATH (Debian: apt-get install xvfb; .ci/run installs it)";
+        if relief_testkit::gpu_required() {
+            return Err(format!("{why} [{}=1: a skip is a failure]", relief_testkit::REQUIRE_GPU));
         }
+        println!("xtask: {why}");
+        ran.push(why.into());
+    }
 
-        // The renderer embeds shaders/ through a symlink; a published crate must still carry it.
+    // The renderer embeds shaders/ and relief-scene the demo's scenes/ through symlinks; a
+    // published crate must still carry them.
+    for (package, file) in [("relief-render", "shaders/relief.wgsl"), ("relief-scene", "scenes/demo/bricks.toml")] {
         let out = cargo()
-            .args(["package", "--package", "relief-render", "--list", "--allow-dirty", "--offline"])
+            .args(["package", "--package", package, "--list", "--allow-dirty", "--offline"])
             .output()
             .map_err(|e| format!("cargo package: {e}"))?;
         let list = String::from_utf8_lossy(&out.stdout);
-        if !out.status.success() || !list.lines().any(|l| l.trim() == "shaders/relief.wgsl") {
+        if !out.status.success() || !list.lines().any(|l| l.trim() == file) {
             return Err(format!(
-                "`cargo package -p relief-render --list` does not carry shaders/relief.wgsl:\n{list}{}",
+                "`cargo package -p {package} --list` does not carry {file}:\n{list}{}",
                 String::from_utf8_lossy(&out.stderr)
             ));
         }
-        ran.push("cargo package -p relief-render --list carries shaders/relief.wgsl".into());
+        ran.push(format!("cargo package -p {package} --list carries {file}"));
     }
 
     let mut doc = cargo();
@@ -121,12 +128,10 @@ fn test(rest: &[String]) -> Result<(), String> {
     ran.push("cargo test --workspace --doc".into());
 
     // The trade study must not rot: its quick form runs here, in the test build's profile.
-    if project_root().join("crates/relief-trade").exists() {
-        let mut quick = cargo();
-        quick.args(["run", "--package", "relief-trade", "--", "--quick"]);
-        run("trade study (--quick)", quick)?;
-        ran.push("cargo run -p relief-trade -- --quick".into());
-    }
+    let mut quick = cargo();
+    quick.args(["run", "--package", "relief-trade", "--", "--quick"]);
+    run("trade study (--quick)", quick)?;
+    ran.push("cargo run -p relief-trade -- --quick".into());
 
     // A short fuzz run of every target where the tools exist; said plainly when it cannot run.
     ran.push(fuzz_smoke()?);

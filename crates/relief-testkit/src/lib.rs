@@ -34,6 +34,7 @@ pub fn gpu_required() -> bool {
 ///
 /// # Panics
 /// When [`gpu_required`].
+#[track_caller]
 pub fn skip(message: &str) {
     if gpu_required() {
         panic!("{message} [{REQUIRE_GPU}=1: a skip is a failure]");

@@ -29,7 +29,7 @@ const SIZE: (u32, u32) = (256, 256);
 /// Both come from the same renderer, adapter, pipeline and sRGB encoding, so they should agree to
 /// the code value; measured: 0 (pixel-identical) on lavapipe. The bound leaves room for a
 /// presentation path that rounds differently, and is far below the error of a wrong technique
-/// (measured 0.13 for normal mapping against POM on this grazing brick wall).
+/// (measured 0.09 for normal mapping against POM on this grazing brick wall).
 const FLIP_MEAN_MAX: f32 = 0.005;
 /// How long the viewer may take to show a setting (bakes and pipelines on a slow software
 /// rasteriser, debug build, shared machine). Only a bound against a hang, not a speed check.

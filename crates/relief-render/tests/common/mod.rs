@@ -146,13 +146,14 @@ pub fn assert_golden(name: &str, tag: &str, actual: &RgbaImage, checks: &[Check]
 
 /// Whether the adapter can render the 32-bit float probe targets the CPU-twin tests read; GL
 /// adapters without renderable float formats cannot (the renderer says so with a typed error).
+/// Both of CI's software paths can, so there a skip is a failure (`RELIEF_REQUIRE_GPU=1`).
 pub fn probe_supported(r: &Renderer) -> bool {
     let m = relief_render::Material::default();
     let s = scenes::plane_scene(r, &m, glam::Vec3::new(0.0, 0.0, 2.0), relief_render::Lights::default());
     match r.render_probe(&s, 4, 4) {
         Ok(_) => true,
         Err(e @ relief_render::RenderError::Pipeline { .. }) if e.to_string().contains("not renderable") => {
-            eprintln!("SKIPPED: {} cannot render the probe targets ({e})", r.adapter_info().summary());
+            relief_testkit::skip(&format!("SKIPPED: {} cannot render the probe targets ({e})", r.adapter_info().summary()));
             false
         }
         Err(e) => panic!("probe render failed: {e}"),

@@ -46,18 +46,9 @@ fuzz_target!(|data: &[u8]| {
 
     let Ok(mut tracer) = Tracer::new(&surface, Options::default()) else { return };
     tracer.prepare_all();
-    let techniques = [
-        Technique::Offset,
-        Technique::OffsetLimited,
-        Technique::Steep { layers: u32::from(b.u8() % 70) },
-        Technique::OCCLUSION,
-        Technique::RELIEF,
-        Technique::SECANT,
-        Technique::CONE,
-        Technique::RELAXED_CONE,
-        Technique::MAX_MIP,
-        Technique::Exact,
-    ];
+    // Every technique at its defaults, but steep at any layer count (0 and 1 included).
+    let layers = u32::from(b.u8() % 70);
+    let techniques = Technique::ALL.map(|t| if let Technique::Steep { .. } = t { Technique::Steep { layers } } else { t });
     for _ in 0..4 {
         // Any finite UV and any eye, grazing and backfacing ones included.
         let uv = Vec2::new(b.f32(), b.f32());

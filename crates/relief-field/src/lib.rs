@@ -160,6 +160,15 @@ pub struct HeightField {
     data: Vec<f32>,
 }
 
+/// [`checked_len`], and that `len` values are exactly one per texel.
+fn check_data_len(width: u32, height: u32, len: usize) -> Result<(), FieldError> {
+    let n = checked_len(width, height)?;
+    if len != n {
+        return Err(FieldError::LengthMismatch { width, height, expected: n as u64, actual: len });
+    }
+    Ok(())
+}
+
 fn checked_len(width: u32, height: u32) -> Result<usize, FieldError> {
     if width == 0 || height == 0 {
         return Err(FieldError::ZeroSize { width, height });
@@ -173,6 +182,23 @@ fn checked_len(width: u32, height: u32) -> Result<usize, FieldError> {
     })
 }
 
+/// Where a bilinear read at `uv` falls on a `width` x `height` grid of texel centres (at
+/// `(i + 0.5) / width`): the texel `(i, j)` of the four it blends, and the weights `(tx, ty)` in
+/// `[0, 1)` of its neighbours `i + 1` and `j + 1` (indices not yet resolved by an [`Edge`]
+/// rule). Non-finite coordinates read as 0. [`HeightField::sample_bilinear`] filters with it,
+/// and so does every other map that must filter exactly as the heights are.
+#[inline]
+#[must_use]
+pub fn bilinear_footprint(uv: Vec2, width: u32, height: u32) -> ((i64, i64), (f32, f32)) {
+    let fu = if uv.x.is_finite() { uv.x } else { 0.0 };
+    let fv = if uv.y.is_finite() { uv.y } else { 0.0 };
+    // Keep the texel index in a range where f32 -> i64 is exact enough and cannot overflow.
+    let x = (f64::from(fu) * f64::from(width) - 0.5).clamp(-1e12, 1e12);
+    let y = (f64::from(fv) * f64::from(height) - 0.5).clamp(-1e12, 1e12);
+    let (x0, y0) = (x.floor(), y.floor());
+    ((x0 as i64, y0 as i64), ((x - x0) as f32, (y - y0) as f32))
+}
+
 impl HeightField {
     /// Builds a field from row-major heights (`data[j * width + i]`).
     ///
@@ -180,15 +206,7 @@ impl HeightField {
     /// [`FieldError::ZeroSize`], [`FieldError::LengthMismatch`], [`FieldError::NotFinite`] or
     /// [`FieldError::OutOfRange`].
     pub fn new(width: u32, height: u32, data: Vec<f32>) -> Result<Self, FieldError> {
-        let n = checked_len(width, height)?;
-        if data.len() != n {
-            return Err(FieldError::LengthMismatch {
-                width,
-                height,
-                expected: n as u64,
-                actual: data.len(),
-            });
-        }
+        check_data_len(width, height, data.len())?;
         for (k, &value) in data.iter().enumerate() {
             let (i, j) = ((k % width as usize) as u32, (k / width as usize) as u32);
             if !value.is_finite() {
@@ -207,15 +225,7 @@ impl HeightField {
     /// # Errors
     /// As [`HeightField::new`], except that out-of-range values are accepted.
     pub fn new_normalized(width: u32, height: u32, mut data: Vec<f32>) -> Result<Self, FieldError> {
-        let n = checked_len(width, height)?;
-        if data.len() != n {
-            return Err(FieldError::LengthMismatch {
-                width,
-                height,
-                expected: n as u64,
-                actual: data.len(),
-            });
-        }
+        check_data_len(width, height, data.len())?;
         let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
         for (k, &value) in data.iter().enumerate() {
             if !value.is_finite() {
@@ -336,14 +346,7 @@ impl HeightField {
     #[inline]
     #[must_use]
     pub fn sample_bilinear(&self, uv: Vec2, edge: Edge) -> f32 {
-        let fu = if uv.x.is_finite() { uv.x } else { 0.0 };
-        let fv = if uv.y.is_finite() { uv.y } else { 0.0 };
-        // Keep the texel index in a range where f32 -> i64 is exact enough and cannot overflow.
-        let x = (f64::from(fu) * f64::from(self.width) - 0.5).clamp(-1e12, 1e12);
-        let y = (f64::from(fv) * f64::from(self.height) - 0.5).clamp(-1e12, 1e12);
-        let (x0, y0) = (x.floor(), y.floor());
-        let (tx, ty) = ((x - x0) as f32, (y - y0) as f32);
-        let (i, j) = (x0 as i64, y0 as i64);
+        let ((i, j), (tx, ty)) = bilinear_footprint(uv, self.width, self.height);
         let h00 = self.texel(i, j, edge);
         let h10 = self.texel(i + 1, j, edge);
         let h01 = self.texel(i, j + 1, edge);

@@ -386,13 +386,7 @@ impl HorizonMap {
     /// If `out` is shorter than the number of directions.
     pub fn sample_bilinear(&self, uv: glam::Vec2, edge: Edge, out: &mut [f32]) {
         let d = self.directions.count() as usize;
-        let fu = if uv.x.is_finite() { uv.x } else { 0.0 };
-        let fv = if uv.y.is_finite() { uv.y } else { 0.0 };
-        let x = (f64::from(fu) * f64::from(self.width) - 0.5).clamp(-1e12, 1e12);
-        let y = (f64::from(fv) * f64::from(self.height) - 0.5).clamp(-1e12, 1e12);
-        let (x0, y0) = (x.floor(), y.floor());
-        let (tx, ty) = ((x - x0) as f32, (y - y0) as f32);
-        let (i, j) = (x0 as i64, y0 as i64);
+        let ((i, j), (tx, ty)) = relief_field::bilinear_footprint(uv, self.width, self.height);
         let (a, b) = (self.fetch(i, j, edge), self.fetch(i + 1, j, edge));
         let (c, e) = (self.fetch(i, j + 1, edge), self.fetch(i + 1, j + 1, edge));
         for k in 0..d {

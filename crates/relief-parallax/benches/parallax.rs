@@ -9,19 +9,6 @@ use glam::{Vec2, Vec3};
 use relief_field::{Edge, Surface};
 use relief_parallax::{Fragment, Options, Technique, Tracer, format_table, sweep, test_surfaces};
 
-const TECHNIQUES: [Technique; 10] = [
-    Technique::Offset,
-    Technique::OffsetLimited,
-    Technique::STEEP,
-    Technique::OCCLUSION,
-    Technique::RELIEF,
-    Technique::SECANT,
-    Technique::CONE,
-    Technique::RELAXED_CONE,
-    Technique::MAX_MIP,
-    Technique::Exact,
-];
-
 const N: u32 = 128;
 const AMPLITUDE: f32 = 0.05;
 
@@ -58,7 +45,7 @@ fn print_accuracy_table() {
         .collect();
     let thetas = [0.0, 30.0, 60.0, 75.0, 85.0, 89.9];
     let start = std::time::Instant::now();
-    match sweep(&surfaces, &TECHNIQUES, &thetas, 30.0, 1, Options::default()) {
+    match sweep(&surfaces, &Technique::ALL, &thetas, 30.0, 1, Options::default()) {
         Ok(rows) => {
             println!(
                 "Parallax accuracy against the exact bilinear intersection: {n}x{n} fields, amplitude {AMPLITUDE}, \
@@ -73,7 +60,7 @@ fn print_accuracy_table() {
 
 #[divan::bench(args = Technique::NAMES)]
 fn fragments(bencher: divan::Bencher, name: &str) {
-    let technique = TECHNIQUES.iter().copied().find(|t| t.name() == name).expect("known technique");
+    let technique = Technique::ALL.iter().copied().find(|t| t.name() == name).expect("known technique");
     let tracer = &*TRACER;
     let frags = &*FRAGMENTS;
     bencher.counter(divan::counter::ItemsCount::new(frags.len())).bench(|| {

@@ -77,6 +77,7 @@ use relief_field::{Edge, HeightField};
 
 use crate::cells::{Axis, CellRay, exit_t, solve_cell};
 use crate::pyramid::{MinMaxPyramid, step_cell};
+use crate::techniques::bisect;
 use crate::{Estimate, MapKind, RaySetup, Sampler};
 
 /// The largest cone ratio stored (UV units per unit height): wider cones step no further in
@@ -378,16 +379,6 @@ impl RelaxedConeMap {
         if t == 0.0 {
             return Estimate::at_t(ray, 0.0, samples);
         }
-        let (mut lo, mut hi) = (t_above, t);
-        for _ in 0..binary_steps.min(64) {
-            let m = 0.5 * (lo + hi);
-            samples += 1;
-            if (1.0 - m) - s.h(ray.at(m)) <= 0.0 {
-                hi = m;
-            } else {
-                lo = m;
-            }
-        }
-        Estimate::at_t(ray, 0.5 * (lo + hi), samples)
+        bisect(s, ray, (t_above, t), binary_steps, samples)
     }
 }

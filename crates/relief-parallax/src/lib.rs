@@ -364,6 +364,22 @@ impl Technique {
     pub const NAMES: [&'static str; 10] =
         ["offset", "limit", "steep", "pom", "relief", "secant", "cone", "relaxed", "maxmip", "exact"];
 
+    /// Every technique with its default parameters (the constants above), in the order of
+    /// [`NAMES`](Self::NAMES): what a table over all of them (the benchmark, the fuzz target, the
+    /// extreme-case tests) starts from.
+    pub const ALL: [Self; 10] = [
+        Self::Offset,
+        Self::OffsetLimited,
+        Self::STEEP,
+        Self::OCCLUSION,
+        Self::RELIEF,
+        Self::SECANT,
+        Self::CONE,
+        Self::RELAXED_CONE,
+        Self::MAX_MIP,
+        Self::Exact,
+    ];
+
     /// The technique called `name` with its main step count set to `steps` (layers for steep;
     /// maximum layers for pom, relief and secant, whose minimum becomes `max(steps / 4, 1)`; the
     /// budget for cone and maxmip; cone steps for relaxed), or its defaults when `steps` is `None`.

@@ -70,9 +70,15 @@ pub(crate) fn relief(s: &Sampler<'_>, ray: &RaySetup, min: u32, max: u32, binary
     if lin.i == 0 {
         return Estimate::at_t(ray, 0.0, lin.samples);
     }
-    let (mut lo, mut hi) = (lin.t_prev, lin.t);
-    let mut samples = lin.samples;
-    for _ in 0..binary.min(64) {
+    bisect(s, ray, (lin.t_prev, lin.t), binary, lin.samples)
+}
+
+/// The binary search of relief mapping and relaxed cone stepping (the shader's `bisect`): at
+/// most 64 of `steps` halvings of `[lo, hi]`, `lo` above the surface and `hi` at or below it,
+/// each one sample more than the `samples` taken before.
+pub(crate) fn bisect(s: &Sampler<'_>, ray: &RaySetup, (mut lo, mut hi): (f32, f32), steps: u32, samples: u32) -> Estimate {
+    let mut samples = samples;
+    for _ in 0..steps.min(64) {
         let m = 0.5 * (lo + hi);
         samples += 1;
         if (1.0 - m) - s.h(ray.at(m)) <= 0.0 {

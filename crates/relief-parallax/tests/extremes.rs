@@ -10,18 +10,14 @@ use relief_parallax::{
 
 /// Every technique, with budgets large enough for the exact ones to converge.
 fn all_techniques() -> Vec<Technique> {
-    vec![
-        Technique::Offset,
-        Technique::OffsetLimited,
-        Technique::STEEP,
-        Technique::OCCLUSION,
-        Technique::RELIEF,
-        Technique::SECANT,
-        Technique::Cone { max_steps: 1 << 16 },
-        Technique::RELAXED_CONE,
-        Technique::MaxMip { max_steps: 1 << 16 },
-        Technique::Exact,
-    ]
+    Technique::ALL
+        .into_iter()
+        .map(|t| match t {
+            Technique::Cone { .. } => Technique::Cone { max_steps: 1 << 16 },
+            Technique::MaxMip { .. } => Technique::MaxMip { max_steps: 1 << 16 },
+            t => t,
+        })
+        .collect()
 }
 
 fn prepared<'a>(s: &'a Surface, o: Options) -> Tracer<'a> {
@@ -296,9 +292,10 @@ fn layer_count_follows_the_view_angle() {
 
 #[test]
 fn names_round_trip() {
-    for name in Technique::NAMES {
+    for (name, all) in Technique::NAMES.into_iter().zip(Technique::ALL) {
         let t = Technique::from_name(name, None).unwrap();
         assert_eq!(t.name(), name);
+        assert_eq!(t, all, "ALL holds every technique with its defaults, in the order of NAMES");
         assert_eq!(Technique::from_name(name, Some(12)).unwrap().name(), name);
     }
     assert!(Technique::from_name("pom2", None).is_none());

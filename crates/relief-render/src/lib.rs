@@ -82,6 +82,7 @@
 mod draw;
 mod error;
 mod frame;
+pub mod font;
 mod gpu;
 mod image;
 mod material;

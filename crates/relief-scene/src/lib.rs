@@ -93,6 +93,7 @@
 
 pub mod bake;
 pub mod cache;
+pub mod demo;
 mod error;
 pub mod export;
 pub mod hash;

@@ -2,7 +2,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use relief_scene::{Cache, Plan, Scene};
+use relief_scene::{Cache, Plan, Purpose, Scene};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
@@ -13,5 +13,7 @@ fuzz_target!(|data: &[u8]| {
     let Ok(scene) = Scene::from_toml(text, &dir.join("fuzz.toml")) else { return };
     // Keep procedural bakes small: planning hashes but does not bake, yet the size is checked.
     let cache = Cache::new(dir.join("cache"));
-    let _ = Plan::new(&scene, &cache);
+    // Both purposes, as `relief render` and `relief bake` plan.
+    let _ = Plan::new(&scene, &cache, Purpose::Render);
+    let _ = Plan::new(&scene, &cache, Purpose::Export);
 });

@@ -17,9 +17,10 @@ pub struct Args {
     /// Where to write the normal map (.png or .exr).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Slope filter.
-    #[arg(long, value_enum, default_value_t = FilterArg::Sobel3)]
-    pub filter: FilterArg,
+    /// Slope filter: central, sobel3, sobel5, scharr or prewitt (relief-normal's names, which
+    /// scene files use too).
+    #[arg(long, value_parser = filter_arg, default_value = "sobel3")]
+    pub filter: Filter,
     /// How texels beyond the border are read (wrap for tiling textures).
     #[arg(long, value_enum, default_value_t = EdgeArg::Clamp)]
     pub edge: EdgeArg,
@@ -51,19 +52,12 @@ pub struct Args {
     pub single_thread: bool,
 }
 
-/// `--filter`.
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-pub enum FilterArg {
-    /// The lecture's central difference.
-    Central,
-    /// Sobel 3x3.
-    Sobel3,
-    /// Sobel 5x5.
-    Sobel5,
-    /// Scharr 3x3.
-    Scharr,
-    /// Prewitt 3x3.
-    Prewitt,
+/// `--filter`: a filter by relief-normal's name for it.
+fn filter_arg(name: &str) -> Result<Filter, String> {
+    Filter::ALL.into_iter().find(|f| f.name() == name).ok_or_else(|| {
+        let names: Vec<&str> = Filter::ALL.iter().map(|f| f.name()).collect();
+        format!("`{name}` is not one of {}", names.join(", "))
+    })
 }
 
 /// `--format`.
@@ -175,13 +169,7 @@ pub fn run(args: Args) -> CliResult {
     };
     let field = relief_io::read_height(&args.input, &opts).map_err(CliError::failed)?;
     let surface = Surface::new(field, args.amplitude, args.edge.into()).map_err(|e| CliError::usage(e))?;
-    let filter = match args.filter {
-        FilterArg::Central => Filter::Central,
-        FilterArg::Sobel3 => Filter::Sobel3,
-        FilterArg::Sobel5 => Filter::Sobel5,
-        FilterArg::Scharr => Filter::Scharr3,
-        FilterArg::Prewitt => Filter::Prewitt3,
-    };
+    let filter = args.filter;
     let threads = if args.single_thread { Threads::Single } else { Threads::All };
     let map = relief_normal::normal_map(&surface, &NormalOptions { filter, depth: args.depth, threads });
     let y = if args.y_down { YConvention::Down } else { YConvention::Up };

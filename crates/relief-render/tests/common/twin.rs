@@ -119,16 +119,7 @@ pub fn with_maps(mut m: Material, tracer: &Tracer<'_>) -> Material {
 #[allow(unused_imports)]
 pub use relief_render::twin::{blinn_phong, srgb_decode as linear, srgb_encode as srgb};
 
-/// An sRGB albedo texture that colours the relief by height, so a shaded image shows where the
-/// view ray landed.
-pub fn height_colors(field: &relief_field::HeightField) -> relief_render::ColorMap {
-    let texels = field
-        .as_slice()
-        .iter()
-        .map(|h| [(40.0 + 215.0 * h) as u8, (200.0 - 120.0 * h) as u8, (255.0 * (1.0 - h)) as u8, 255])
-        .collect();
-    relief_render::ColorMap::new(field.width(), field.height(), texels).expect("colour map")
-}
+pub use relief_testkit::height_colors;
 
 /// What a linear sampler with address mode `edge` returns from `map` at `uv` (sRGB decoded, then
 /// filtered between texel centres).

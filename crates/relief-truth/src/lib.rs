@@ -14,7 +14,7 @@
 //!   `Clamp` the border extruded outward. A ray leaving the outermost copy sees nothing.
 //! * [`displaced_sphere`] wraps the field around a sphere and displaces it along the normals, for
 //!   measuring where a flat tangent-plane assumption breaks on curved geometry.
-//! * [`Scene`] holds a [`Mesh`] and its BVH and answers [`Scene::occluded`] (shadow rays) and
+//! * [`Scene`] holds a [`Triangulation`] and its BVH and answers [`Scene::occluded`] (shadow rays) and
 //!   [`Scene::first_hit`].
 //! * [`horizon`] finds true horizons by bisection on shadow rays and scores a baked horizon map
 //!   (given as its `sin(alpha)` values, so no baker is a dependency) at seeded random samples.
@@ -86,7 +86,7 @@ pub enum TruthError {
 /// An indexed triangle mesh with a UV per vertex. Triangles wind counter-clockwise seen from the
 /// side their [`Hit::normal`] points to.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct Mesh {
+pub struct Triangulation {
     /// Vertex positions.
     pub positions: Vec<Vec3>,
     /// Vertex UVs (relief-field's UV space; outside `[0, 1]` on tiled copies).
@@ -101,11 +101,11 @@ pub struct Mesh {
 /// Vertex `(i, j)` for `i` in `-ring * w .. (ring + 1) * w` (and likewise `j`) is at index
 /// `(j + ring * h) * (2 ring + 1) w + (i + ring * w)`.
 #[must_use]
-pub fn height_mesh(surface: &Surface, ring: u32) -> Mesh {
+pub fn height_mesh(surface: &Surface, ring: u32) -> Triangulation {
     let (w, h) = surface.field.size();
     let (w64, h64, r) = (i64::from(w), i64::from(h), i64::from(ring));
     let (cols, rows) = ((2 * r + 1) * w64, (2 * r + 1) * h64);
-    let mut mesh = Mesh::default();
+    let mut mesh = Triangulation::default();
     for j in -r * h64..(r + 1) * h64 {
         for i in -r * w64..(r + 1) * w64 {
             let uv = Vec2::new((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32);
@@ -173,11 +173,11 @@ impl SphereMapping {
 /// by the mean of the ring it closes). Vertex `(i, j)`, `i < repeat_u * w`, is at index
 /// `j * repeat_u * w + i`; the poles follow, south then north.
 #[must_use]
-pub fn displaced_sphere(surface: &Surface, mapping: SphereMapping) -> Mesh {
+pub fn displaced_sphere(surface: &Surface, mapping: SphereMapping) -> Triangulation {
     let (w, h) = surface.field.size();
     let cols = i64::from(w) * i64::from(mapping.repeat_u.max(1));
     let rows = i64::from(h);
-    let mut mesh = Mesh::default();
+    let mut mesh = Triangulation::default();
     for j in 0..rows {
         for i in 0..cols {
             let uv = Vec2::new((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32);
@@ -220,7 +220,7 @@ pub struct Hit {
     pub normal: Vec3,
     /// The UV at the hit, interpolated from the triangle's vertices.
     pub uv: Vec2,
-    /// The triangle's index in [`Mesh::triangles`].
+    /// The triangle's index in [`Triangulation::triangles`].
     pub triangle: u32,
 }
 
@@ -241,11 +241,11 @@ impl Boundable for Padded {
 /// normal, at least a millionth of the mesh's extent), so that the ray does not find the triangles
 /// it starts on.
 pub struct Scene {
-    mesh: Mesh,
+    mesh: Triangulation,
     bvh: Option<CwBvh>,
     /// Triangle corners in BVH primitive order.
     corners: Vec<[Vec3A; 3]>,
-    /// Mesh triangle index of each BVH primitive.
+    /// The triangulation's triangle index of each BVH primitive.
     ids: Vec<u32>,
     /// Scene units per mesh unit (a power of two).
     scale: f32,
@@ -262,7 +262,7 @@ impl Scene {
     ///
     /// # Errors
     /// [`TruthError::BadIndex`], [`TruthError::NotFinite`] or [`TruthError::LengthMismatch`].
-    pub fn new(mesh: Mesh) -> Result<Self, TruthError> {
+    pub fn new(mesh: Triangulation) -> Result<Self, TruthError> {
         if mesh.positions.len() != mesh.uvs.len() {
             return Err(TruthError::LengthMismatch {
                 positions: mesh.positions.len(),
@@ -310,7 +310,7 @@ impl Scene {
 
     /// The mesh.
     #[must_use]
-    pub fn mesh(&self) -> &Mesh {
+    pub fn mesh(&self) -> &Triangulation {
         &self.mesh
     }
 

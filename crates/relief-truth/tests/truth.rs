@@ -2,7 +2,7 @@
 
 use glam::{Vec2, Vec3};
 use relief_field::{Edge, HeightField, Surface};
-use relief_truth::{Mesh, Scene, SphereMapping, TruthError, displaced_sphere, height_mesh};
+use relief_truth::{Triangulation, Scene, SphereMapping, TruthError, displaced_sphere, height_mesh};
 
 fn bumpy(w: u32, h: u32) -> HeightField {
     HeightField::from_fn(w, h, |i, j| {
@@ -158,17 +158,17 @@ fn the_sphere_is_displaced_along_its_normals() {
 
 #[test]
 fn bad_meshes_and_rays_are_refused_without_panics() {
-    let bad = Mesh {
+    let bad = Triangulation {
         positions: vec![Vec3::ZERO; 3],
         uvs: vec![Vec2::ZERO; 3],
         triangles: vec![[0, 1, 3]],
     };
     assert!(matches!(Scene::new(bad), Err(TruthError::BadIndex { vertex: 3, .. })));
-    let nan = Mesh { positions: vec![Vec3::NAN; 3], uvs: vec![Vec2::ZERO; 3], triangles: vec![[0, 1, 2]] };
+    let nan = Triangulation { positions: vec![Vec3::NAN; 3], uvs: vec![Vec2::ZERO; 3], triangles: vec![[0, 1, 2]] };
     assert!(matches!(Scene::new(nan), Err(TruthError::NotFinite(0))));
-    let short = Mesh { positions: vec![Vec3::ZERO; 3], uvs: vec![], triangles: vec![] };
+    let short = Triangulation { positions: vec![Vec3::ZERO; 3], uvs: vec![], triangles: vec![] };
     assert!(matches!(Scene::new(short), Err(TruthError::LengthMismatch { .. })));
-    let empty = Scene::new(Mesh::default()).unwrap();
+    let empty = Scene::new(Triangulation::default()).unwrap();
     assert!(!empty.occluded(Vec3::ZERO, Vec3::Z, 1.0));
     assert!(empty.first_hit(Vec3::ZERO, Vec3::Z).is_none());
 

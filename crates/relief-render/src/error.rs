@@ -78,6 +78,16 @@ pub enum RenderError {
         #[source]
         source: std::io::Error,
     },
+    /// A glTF file could not be loaded as a mesh.
+    #[cfg(feature = "io")]
+    #[error("cannot load a glTF mesh")]
+    Gltf {
+        /// The file.
+        path: PathBuf,
+        /// Why (relief-io's error, which names the file).
+        #[source]
+        source: relief_io::gltf::GltfError,
+    },
 }
 
 use std::path::PathBuf;
@@ -107,6 +117,11 @@ mod tests {
             RenderError::Write {
                 path: "out/a.png".into(),
                 source: std::io::Error::new(std::io::ErrorKind::PermissionDenied, "permission denied (os error 13)"),
+            },
+            #[cfg(feature = "io")]
+            RenderError::Gltf {
+                path: "rock.glb".into(),
+                source: relief_io::gltf::GltfError::NoMesh { path: "rock.glb".into() },
             },
         ]
     }

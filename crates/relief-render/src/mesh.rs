@@ -117,13 +117,15 @@ impl DrawMesh {
     /// usable triangle list.
     #[cfg(feature = "io")]
     pub fn from_gltf(path: &std::path::Path, mesh: usize, primitive: usize) -> Result<Self, RenderError> {
-        let bad = |e: &dyn std::fmt::Display| RenderError::invalid("glTF mesh", format!("{}: {e}", path.display()));
-        let file = relief_io::gltf::GltfFile::read(path).map_err(|e| bad(&e))?;
-        let (m, source) = file.primitive_mesh(mesh, primitive).map_err(|e| bad(&e))?;
-        match file.primitive_tangents(mesh, primitive).map_err(|e| bad(&e))? {
+        let bad = |source| RenderError::Gltf { path: path.to_path_buf(), source };
+        let file = relief_io::gltf::GltfFile::read(path).map_err(bad)?;
+        let (m, source) = file.primitive_mesh(mesh, primitive).map_err(bad)?;
+        match file.primitive_tangents(mesh, primitive).map_err(bad)? {
             Some(t) => {
                 let per_vertex: Option<Vec<[f32; 4]>> = source.iter().map(|&k| t.get(k as usize).copied()).collect();
-                let per_vertex = per_vertex.ok_or_else(|| bad(&"TANGENT is shorter than the vertices"))?;
+                let per_vertex = per_vertex.ok_or_else(|| {
+                    RenderError::invalid("glTF mesh", format!("{}: TANGENT is shorter than the vertices", path.display()))
+                })?;
                 Self::from_tangent_mesh_with_tangents(&m, &per_vertex)
             }
             None => Self::from_tangent_mesh(&m),

@@ -119,6 +119,8 @@ pub fn with_maps(mut m: Material, tracer: &Tracer<'_>) -> Material {
 #[allow(unused_imports)]
 pub use relief_render::twin::{blinn_phong, srgb_decode as linear, srgb_encode as srgb};
 
+// Not every test binary that includes this module colours by height.
+#[allow(unused_imports)]
 pub use relief_testkit::height_colors;
 
 /// What a linear sampler with address mode `edge` returns from `map` at `uv` (sRGB decoded, then

@@ -113,6 +113,26 @@ pub enum Edge {
 }
 
 impl Edge {
+    /// Every edge rule.
+    pub const ALL: [Edge; 3] = [Edge::Clamp, Edge::Wrap, Edge::Mirror];
+
+    /// The rule's name in scene files, on the command line and in bake keys: `clamp`, `wrap`,
+    /// `mirror`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Edge::Clamp => "clamp",
+            Edge::Wrap => "wrap",
+            Edge::Mirror => "mirror",
+        }
+    }
+
+    /// The rule named `name` ([`Edge::name`]'s spelling).
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Edge> {
+        Edge::ALL.into_iter().find(|e| e.name() == name)
+    }
+
     /// Maps any texel index onto `0..len` under this edge rule. `len` must be at least 1.
     #[inline]
     #[must_use]
@@ -455,6 +475,15 @@ impl Surface {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn edge_names_round_trip_and_are_the_scene_files() {
+        assert_eq!(Edge::ALL.map(Edge::name), ["clamp", "wrap", "mirror"]);
+        for e in Edge::ALL {
+            assert_eq!(Edge::from_name(e.name()), Some(e));
+        }
+        assert_eq!(Edge::from_name("repeat"), None);
+    }
 
     #[test]
     fn rejects_bad_fields() {

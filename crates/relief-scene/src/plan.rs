@@ -327,14 +327,6 @@ fn height_key(h: &mut KeyHasher, source: &HeightSource, depth: bool) -> Result<(
     Ok(())
 }
 
-fn edge_name(e: Edge) -> &'static str {
-    match e {
-        Edge::Clamp => "clamp",
-        Edge::Wrap => "wrap",
-        Edge::Mirror => "mirror",
-    }
-}
-
 struct Builder<'a> {
     cache: &'a Cache,
     plan: Plan,
@@ -356,7 +348,7 @@ impl Builder<'_> {
     fn derived(&mut self, height: usize, recipe: Recipe, product: Product, scene: &Scene, reason: String) -> usize {
         let m = &scene.material;
         let mut h = KeyHasher::new(product.kind(), product.version());
-        h.key("height", self.plan.bakes[height].key).str("edge", edge_name(m.edge));
+        h.key("height", self.plan.bakes[height].key).str("edge", m.edge.name());
         if product.depends_on_amplitude() {
             h.f32("amplitude", m.amplitude);
         }

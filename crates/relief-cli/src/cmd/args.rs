@@ -2,23 +2,11 @@
 
 use relief_field::Edge;
 
-/// `--edge`: the rule for reads past the border.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum EdgeArg {
-    /// The border repeats outward (`GL_CLAMP_TO_EDGE`).
-    Clamp,
-    /// The map tiles (`GL_REPEAT`).
-    Wrap,
-    /// The map tiles mirrored (`GL_MIRRORED_REPEAT`).
-    Mirror,
-}
-
-impl From<EdgeArg> for Edge {
-    fn from(e: EdgeArg) -> Self {
-        match e {
-            EdgeArg::Clamp => Edge::Clamp,
-            EdgeArg::Wrap => Edge::Wrap,
-            EdgeArg::Mirror => Edge::Mirror,
-        }
-    }
+/// `--edge`: the rule for reads past the border (clamp, wrap or mirror: relief-field's names,
+/// which scene files use too).
+pub fn edge_arg(name: &str) -> Result<Edge, String> {
+    Edge::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = Edge::ALL.iter().map(|e| e.name()).collect();
+        format!("`{name}` is not one of {}", names.join(", "))
+    })
 }

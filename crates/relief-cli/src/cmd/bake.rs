@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use relief_field::Edge;
 use relief_scene::{HeightSource, Plan, Purpose, Scene, Shadows, StageBakers};
 
-use crate::cmd::args::EdgeArg;
+use crate::cmd::args::edge_arg;
 use crate::cmd::plan::{cache_arg, technique_arg, with_technique_arg};
 use crate::error::{CliError, CliResult};
 
@@ -38,9 +38,9 @@ pub struct Args {
     /// Height map only: height of a white texel in UV units (1 = as tall as the texture is wide).
     #[arg(long)]
     pub amplitude: Option<f32>,
-    /// Height map only: reads past the border.
-    #[arg(long, value_enum)]
-    pub edge: Option<EdgeArg>,
+    /// Height map only: reads past the border (clamp, wrap or mirror).
+    #[arg(long, value_parser = edge_arg)]
+    pub edge: Option<Edge>,
     /// Height map only: the file stores depth (white = deep).
     #[arg(long)]
     pub depth: bool,
@@ -98,7 +98,7 @@ pub fn run(args: Args) -> CliResult {
             ShadowsArg::Parallax => Shadows::Parallax { softness: 0.05 },
             ShadowsArg::Horizon => Shadows::Horizon { directions, softness: 0.05, max_distance: None },
         };
-        let edge = args.edge.map_or(Edge::Wrap, Edge::from);
+        let edge = args.edge.unwrap_or(Edge::Wrap);
         let amplitude = args.amplitude.unwrap_or(0.05);
         Scene::for_height(HeightSource::File(args.input.clone()), technique, shadows, amplitude, edge, args.depth)
             .map_err(CliError::usage)?

@@ -2,10 +2,11 @@
 
 use std::path::PathBuf;
 
+use relief_field::Edge;
 use relief_io::{Encoding, Limits, Raster};
 use relief_normal::{InverseOptions, NormalMap, Threads, YConvention};
 
-use crate::cmd::args::EdgeArg;
+use crate::cmd::args::edge_arg;
 use crate::cmd::normal::extension;
 use crate::error::{CliError, CliResult};
 
@@ -23,8 +24,8 @@ pub struct Args {
     #[arg(long)]
     pub y_down: bool,
     /// Boundary: wrap for a tiling map (periodic), clamp or mirror for none.
-    #[arg(long, value_enum, default_value_t = EdgeArg::Clamp)]
-    pub edge: EdgeArg,
+    #[arg(long, value_parser = edge_arg, default_value = "clamp")]
+    pub edge: Edge,
     /// Height of white in UV units: heights are written as z / amplitude. By default the heights
     /// are stretched to [0, 1] and the amplitude that reproduces the normals is printed.
     #[arg(long)]
@@ -83,7 +84,7 @@ pub fn run(args: Args) -> CliResult {
     };
     let map = decoded.map_err(|e| CliError::file(&args.input, e))?;
     let threads = if args.single_thread { Threads::Single } else { Threads::All };
-    let opts = InverseOptions { edge: args.edge.into(), threads, ..Default::default() };
+    let opts = InverseOptions { edge: args.edge, threads, ..Default::default() };
     let integrated = relief_normal::height_from_normals(&map, &opts).map_err(|e| CliError::file(&args.input, e))?;
     let (field, amplitude) = integrated.to_field(args.amplitude).map_err(|e| CliError::file(&args.input, e))?;
     relief_io::write_raster(&args.output, &Raster::from_height(&field), encoding).map_err(CliError::failed)?;

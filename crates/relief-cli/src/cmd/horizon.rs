@@ -7,11 +7,11 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-use relief_field::Surface;
+use relief_field::{Edge, Surface};
 use relief_horizon::{Directions, HorizonMap, HorizonOptions, Method, TextureRange};
 use relief_io::{Encoding, HeightReadOptions, Raster};
 
-use crate::cmd::args::EdgeArg;
+use crate::cmd::args::edge_arg;
 use crate::error::{CliError, CliResult};
 
 /// Which baker.
@@ -50,8 +50,8 @@ pub struct Args {
     #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
     pub amplitude: f32,
     /// Reads past the border.
-    #[arg(long, value_enum, default_value_t = EdgeArg::Wrap)]
-    pub edge: EdgeArg,
+    #[arg(long, value_parser = edge_arg, default_value = "wrap")]
+    pub edge: Edge,
     /// Look for occluders only this far away, in UV units.
     #[arg(long, value_name = "T")]
     pub max_distance: Option<f32>,
@@ -102,7 +102,7 @@ pub fn run(args: Args) -> CliResult {
 
     let field = relief_io::read_height(&args.height, &HeightReadOptions::default())
         .map_err(|e| CliError::file(&args.height, e))?;
-    let surface = Surface::new(field, args.amplitude, args.edge.into()).map_err(CliError::usage)?;
+    let surface = Surface::new(field, args.amplitude, args.edge).map_err(CliError::usage)?;
     let method = match args.method {
         MethodArg::Sweep => Method::Sweep,
         MethodArg::March => Method::March,

@@ -2,11 +2,11 @@
 
 use std::path::{Path, PathBuf};
 
-use relief_field::Surface;
+use relief_field::{Edge, Surface};
 use relief_io::{Encoding, HeightChannel, HeightRange, HeightReadOptions, Raster};
 use relief_normal::{Filter, NormalEncoding, NormalMap, NormalOptions, Threads, YConvention};
 
-use crate::cmd::args::EdgeArg;
+use crate::cmd::args::edge_arg;
 use crate::error::{CliError, CliResult};
 
 /// Arguments of `relief normal`.
@@ -22,8 +22,8 @@ pub struct Args {
     #[arg(long, value_parser = filter_arg, default_value = "sobel3")]
     pub filter: Filter,
     /// How texels beyond the border are read (wrap for tiling textures).
-    #[arg(long, value_enum, default_value_t = EdgeArg::Clamp)]
-    pub edge: EdgeArg,
+    #[arg(long, value_parser = edge_arg, default_value = "clamp")]
+    pub edge: Edge,
     /// Height of white in UV units (1.0 = as tall as the texture is wide); the slope gain per
     /// texel, the lecture's s, is amplitude * width.
     // allow_hyphen_values: a negative value must reach the one-line check, not clap's usage dump.
@@ -168,7 +168,7 @@ pub fn run(args: Args) -> CliResult {
         ..Default::default()
     };
     let field = relief_io::read_height(&args.input, &opts).map_err(CliError::failed)?;
-    let surface = Surface::new(field, args.amplitude, args.edge.into()).map_err(|e| CliError::usage(e))?;
+    let surface = Surface::new(field, args.amplitude, args.edge).map_err(|e| CliError::usage(e))?;
     let filter = args.filter;
     let threads = if args.single_thread { Threads::Single } else { Threads::All };
     let map = relief_normal::normal_map(&surface, &NormalOptions { filter, depth: args.depth, threads });

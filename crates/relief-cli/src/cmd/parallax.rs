@@ -5,11 +5,11 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec2;
 use rayon::prelude::*;
-use relief_field::Surface;
+use relief_field::{Edge, Surface};
 use relief_io::{Encoding, HeightReadOptions, Raster};
 use relief_parallax::{Fragment, Hit, MapKind, Options, Technique, Tracer};
 
-use crate::cmd::args::EdgeArg;
+use crate::cmd::args::edge_arg;
 use crate::error::{CliError, CliResult};
 
 /// Arguments of `relief parallax`.
@@ -31,8 +31,8 @@ pub struct Args {
     #[arg(long, default_value_t = 0.05)]
     pub amplitude: f32,
     /// Reads past the border.
-    #[arg(long, value_enum, default_value_t = EdgeArg::Wrap)]
-    pub edge: EdgeArg,
+    #[arg(long, value_parser = edge_arg, default_value = "wrap")]
+    pub edge: Edge,
     /// The map is a depth map (white = deep).
     #[arg(long)]
     pub depth: bool,
@@ -94,7 +94,7 @@ pub fn run(args: Args) -> CliResult {
     let field = relief_io::read_height(&args.height, &HeightReadOptions::default())
         .map_err(CliError::failed)?;
     let (w, h) = field.size();
-    let surface = Surface::new(field, args.amplitude, args.edge.into()).map_err(CliError::failed)?;
+    let surface = Surface::new(field, args.amplitude, args.edge).map_err(CliError::failed)?;
     let options = Options { map: if args.depth { MapKind::Depth } else { MapKind::Height }, ..Options::default() };
     let mut tracer = Tracer::new(&surface, options).map_err(CliError::failed)?;
     tracer.prepare(technique);

@@ -366,7 +366,7 @@ fn check_material(src: &Source<'_>, m: &S<RawMaterial>) -> Result<MaterialSource
     };
     let edge = match &raw.edge {
         None => Edge::Wrap,
-        Some(e) => choice(src, e, "material.edge", &[("clamp", Edge::Clamp), ("wrap", Edge::Wrap), ("mirror", Edge::Mirror)])?,
+        Some(e) => choice(src, e, "material.edge", &Edge::ALL.map(|e| (e.name(), e)))?,
     };
     let y_down = match &raw.normal_y {
         None => false,

@@ -96,10 +96,11 @@ fn throughput_table() {
             });
             let (reused, fresh) = (mp / reused.as_secs_f64(), mp / fresh.as_secs_f64());
             println!(
-                "{threads:?}: {:<8} {reused:8.1} MPixel/s = {:5.1}% of the plain pass (reused map); {fresh:8.1} MPixel/s = {:5.1}% (fresh map)",
+                "{threads:?}: {:<8} {reused:8.1} MPixel/s = {:5.1}% of the plain pass (reused map); {fresh:8.1} MPixel/s = {:5.1}% (fresh map); reused/fresh {:4.2}x",
                 filter.name(),
                 100.0 * reused / plain_rate,
-                100.0 * fresh / plain_rate
+                100.0 * fresh / plain_rate,
+                reused / fresh
             );
         }
     }

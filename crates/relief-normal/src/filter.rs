@@ -118,9 +118,30 @@ pub struct NormalOptions {
 /// one gives unit normals lying almost flat.
 #[must_use]
 pub fn normal_map(surface: &Surface, opts: &NormalOptions) -> NormalMap {
-    let mut map = NormalMap { width: 0, height: 0, normals: Vec::new() };
+    let (w, h) = surface.field.size();
+    // A zeroed buffer of the right length: the pass below finds nothing to resize, and the
+    // buffer's pages are first touched by the threads that write them, not filled serially first.
+    let mut map = NormalMap { width: w, height: h, normals: zeroed_vec3s(w as usize * h as usize) };
     normal_map_into(surface, opts, &mut map);
     map
+}
+
+/// `n` zero vectors, from zeroed memory: a large request is served by fresh zero pages that the
+/// operating system maps in when they are first written, so nothing is filled up front.
+fn zeroed_vec3s(n: usize) -> Vec<Vec3> {
+    // `vec![0.0; k]` asks the allocator for zeroed memory (no fill loop).
+    let floats = std::mem::ManuallyDrop::new(vec![0.0f32; 3 * n]);
+    const { assert!(std::mem::size_of::<Vec3>() == 12 && std::mem::align_of::<Vec3>() == 4) };
+    if floats.capacity() != 3 * n {
+        // Not the exact allocation `from_raw_parts` needs: take the plain path.
+        drop(std::mem::ManuallyDrop::into_inner(floats));
+        return vec![Vec3::ZERO; n];
+    }
+    let ptr = floats.as_ptr().cast_mut().cast::<Vec3>();
+    // SAFETY: the allocation holds 3n f32 = n Vec3 (glam's Vec3 is three f32, `repr(C)`, size 12
+    // and align 4, checked above), every bit pattern of zeroes is a valid Vec3, and the layout
+    // (12n bytes, align 4) is the one the allocation was made with, so the Vec may free it.
+    unsafe { Vec::from_raw_parts(ptr, n, n) }
 }
 
 /// [`normal_map`] written into `map`, reusing its buffer: no allocation (and none of the page

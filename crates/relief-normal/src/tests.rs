@@ -396,3 +396,18 @@ fn stored_normals_are_kept_bit_for_bit_and_checked() {
     assert!(matches!(NormalMap::from_stored(1, 1, vec![Vec3::NAN]), Err(NormalError::NotFinite { .. })));
     assert!(matches!(NormalMap::from_stored(2, 2, vec![Vec3::Z]), Err(NormalError::Shape { .. })));
 }
+
+#[test]
+fn a_fresh_map_is_the_reused_one_bit_for_bit() {
+    // normal_map starts from zeroed memory, normal_map_into from whatever the buffer held.
+    let surface = Surface::new(noise(37, 11, 5), 0.3, Edge::Wrap).unwrap();
+    for filter in Filter::ALL {
+        let o = opts(filter);
+        let fresh = normal_map(&surface, &o);
+        let mut reused = NormalMap::new(3, 2, vec![Vec3::X; 6]).unwrap();
+        normal_map_into(&surface, &o, &mut reused);
+        let bits = |m: &NormalMap| m.as_slice().iter().flat_map(|v| v.to_array().map(f32::to_bits)).collect::<Vec<_>>();
+        assert_eq!((fresh.width(), fresh.height()), (37, 11));
+        assert_eq!(bits(&fresh), bits(&reused), "{filter:?}");
+    }
+}

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use relief_field::{Edge, Surface};
-use relief_io::{Encoding, HeightChannel, HeightRange, HeightReadOptions, Raster};
+use relief_io::{Encoding, HeightChannel, HeightRange, HeightReadOptions, PngCompression, Raster};
 use relief_normal::{Filter, NormalEncoding, NormalMap, NormalOptions, Threads, YConvention};
 
 use crate::cmd::args::edge_arg;
@@ -50,6 +50,18 @@ pub struct Args {
     /// Run on one thread.
     #[arg(long)]
     pub single_thread: bool,
+    /// PNG compression: fast (default: quick to write), balanced, or best (smallest files). The
+    /// pixels are the same at every level.
+    #[arg(long, value_parser = png_compression_arg, default_value = "fast")]
+    pub png_compression: PngCompression,
+}
+
+/// `--png-compression`: a level by relief-io's name for it.
+fn png_compression_arg(name: &str) -> Result<PngCompression, String> {
+    PngCompression::ALL.into_iter().find(|c| c.name() == name).ok_or_else(|| {
+        let names: Vec<&str> = PngCompression::ALL.iter().map(|c| c.name()).collect();
+        format!("`{name}` is not one of {}", names.join(", "))
+    })
 }
 
 /// `--filter`: a filter by relief-normal's name for it.
@@ -173,6 +185,7 @@ pub fn run(args: Args) -> CliResult {
     let threads = if args.single_thread { Threads::Single } else { Threads::All };
     let map = relief_normal::normal_map(&surface, &NormalOptions { filter, depth: args.depth, threads });
     let y = if args.y_down { YConvention::Down } else { YConvention::Up };
+    let write = relief_io::WriteOptions { png: args.png_compression };
 
     if let Some(dir) = &args.mips {
         std::fs::create_dir_all(dir).map_err(|e| CliError::file(dir, e))?;
@@ -184,15 +197,15 @@ pub fn run(args: Args) -> CliResult {
             relief_io::ensure_not_input(&normal_path, &[&args.input]).map_err(CliError::failed)?;
             relief_io::ensure_not_input(&length_path, &[&args.input]).map_err(CliError::failed)?;
             let (raster, enc) = to_raster(&level.normals, format, y)?;
-            relief_io::write_raster(&normal_path, &raster, enc).map_err(CliError::failed)?;
+            relief_io::write_raster_with(&normal_path, &raster, enc, &write).map_err(CliError::failed)?;
             let lengths =
                 Raster::from_data(level.normals.width(), level.normals.height(), 1, level.length.clone())
                     .map_err(CliError::failed)?;
             let len_enc = if ext == "exr" { Encoding::F32 } else { Encoding::U16 };
-            relief_io::write_raster(&length_path, &lengths, len_enc).map_err(CliError::failed)?;
+            relief_io::write_raster_with(&length_path, &lengths, len_enc, &write).map_err(CliError::failed)?;
         }
     }
     let (raster, enc) = to_raster(&map, format, y)?;
-    relief_io::write_raster(&args.output, &raster, enc).map_err(CliError::failed)?;
+    relief_io::write_raster_with(&args.output, &raster, enc, &write).map_err(CliError::failed)?;
     Ok(())
 }

@@ -8,6 +8,59 @@ use image::{ExtendedColorType, ImageEncoder};
 use super::{Encoding, Format, Raster, flip_rows};
 use crate::{IoError, write_atomic};
 
+/// How hard the PNG encoder compresses: the pixels are the same at every level, only the file's
+/// size and the time to write it change.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum PngCompression {
+    /// Fast deflate: much quicker to write, somewhat larger files (the default: a baker's maps
+    /// are usually rewritten more often than they are shipped).
+    #[default]
+    Fast,
+    /// The encoder's balanced default.
+    Balanced,
+    /// The smallest files, slowest to write.
+    Best,
+}
+
+impl PngCompression {
+    /// Every level.
+    pub const ALL: [PngCompression; 3] = [PngCompression::Fast, PngCompression::Balanced, PngCompression::Best];
+
+    /// The level's name on the command line: `fast`, `balanced`, `best`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            PngCompression::Fast => "fast",
+            PngCompression::Balanced => "balanced",
+            PngCompression::Best => "best",
+        }
+    }
+
+    fn image(self) -> image::codecs::png::CompressionType {
+        use image::codecs::png::CompressionType;
+        match self {
+            PngCompression::Fast => CompressionType::Fast,
+            PngCompression::Balanced => CompressionType::Default,
+            PngCompression::Best => CompressionType::Best,
+        }
+    }
+}
+
+/// Options of [`write_raster_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct WriteOptions {
+    /// PNG compression (EXR files are always losslessly compressed the same way).
+    pub png: PngCompression,
+}
+
+/// Writes a [`Raster`] to `path` with the default [`WriteOptions`]; see [`write_raster_with`].
+///
+/// # Errors
+/// As [`write_raster_with`].
+pub fn write_raster(path: &Path, raster: &Raster, encoding: Encoding) -> Result<(), IoError> {
+    write_raster_with(path, raster, encoding, &WriteOptions::default())
+}
+
 /// Writes a [`Raster`] to `path`, atomically (see [`write_atomic`]), flipping its rows so that the
 /// file's top row is `v = 1`.
 ///
@@ -20,7 +73,7 @@ use crate::{IoError, write_atomic};
 /// # Errors
 /// [`IoError::BadRaster`], [`IoError::NotFinite`] for a NaN or infinite value,
 /// [`IoError::UnknownExtension`], [`IoError::EncodingMismatch`], [`IoError::Io`].
-pub fn write_raster(path: &Path, raster: &Raster, encoding: Encoding) -> Result<(), IoError> {
+pub fn write_raster_with(path: &Path, raster: &Raster, encoding: Encoding, options: &WriteOptions) -> Result<(), IoError> {
     raster.check()?;
     let ext = path
         .extension()
@@ -50,12 +103,12 @@ pub fn write_raster(path: &Path, raster: &Raster, encoding: Encoding) -> Result<
     let mut top_first = raster.data.clone();
     flip_rows(&mut top_first, w * c);
     match format {
-        Format::Png => write_png(path, raster, &top_first, encoding),
+        Format::Png => write_png(path, raster, &top_first, encoding, options.png),
         _ => write_exr(path, raster, &top_first),
     }
 }
 
-fn write_png(path: &Path, raster: &Raster, values: &[f32], encoding: Encoding) -> Result<(), IoError> {
+fn write_png(path: &Path, raster: &Raster, values: &[f32], encoding: Encoding, level: PngCompression) -> Result<(), IoError> {
     let (bytes, color) = match encoding {
         Encoding::U8 => {
             let b: Vec<u8> = values.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8).collect();
@@ -76,7 +129,8 @@ fn write_png(path: &Path, raster: &Raster, values: &[f32], encoding: Encoding) -
     };
     write_atomic(path, |file| {
         let mut out = BufWriter::new(file);
-        image::codecs::png::PngEncoder::new(&mut out)
+        let filter = image::codecs::png::FilterType::Adaptive;
+        image::codecs::png::PngEncoder::new_with_quality(&mut out, level.image(), filter)
             .write_image(&bytes, raster.width, raster.height, color)
             .map_err(std::io::Error::other)?;
         out.flush()

@@ -315,3 +315,41 @@ fn output_equal_to_input_is_refused() {
         assert!(ensure_not_input(&hard, &[&a]).is_err());
     }
 }
+
+#[test]
+fn every_png_compression_level_writes_the_same_pixels() {
+    // A smooth gradient with some texture: compressible, so the levels differ in size.
+    let (w, h) = (64u32, 48u32);
+    let data: Vec<f32> = (0..w * h * 3)
+        .map(|k| {
+            let t = k / 3;
+            ((t % w) as f32 / w as f32 + 0.1 * ((k % 3) as f32) + 0.05 * ((t / w) % 5) as f32).fract()
+        })
+        .collect();
+    let raster = Raster::from_data(w, h, 3, data).unwrap();
+    let dir = std::env::temp_dir().join(format!("relief-io-png-levels-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut sizes = Vec::new();
+    let mut decoded = Vec::new();
+    for level in PngCompression::ALL {
+        for encoding in [Encoding::U8, Encoding::U16] {
+            let path = dir.join(format!("{}-{encoding:?}.png", level.name()));
+            write_raster_with(&path, &raster, encoding, &WriteOptions { png: level }).unwrap();
+            let back = read_raster(&path, &Limits::default()).unwrap();
+            decoded.push((encoding, back.data));
+            if encoding == Encoding::U8 {
+                sizes.push(std::fs::metadata(&path).unwrap().len());
+            }
+        }
+    }
+    for (encoding, data) in &decoded {
+        let first = &decoded.iter().find(|(e, _)| e == encoding).unwrap().1;
+        assert_eq!(data, first, "{encoding:?}: the level changes the file, never the pixels");
+    }
+    assert!(sizes[2] <= sizes[0], "best ({}) is no larger than fast ({})", sizes[2], sizes[0]);
+    // write_raster is the default options: fast.
+    let path = dir.join("default.png");
+    write_raster(&path, &raster, Encoding::U8).unwrap();
+    assert_eq!(std::fs::metadata(&path).unwrap().len(), sizes[0]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

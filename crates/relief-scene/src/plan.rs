@@ -368,7 +368,7 @@ impl Builder<'_> {
     }
 
     /// Adds a bake made from the one bake at `input` alone.
-    fn from_one(&mut self, input: usize, name: &str, product: Product, recipe: Recipe, reason: &str) -> usize {
+    fn add_from_one(&mut self, input: usize, name: &str, product: Product, recipe: Recipe, reason: &str) -> usize {
         let key = KeyHasher::new(product.kind(), product.version()).key(name, self.plan.bakes[input].key).finish();
         self.add(product, recipe, key, reason.into())
     }
@@ -463,7 +463,7 @@ impl Plan {
                     if purpose == Purpose::Export {
                         let recipe = Recipe::AmbientOcclusion { horizon: hz };
                         let why = "ambient occlusion from the horizon maps";
-                        maps.ambient_occlusion = Some(b.from_one(hz, "horizon", Product::AmbientOcclusion, recipe, why));
+                        maps.ambient_occlusion = Some(b.add_from_one(hz, "horizon", Product::AmbientOcclusion, recipe, why));
                     }
                 }
             }
@@ -481,7 +481,7 @@ impl Plan {
                 };
                 if let Some(n) = normal {
                     let why = "minified normal mapping filters it (and Toksvig reads it)";
-                    maps.normal_mips = Some(b.from_one(n, "normal", Product::NormalMips, Recipe::NormalMips { normal: n }, why));
+                    maps.normal_mips = Some(b.add_from_one(n, "normal", Product::NormalMips, Recipe::NormalMips { normal: n }, why));
                 }
             }
             let features = Features {

@@ -131,7 +131,7 @@ fn gltf_meshes_go_where_the_files_nodes_place_them() {
     let file = relief_io::gltf::GltfFile::from_primitives(&[relief_io::gltf::PrimitiveSpec::new(&plane)]);
     let mut json: serde_json::Value = serde_json::from_slice(&file.to_bytes(false).unwrap()).unwrap();
     json["nodes"] = serde_json::json!([
-        {"mesh": 0, "translation": [2.0, 0.0, 0.0], "rotation": [0.0, 0.0, 0.7071068, 0.7071068]},
+        {"mesh": 0, "translation": [2.0, 0.0, 0.0], "rotation": [0.0, 0.0, std::f32::consts::FRAC_1_SQRT_2, std::f32::consts::FRAC_1_SQRT_2]},
         {"scale": [3.0, 3.0, 3.0], "children": [2]},
         {"mesh": 0, "translation": [0.0, 1.0, 0.0]}
     ]);

@@ -220,9 +220,9 @@ impl App {
                             .iter()
                             .map(|(m, t)| g.renderer.upload_mesh(m).map(|gm| (gm, *t)))
                             .collect::<Result<_, _>>()
-                            .map_err(|e| e.to_string())?;
+                            .map_err(|e| relief_scene::error_chain(&e))?;
                     }
-                    g.renderer.upload_material(&p.material).map_err(|e| e.to_string())
+                    g.renderer.upload_material(&p.material).map_err(|e| relief_scene::error_chain(&e))
                 });
                 match uploaded {
                     Ok(m) => {

@@ -180,7 +180,7 @@ pub fn run(args: Args) -> CliResult {
         ..Default::default()
     };
     let field = relief_io::read_height(&args.input, &opts).map_err(CliError::failed)?;
-    let surface = Surface::new(field, args.amplitude, args.edge).map_err(|e| CliError::usage(e))?;
+    let surface = Surface::new(field, args.amplitude, args.edge).map_err(CliError::usage)?;
     let filter = args.filter;
     let threads = if args.single_thread { Threads::Single } else { Threads::All };
     let map = relief_normal::normal_map(&surface, &NormalOptions { filter, depth: args.depth, threads });

@@ -313,7 +313,7 @@ fn trace_occlusion(r: Ray) -> Hit {
     return at_t(r, lin.t_prev + (lin.t - lin.t_prev) * (lin.g_prev / (lin.g_prev - lin.g)));
 }
 
-// twin: relief_parallax::techniques::relief
+// twin: relief_parallax::techniques::bisect
 fn bisect(r: Ray, lo_in: f32, hi_in: f32, steps: u32) -> f32 {
     var lo = lo_in;
     var hi = hi_in;

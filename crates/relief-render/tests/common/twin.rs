@@ -57,7 +57,7 @@ pub const PAIRS: &[Pair] = {
         pair("trace_offset_limited", "relief_parallax::techniques::offset_limited", tech(Technique::OffsetLimited)),
         pair("trace_steep", "relief_parallax::techniques::steep", tech(Technique::Steep)),
         pair("trace_occlusion", "relief_parallax::techniques::occlusion", tech(Technique::Occlusion)),
-        pair("bisect", "relief_parallax::techniques::relief", Parallax),
+        pair("bisect", "relief_parallax::techniques::bisect", Parallax),
         pair("trace_relief", "relief_parallax::techniques::relief", tech(Technique::Relief)),
         pair("trace_secant", "relief_parallax::techniques::secant", tech(Technique::Secant)),
         pair("relaxed_ratio", "relief_parallax::cone::RelaxedConeMap::fetch", Parallax),

@@ -172,6 +172,20 @@ pub enum Recipe {
 }
 
 impl Recipe {
+    /// The product this recipe makes.
+    #[must_use]
+    pub fn product(&self) -> Product {
+        match self {
+            Recipe::HeightFile { .. } | Recipe::HeightProcedural { .. } => Product::Height,
+            Recipe::NormalFile { .. } | Recipe::NormalMap { .. } => Product::NormalMap,
+            Recipe::ConeMap { relaxed, .. } => Product::ConeMap { relaxed: *relaxed },
+            Recipe::MinMaxPyramid { .. } => Product::MinMaxPyramid,
+            Recipe::HorizonMaps { directions, .. } => Product::HorizonMaps { directions: *directions },
+            Recipe::AmbientOcclusion { .. } => Product::AmbientOcclusion,
+            Recipe::NormalMips { .. } => Product::NormalMips,
+        }
+    }
+
     /// The height bake this recipe reads, if any.
     #[must_use]
     pub fn height_input(&self) -> Option<usize> {
@@ -343,10 +357,12 @@ impl Builder<'_> {
         self.plan.bakes.len() - 1
     }
 
-    /// Adds a map baked from the heights at bake `height`. The key's fields and their order are
-    /// the cache format's: changing them needs a new [`Product::version`].
-    fn derived(&mut self, height: usize, recipe: Recipe, product: Product, scene: &Scene, reason: String) -> usize {
+    /// Adds a map baked from the heights (the recipe names the height bake). The key's fields and
+    /// their order are the cache format's: changing them needs a new [`Product::version`].
+    fn derived(&mut self, recipe: Recipe, scene: &Scene, reason: String) -> usize {
         let m = &scene.material;
+        let product = recipe.product();
+        let height = recipe.height_input().expect("derived recipes read a height bake");
         let mut h = KeyHasher::new(product.kind(), product.version());
         h.key("height", self.plan.bakes[height].key).str("edge", m.edge.name());
         if product.depends_on_amplitude() {
@@ -368,7 +384,8 @@ impl Builder<'_> {
     }
 
     /// Adds a bake made from the one bake at `input` alone.
-    fn add_from_one(&mut self, input: usize, name: &str, product: Product, recipe: Recipe, reason: &str) -> usize {
+    fn add_from_one(&mut self, input: usize, name: &str, recipe: Recipe, reason: &str) -> usize {
+        let product = recipe.product();
         let key = KeyHasher::new(product.kind(), product.version()).key(name, self.plan.bakes[input].key).finish();
         self.add(product, recipe, key, reason.into())
     }
@@ -439,17 +456,17 @@ impl Plan {
                 if wants_normal {
                     let recipe = Recipe::NormalMap { height: hi, amplitude, edge, filter: m.normal_filter };
                     let why = format!("`{t}` lights with a normal map");
-                    maps.normal = Some(b.derived(hi, recipe, Product::NormalMap, scene, why));
+                    maps.normal = Some(b.derived(recipe, scene, why));
                 }
                 if t.needs_cone_map() {
                     let relaxed = t == Technique::RelaxedCone;
                     let recipe = Recipe::ConeMap { height: hi, edge, relaxed };
                     let why = format!("`{t}` steps along cones");
-                    maps.cone = Some(b.derived(hi, recipe, Product::ConeMap { relaxed }, scene, why));
+                    maps.cone = Some(b.derived(recipe, scene, why));
                 }
                 if t.needs_min_max() {
                     let recipe = Recipe::MinMaxPyramid { height: hi, edge };
-                    maps.min_max = Some(b.derived(hi, recipe, Product::MinMaxPyramid, scene, "maxmip traverses it".into()));
+                    maps.min_max = Some(b.derived(recipe, scene, "maxmip traverses it".into()));
                 }
                 if let Some(directions) = horizon_dirs {
                     let max_distance = match scene.shadows {
@@ -457,13 +474,12 @@ impl Plan {
                         _ => None,
                     };
                     let recipe = Recipe::HorizonMaps { height: hi, amplitude, edge, directions, max_distance };
-                    let product = Product::HorizonMaps { directions };
-                    let hz = b.derived(hi, recipe, product, scene, "horizon shadows".into());
+                    let hz = b.derived(recipe, scene, "horizon shadows".into());
                     maps.horizon = Some(hz);
                     if purpose == Purpose::Export {
                         let recipe = Recipe::AmbientOcclusion { horizon: hz };
                         let why = "ambient occlusion from the horizon maps";
-                        maps.ambient_occlusion = Some(b.add_from_one(hz, "horizon", Product::AmbientOcclusion, recipe, why));
+                        maps.ambient_occlusion = Some(b.add_from_one(hz, "horizon", recipe, why));
                     }
                 }
             }
@@ -481,7 +497,7 @@ impl Plan {
                 };
                 if let Some(n) = normal {
                     let why = "minified normal mapping filters it (and Toksvig reads it)";
-                    maps.normal_mips = Some(b.add_from_one(n, "normal", Product::NormalMips, Recipe::NormalMips { normal: n }, why));
+                    maps.normal_mips = Some(b.add_from_one(n, "normal", Recipe::NormalMips { normal: n }, why));
                 }
             }
             let features = Features {

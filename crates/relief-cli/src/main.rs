@@ -39,6 +39,8 @@ enum Command {
     Render(cmd::render::Args),
     /// Render the lecture's story with no input files, plus a labelled contact sheet (into relief-demo/ by default).
     Demo(cmd::demo::Args),
+    /// Show the bake cache's size and limit, trim it to a size, or clear it.
+    Cache(cmd::cache::Args),
     /// Open a scene in a window: orbit, move the light, switch techniques live, see the frame time.
     View(cmd::view::Args),
 }
@@ -65,6 +67,7 @@ fn main() -> ExitCode {
         Command::Bake(args) => cmd::bake::run(args),
         Command::Render(args) => cmd::render::run(args),
         Command::Demo(args) => cmd::demo::run(args),
+        Command::Cache(args) => cmd::cache::run(args),
         Command::View(args) => cmd::view::run(args),
     };
     match result {

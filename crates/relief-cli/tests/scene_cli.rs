@@ -144,3 +144,60 @@ fn bake_of_a_gltf_scene_without_tangents_writes_the_maps_and_points_to_relief_ta
     let names: Vec<&str> = m.files.iter().map(|f| f.file.as_str()).collect();
     assert_eq!(names, ["height.png", "normal.png"], "{out}");
 }
+
+#[test]
+fn cache_shows_trims_and_clears_only_its_entries() {
+    let d = dir("cache");
+    let cache = d.join("cache");
+    let scene = scenes().join("rocks-horizon.toml");
+    // An empty (absent) cache is shown, not an error.
+    let o = relief(&["cache", "--cache", s(&cache)]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("0 entries, 0 B"), "{out}");
+    let o = relief(&["bake", s(&scene), "-o", s(&d.join("out")), "--cache", s(&cache)]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    std::fs::write(cache.join("mine.txt"), b"not relief's").unwrap();
+    let entries = || std::fs::read_dir(&cache).unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "rlf")).count();
+    let baked = entries();
+    assert!(baked >= 3, "{baked}");
+    let o = relief(&["cache", "--cache", s(&cache)]);
+    let (out, _) = text(&o);
+    assert!(out.contains(&format!("{baked} entries")) && out.contains("limit 4.0 GiB"), "{out}");
+    // Trimming to one byte keeps nothing; the stranger's file stays.
+    let o = relief(&["cache", "--cache", s(&cache), "--trim", "1"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains(&format!("removed {baked} entries")), "{out}");
+    assert_eq!(entries(), 0);
+    assert!(cache.join("mine.txt").is_file());
+    // A second bake fills it again; --clear empties it.
+    assert!(relief(&["bake", s(&scene), "-o", s(&d.join("out2")), "--cache", s(&cache)]).status.success());
+    assert_eq!(entries(), baked);
+    let o = relief(&["cache", "--cache", s(&cache), "--clear"]);
+    assert!(o.status.success() && text(&o).0.contains("0 entries, 0 B"), "{:?}", text(&o));
+    assert!(cache.join("mine.txt").is_file());
+    // Bad sizes are usage errors (exit 2), one line, and remove nothing.
+    assert!(relief(&["bake", s(&scene), "-o", s(&d.join("out3")), "--cache", s(&cache)]).status.success());
+    let o = relief(&["cache", "--cache", s(&cache), "--trim", "lots"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(text(&o).1.trim().lines().count(), 1, "{}", text(&o).1);
+    assert_eq!(entries(), baked);
+    let o = Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(["plan", s(&scene), "--cache", s(&cache)])
+        .env("RELIEF_CACHE_LIMIT", "2X")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{:?}", text(&o));
+    assert!(text(&o).1.contains("RELIEF_CACHE_LIMIT"), "{}", text(&o).1);
+    // A limit in the environment is obeyed by the bakes themselves: room for one entry.
+    assert!(relief(&["cache", "--cache", s(&cache), "--clear"]).status.success());
+    let o = Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(["bake", s(&scene), "-o", s(&d.join("out4")), "--cache", s(&cache)])
+        .env("RELIEF_CACHE_LIMIT", "1")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o).1);
+    assert_eq!(entries(), 1);
+    let _ = std::fs::remove_dir_all(&d);
+}

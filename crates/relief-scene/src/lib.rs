@@ -103,7 +103,7 @@ pub mod render;
 mod scene;
 
 pub use bake::{BakeError, Baked, Bakers, Outcome, StageBakers, execute};
-pub use cache::{Cache, Map, MapShapeError};
+pub use cache::{Cache, CacheUsage, Map, MapShapeError, SizeError, parse_size};
 pub use error::{Cause, SceneError, error_chain, line_column};
 pub use export::{Manifest, export};
 pub use plan::{Bake, Features, Plan, Product, Purpose, Recipe, SceneMaps};

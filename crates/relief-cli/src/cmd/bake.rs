@@ -115,7 +115,7 @@ pub fn run(args: Args) -> CliResult {
         relief_io::ensure_not_input(&out, &refs).map_err(CliError::failed)?;
     }
 
-    let cache = cache_arg(args.cache);
+    let cache = cache_arg(args.cache)?;
     let plan = Plan::new(&scene, &cache, Purpose::Export).map_err(CliError::failed)?;
     // Tangents belong in the mesh, not in a map folder: `relief tangents` writes them into the glTF.
     let tangent_frame = scene.technique.is_tangent_space() || scene.shadows != Shadows::None;

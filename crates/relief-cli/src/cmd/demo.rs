@@ -124,7 +124,7 @@ pub fn run(args: Args) -> CliResult {
     let renderer = renderer()?;
     let adapter = renderer.adapter_info().summary();
     println!("relief demo: rendering on {adapter}");
-    let cache = cache_arg(args.cache);
+    let cache = cache_arg(args.cache)?;
     // One plan for the whole story, so the brick tiles share their height field and maps.
     let plan = Plan::for_scenes(&scenes, &cache, relief_scene::Purpose::Render).map_err(CliError::failed)?;
     let run = bake(&plan, &cache)?;

@@ -44,16 +44,18 @@ pub fn with_technique_arg(scene: Scene, technique: Option<Technique>) -> Result<
     }
 }
 
-/// The cache folder: the flag, else the default.
-pub fn cache_arg(dir: Option<PathBuf>) -> Cache {
-    Cache::new(dir.unwrap_or_else(Cache::default_dir))
+/// The cache folder: the flag, else the default; its size limit from `$RELIEF_CACHE_LIMIT`, else
+/// the default (a bad value is a usage error, so a typo never means "unlimited").
+pub fn cache_arg(dir: Option<PathBuf>) -> Result<Cache, CliError> {
+    let limit = Cache::limit_from_env().map_err(|e| CliError::usage(format!("RELIEF_CACHE_LIMIT: {e}")))?;
+    Ok(Cache::new(dir.unwrap_or_else(Cache::default_dir)).with_limit(limit))
 }
 
 /// Runs `relief plan`.
 pub fn run(args: Args) -> CliResult {
     let technique = args.technique.as_deref().map(technique_arg).transpose()?;
     let scene = with_technique_arg(Scene::load(&args.scene).map_err(CliError::failed)?, technique)?;
-    let cache = cache_arg(args.cache);
+    let cache = cache_arg(args.cache)?;
     let purpose = if args.export { Purpose::Export } else { Purpose::Render };
     let plan = Plan::new(&scene, &cache, purpose).map_err(CliError::failed)?;
     println!(

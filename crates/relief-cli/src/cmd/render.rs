@@ -124,7 +124,7 @@ pub fn run(args: Args) -> CliResult {
     let start = Instant::now();
     // The adapter first: without one there is no point baking.
     let renderer = renderer()?;
-    let cache = cache_arg(args.cache);
+    let cache = cache_arg(args.cache)?;
     let plan = Plan::new(&scene, &cache, Purpose::Render).map_err(CliError::failed)?;
     let run = bake(&plan, &cache)?;
     let prepared = relief_scene::render::prepare(&scene, &plan, 0, &run).map_err(CliError::failed)?;

@@ -55,7 +55,7 @@ pub fn run(args: Args) -> CliResult {
     };
     let mut options = relief_view::ViewOptions::new(with_technique_arg(scene, technique)?, title);
     options.size = size;
-    options.cache = cache_arg(args.cache);
+    options.cache = cache_arg(args.cache)?;
     options.screenshots = args.screenshots;
     relief_view::run(options).map_err(CliError::failed)
 }

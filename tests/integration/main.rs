@@ -8,3 +8,6 @@ mod parallax;
 
 // The bad-input corpus (tests/corpus.rs) through the libraries: typed errors, nothing written.
 mod bad_input;
+
+// Heights integrated from a normal map, against the true field: parallax hits and horizons.
+mod height_from_normals;

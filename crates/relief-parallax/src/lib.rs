@@ -21,6 +21,10 @@
 //! | [`MaxMip`](Technique::MaxMip) | Tevs, Ihrke & Seidel 2008 ([`MinMaxPyramid`]) | varies |
 //! | [`Exact`](Technique::Exact) | ground truth: cell-by-cell exact ray/bilinear-patch solve | — |
 //!
+//! On curved surfaces, [`Tracer::trace_curved`] ([`curved`]) is relief mapping against the
+//! surface's local [`Quadric`] (Oliveira & Policarpo 2005), discarding fragments whose ray leaves
+//! the relief: silhouettes.
+//!
 //! # Geometry
 //!
 //! All conventions (UV space, tangent space, heights, the bilinear surface) are those of
@@ -66,6 +70,7 @@
 
 mod cells;
 pub mod cone;
+pub mod curved;
 pub mod measure;
 pub mod pyramid;
 pub mod shadow;
@@ -77,6 +82,7 @@ use glam::{Vec2, Vec3};
 use relief_field::{Edge, HeightField, Surface};
 
 pub use cone::{ConeMap, RelaxedConeMap};
+pub use curved::{CurvedRelief, Quadric};
 pub use measure::{Score, SweepRow, score, sweep, format_table};
 pub use pyramid::MinMaxPyramid;
 pub use shadow::{Shadow, ShadowParams};

@@ -3,7 +3,8 @@
 //! One run measures every stage of relief against ground truth and writes `REPORT.md` with PNG
 //! charts: height to normal (each filter against the analytic normal, against speed), parallax
 //! (every technique and step count, view angles 0 to 89 degrees, against the exact intersection,
-//! with the engines' presets as points), tangents (the fast method against MikkTSpace, with
+//! with the engines' presets as points), parallax on a bumpy sphere and torus against their
+//! ray-traced views, tangents (the fast method against MikkTSpace, with
 //! bevy_mikktspace as the peer), horizon maps (both bakers against shadow rays traced with obvhs)
 //! and a closing table of the cheapest setting that reaches each target error.
 //!
@@ -12,6 +13,7 @@
 #![deny(missing_docs)]
 
 pub mod chart;
+pub mod curved;
 pub mod horizon;
 pub mod normal;
 pub mod parallax;
@@ -132,6 +134,8 @@ pub struct Study {
     pub normal: Vec<normal::NormalRow>,
     /// Parallax.
     pub parallax: parallax::ParallaxStudy,
+    /// Parallax on curved surfaces.
+    pub curved: curved::CurvedStudy,
     /// Tangents.
     pub tangent: tangent::TangentStudy,
     /// Horizon.
@@ -147,13 +151,15 @@ pub fn measure(cfg: &Config) -> Study {
     let normal = normal::measure(cfg);
     eprintln!("relief-trade: parallax");
     let parallax = parallax::measure(cfg);
+    eprintln!("relief-trade: parallax on curved surfaces");
+    let curved = curved::measure(cfg);
     eprintln!("relief-trade: tangents");
     let tangent = tangent::measure(cfg);
     eprintln!("relief-trade: horizon");
     let horizon = horizon::measure(cfg);
     eprintln!("relief-trade: rendered images");
     let render = render::measure(cfg);
-    Study { normal, parallax, tangent, horizon, render }
+    Study { normal, parallax, curved, tangent, horizon, render }
 }
 
 /// One line of the closing table.
@@ -284,6 +290,7 @@ pub fn report(study: &Study, cfg: &Config, command: &str) -> String {
     normal::write(&mut md, &study.normal);
     let pc: Vec<chart::Chart> = charts.iter().filter(|c| c.file.starts_with("parallax")).cloned().collect();
     parallax::write(&mut md, &study.parallax, &pc);
+    curved::write(&mut md, &study.curved, &study.parallax);
     tangent::write(&mut md, &study.tangent);
     horizon::write(&mut md, &study.horizon);
     render::write(&mut md, &study.render);

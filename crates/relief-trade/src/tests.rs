@@ -15,7 +15,7 @@ fn tiny_study_fills_every_section() {
     let dir = std::env::temp_dir().join(format!("relief-trade-test-{}", std::process::id()));
     let study = run(&cfg, &dir, "test").expect("the study runs");
     let text = std::fs::read_to_string(dir.join("REPORT.md")).expect("report written");
-    for s in ["## Closing table", "## Height to normal", "## Parallax", "## Tangents", "## Horizon", "## Rendered images"] {
+    for s in ["## Closing table", "## Height to normal", "## Parallax", "## Parallax on curved surfaces", "## Tangents", "## Horizon", "## Rendered images"] {
         let at = text.find(s).unwrap_or_else(|| panic!("section {s} missing"));
         // Every measured section has a table row with a number before the next section.
         // Rendered images has numbers wherever an adapter exists (lavapipe in CI).

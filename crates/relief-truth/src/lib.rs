@@ -16,6 +16,9 @@
 //!   measuring where a flat tangent-plane assumption breaks on curved geometry.
 //! * [`Scene`] holds a [`Triangulation`] and its BVH and answers [`Scene::occluded`] (shadow rays) and
 //!   [`Scene::first_hit`].
+//! * [`curved`] wraps the field around a sphere or a torus, ray-traces the view through each
+//!   fragment of the drawn shell, and gives the UV a per-pixel parallax technique should find (or
+//!   a silhouette), for scoring parallax where the surface is not flat.
 //! * [`horizon`] finds true horizons by bisection on shadow rays and scores a baked horizon map
 //!   (given as its `sin(alpha)` values, so no baker is a dependency) at seeded random samples.
 //!
@@ -48,6 +51,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod curved;
 pub mod horizon;
 
 use glam::{Vec2, Vec3, Vec3A};

@@ -66,6 +66,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod curvature;
 mod fast;
 mod mikktspace;
 pub mod shapes;

@@ -19,7 +19,15 @@
 //! is certain by then) or else the exit `1 / Q`; the layers of relief mapping's linear search
 //! are spread over that range and the bracket is refined by the same bisection.
 //!
-//! With `(a, b) = (0, 0)` this is relief mapping exactly ([`Technique::Relief`](crate::Technique::Relief)).
+//! Below a curved surface the texels also close in (or spread out): displaced along converging
+//! normals, a UV offset at depth `d` under the top spans `1 - k d` of its width at the top, for
+//! normal curvature `k`. So the ray's UV at height `z` below the tangent plane is
+//! `o + (x / (1 + k_u z), y / (1 + k_v z))` (exact on a sphere to first order in the offset; the
+//! denominator is kept at least 0.1, past which the ray would have reached the centre of
+//! curvature). [`Quadric::curvature`] carries `(k_u, k_v)`; a renderer that knows only the
+//! quadric assumes an isometric UV mapping, `k = 2 a` ([`Quadric::isometric`]).
+//!
+//! With a zero quadric this is relief mapping exactly ([`Technique::Relief`](crate::Technique::Relief)).
 //! The top reference plane is assumed whatever [`Options::reference`](crate::Options) says.
 
 use glam::Vec2;
@@ -27,32 +35,42 @@ use glam::Vec2;
 use crate::{Estimate, Fragment, Hit, RaySetup, Sampler, Tracer, layer_count};
 
 /// The drawn surface near a fragment: `a x^2 + b y^2` below its tangent plane, `x, y` in UV units
-/// along `+u, +v` (world units of height per square UV unit, the amplitude's units). Negative
-/// coefficients curve toward the normal (concave); a saddle has one of each sign.
+/// along `+u, +v` (units of height, the amplitude's, per square UV unit), and its normal
+/// curvatures along `+u, +v` (per unit of height). Negative values curve toward the normal
+/// (concave); a saddle has one of each sign.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Quadric {
-    /// Along `+u`.
+    /// The drop along `+u`.
     pub a: f32,
-    /// Along `+v`.
+    /// The drop along `+v`.
     pub b: f32,
+    /// Normal curvatures `(k_u, k_v)`, for how texels close in with depth.
+    pub curvature: Vec2,
 }
 
 impl Quadric {
     /// A plane.
-    pub const FLAT: Self = Self { a: 0.0, b: 0.0 };
+    pub const FLAT: Self = Self { a: 0.0, b: 0.0, curvature: Vec2::ZERO };
 
-    /// The quadric of a surface with normal curvatures `k` (inverse world units, along `+u`
-    /// and `+v`) and `stretch` world units per UV unit.
+    /// The quadric of a surface with normal curvatures `k` (per unit of height, along `+u` and
+    /// `+v`) and `stretch` units of height per UV unit.
     #[must_use]
     pub fn from_curvature(k: Vec2, stretch: Vec2) -> Self {
         let q = 0.5 * k * stretch * stretch;
-        Self { a: q.x, b: q.y }
+        Self { a: q.x, b: q.y, curvature: k }
+    }
+
+    /// The quadric `(a, b)` of a surface whose UV mapping is isometric (one UV unit is one unit
+    /// of height): curvatures `(2 a, 2 b)`. What a renderer with only per-vertex `(a, b)` uses.
+    #[must_use]
+    pub fn isometric(a: f32, b: f32) -> Self {
+        Self { a, b, curvature: Vec2::new(2.0 * a, 2.0 * b) }
     }
 
     /// Non-finite coefficients read as zero (a plane), so no input can make the search NaN.
     fn sanitized(self) -> Self {
         let f = |v: f32| if v.is_finite() { v } else { 0.0 };
-        Self { a: f(self.a), b: f(self.b) }
+        Self { a: f(self.a), b: f(self.b), curvature: Vec2::new(f(self.curvature.x), f(self.curvature.y)) }
     }
 }
 
@@ -99,7 +117,12 @@ impl Tracer<'_> {
         let big_q = if a > 0.0 { (q.a * ray.delta.x * ray.delta.x + q.b * ray.delta.y * ray.delta.y) / a } else { 0.0 };
         let big_q = if big_q.is_finite() { big_q } else { 0.0 };
         let (end, leaves) = search_range(big_q);
-        let at = |t: f32| ray.origin - ray.delta * t;
+        // The UV at t: the tangent-plane offset widened where the texels close in (module docs).
+        let at = |t: f32| {
+            let z = -a * t;
+            let spread = (Vec2::ONE + q.curvature * z).max(Vec2::splat(0.1));
+            ray.origin - ray.delta * t / spread
+        };
         let level = |t: f32| 1.0 - t + big_q * t * t;
         let gap = |t: f32, s: &Sampler<'_>| level(t) - s.h(at(t));
         let n = layer_count(params.min_layers, params.max_layers, ray.eye.z).max(1);
@@ -180,7 +203,7 @@ mod tests {
         let s = Surface::new(f, 0.05, Edge::Wrap).unwrap();
         let tr = Tracer::new(&s, Options::default()).unwrap();
         let p = CurvedRelief { min_layers: 64, max_layers: 64, binary_steps: 20 };
-        let sphere = Quadric { a: 1.5, b: 1.5 };
+        let sphere = Quadric { a: 1.5, b: 1.5, curvature: Vec2::ZERO };
         // At 45 degrees: Q = a delta^2 / A = 1.5 * 0.05 = 0.075, the floor is reached at
         // t = 2 / (1 + sqrt(0.7)), further than on the plane (t = 1).
         let f45 = Fragment::new(Vec2::splat(0.5), Fragment::eye_from_angles(45.0, 0.0));
@@ -192,15 +215,20 @@ mod tests {
         let f80 = Fragment::new(Vec2::splat(0.5), Fragment::eye_from_angles(80.0, 0.0));
         assert!(tr.trace_curved(f80, sphere, p).discarded);
         // A concave surface rises to meet the ray sooner.
-        let bowl = tr.trace_curved(f45, Quadric { a: -1.5, b: -1.5 }, p);
+        let bowl = tr.trace_curved(f45, Quadric { a: -1.5, b: -1.5, curvature: Vec2::ZERO }, p);
         assert!(!bowl.discarded && bowl.uv.x > 0.5 - 0.05, "{:?}", bowl.uv);
+        // Texels close in under a convex top: the same ray reaches further in UV.
+        let closing = tr.trace_curved(f45, Quadric::isometric(1.5, 1.5), p);
+        let spread = 1.0 - 3.0 * 0.05 * t;
+        assert!((closing.uv.x - (0.5 - 0.05 * t / spread)).abs() < 1e-4, "{:?}", closing.uv);
     }
 
     #[test]
     fn extremes_stay_finite() {
         let s = surface();
         let tr = Tracer::new(&s, Options::default()).unwrap();
-        for q in [Quadric { a: f32::NAN, b: 1.0 }, Quadric { a: f32::INFINITY, b: -f32::INFINITY }, Quadric { a: 1e30, b: -1e30 }, Quadric { a: -1e30, b: -1e30 }] {
+        let q = |a: f32, b: f32, k: f32| Quadric { a, b, curvature: Vec2::splat(k) };
+        for q in [q(f32::NAN, 1.0, 0.0), q(f32::INFINITY, -f32::INFINITY, f32::NAN), q(1e30, -1e30, 1e30), q(-1e30, -1e30, -1e30), q(0.0, 0.0, 1e30)] {
             for eye in [Vec3::Z, Vec3::X, Vec3::new(1.0, 1.0, 1e-9), Vec3::NAN, Vec3::ZERO] {
                 let h = tr.trace_curved(Fragment::new(Vec2::new(0.2, 0.9), eye), q, CurvedRelief::default());
                 assert!(h.uv.is_finite() && h.depth.is_finite() && h.distance.is_finite(), "{q:?} {eye}: {h:?}");

@@ -178,7 +178,7 @@ pub fn trace(tracer: &Tracer<'_>, method: Method, v: &CurvedSample, size: u32) -
     let frag = Fragment::new(uv, v.eye);
     let hit = match method {
         Method::Flat(t) => tracer.try_trace(t, frag).ok()?,
-        Method::Curved(p) => tracer.trace_curved(frag, Quadric { a: v.quadric.x, b: v.quadric.y }, p),
+        Method::Curved(p) => tracer.trace_curved(frag, Quadric::from_curvature(v.curvature, v.stretch), p),
     };
     // Back to the sample's UV period, so the comparison is the shortest way round.
     let err = match (hit.discarded, v.truth) {

@@ -237,9 +237,11 @@ pub struct CurvedSample {
     /// The UV where the ray through the fragment first meets the relief, or `None` when it leaves
     /// the relief's slab without meeting it (a silhouette).
     pub truth: Option<Vec2>,
-    /// The drawn shell near the fragment as [`Curved::quadric`] gives it: what a curvature-aware
-    /// technique is told of the surface (renderers derive it per vertex from the mesh).
-    pub quadric: Vec2,
+    /// The drawn shell's normal curvatures along `+u, +v` at the fragment ([`Curved::curvature`]):
+    /// what a curvature-aware technique is told of the surface (renderers derive it per vertex).
+    pub curvature: Vec2,
+    /// The drawn shell's world length per UV unit at the fragment ([`Curved::stretch`]).
+    pub stretch: Vec2,
 }
 
 /// A displaced curved surface and its drawn shell, ready for view samples.
@@ -302,7 +304,14 @@ impl CurvedTruth {
             let d = wrapped(h.uv - uv, range);
             (d.length() < 0.25).then_some(uv + d)
         });
-        Some(CurvedSample { uv, eye: e.normalize(), theta, truth, quadric: self.base.quadric(uv, self.amplitude) })
+        Some(CurvedSample {
+            uv,
+            eye: e.normalize(),
+            theta,
+            truth,
+            curvature: self.base.curvature(uv, self.amplitude),
+            stretch: s,
+        })
     }
 
     /// `count` seeded samples at `theta` degrees, uniform in UV over `v` in `v_range` (fractions of

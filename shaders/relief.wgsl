@@ -106,9 +106,10 @@ struct VsIn {
 struct VsOut {
     @builtin(position) clip: vec4f,
     @location(0) world: vec3f,
+    // The model-transformed vertex normal and tangent, interpolated and NOT normalised (see
+    // pixel_frame); w: the tangent's sign times the model's handedness.
     @location(1) normal: vec3f,
-    @location(2) tangent: vec3f,
-    @location(3) bitangent: vec3f,
+    @location(2) tangent: vec4f,
     @location(4) uv: vec2f,
 }
 
@@ -123,14 +124,91 @@ fn vs_main(v: VsIn) -> VsOut {
     let world = U.model * vec4f(v.position, 1.0);
     out.world = world.xyz;
     out.clip = U.view_proj * world;
-    let n = safe_normalize((U.normal_matrix * vec4f(v.normal, 0.0)).xyz, vec3f(0.0, 0.0, 1.0));
-    let t = safe_normalize((U.model * vec4f(v.tangent.xyz, 0.0)).xyz, vec3f(1.0, 0.0, 0.0));
-    out.normal = n;
-    out.tangent = t;
-    // The bitangent of MikkTSpace: cross(N, T) * w, times the model's own handedness.
-    out.bitangent = cross(n, t) * v.tangent.w * U.handedness;
+    // The frame leaves the vertex stage unnormalised (mikktspace.h's recipe, see pixel_frame), so
+    // the model's own scale must not reach it: for a similarity with scale s, the normal matrix
+    // scales by 1/s and the model by s, and s = cbrt|det| turns both back into the one rotation.
+    // The vectors then keep the lengths the mesh gave them, which is what a baker interpolates.
+    let lin = mat3x3f(U.model[0].xyz, U.model[1].xyz, U.model[2].xyz);
+    var s = pow(abs(determinant(lin)), 1.0 / 3.0);
+    if !(s > 1e-12 && s < 1e12) {
+        s = 1.0;
+    }
+    out.normal = (U.normal_matrix * vec4f(v.normal, 0.0)).xyz * s;
+    // MikkTSpace's sign (w = +-1), times the model's handedness: a mirroring model flips
+    // cross(N, T) against the mirrored bitangent.
+    let w = select(1.0, -1.0, v.tangent.w < 0.0) * U.handedness;
+    out.tangent = vec4f((U.model * vec4f(v.tangent.xyz, 0.0)).xyz / s, w);
     out.uv = v.uv;
     return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The tangent frame of a pixel: mikktspace.h's pixel-shader recipe (its header comment, "To avoid
+// visual errors (distortions/unwanted hard edges in lighting), when using sampled normal maps, the
+// normal map sampler must use the exact inverse of the pixel shader transformation"): the
+// interpolated, unnormalised vertex normal vN and tangent vT are used directly, the bitangent is
+// rebuilt per pixel as vB = sign * cross(vN, vT), and a tangent-space normal nt becomes
+// normalize(nt.x * vT + nt.y * vB + nt.z * vN). A baker that inverts exactly this (relief-bake's
+// sampler: rows cross(vB, vN), cross(vN, vT), cross(vT, vB)) is undone exactly here.
+//
+// The parallax techniques, horizon maps and the lighting work in an orthonormal tangent frame
+// (the height field's UV axes are taken as orthonormal there): n_o along vN, t_o the part of vT
+// across vN, b_o = sign * cross(n_o, t_o), which points along vB. It is the Gram-Schmidt frame of
+// the same vectors, so the view ray, the lights and the synced normal all live in one frame.
+// Degenerate inputs (a zero or huge vN, a zero vT or one along vN) take the orthonormal frame
+// around n_o (Z where vN is zero) for the recipe too, with a tangent made up across n_o.
+
+struct Frame {
+    // What the recipe multiplies: vT, vB and vN (or the orthonormal frame where degenerate).
+    t: vec3f,
+    b: vec3f,
+    n: vec3f,
+    // The orthonormal frame.
+    ot: vec3f,
+    ob: vec3f,
+    on: vec3f,
+}
+
+// A normalisation that cannot overflow: the largest component is divided out first.
+fn unit(v: vec3f, fallback: vec3f) -> vec3f {
+    let m = max(max(abs(v.x), abs(v.y)), abs(v.z));
+    if !(m > 1e-20 && m <= F32_MAX) {
+        return fallback;
+    }
+    let u = v / m;
+    return u / length(u);
+}
+
+// twin: relief_render::twin::pixel_frame
+fn pixel_frame(vn: vec3f, vt: vec3f, w: f32) -> Frame {
+    let sign = select(1.0, -1.0, w < 0.0);
+    var f: Frame;
+    f.on = unit(vn, vec3f(0.0, 0.0, 1.0));
+    let tp = vt - f.on * dot(f.on, vt);
+    let mn = max(max(abs(vn.x), abs(vn.y)), abs(vn.z));
+    let mt = max(max(abs(vt.x), abs(vt.y)), abs(vt.z));
+    let in_range = mn > 1e-20 && mn < 1e9 && mt > 1e-20 && mt < 1e9;
+    // sin of the angle between vT and vN above 1e-4: vT has a direction across vN.
+    let across = in_range && length(tp) > 1e-4 * length(vt);
+    let a = select(vec3f(1.0, 0.0, 0.0), vec3f(0.0, 1.0, 0.0), abs(f.on.x) > 0.9);
+    let made_up = unit(a - f.on * dot(f.on, a), vec3f(1.0, 0.0, 0.0));
+    f.ot = select(made_up, unit(tp, made_up), across);
+    f.ob = sign * cross(f.on, f.ot);
+    if across {
+        f.t = vt;
+        f.b = sign * cross(vn, vt);
+        f.n = vn;
+    } else {
+        f.t = f.ot;
+        f.b = f.ob;
+        f.n = f.on;
+    }
+    return f;
+}
+
+// twin: relief_render::twin::synced_normal
+fn synced_normal(f: Frame, nt: vec3f) -> vec3f {
+    return unit(nt.x * f.t + nt.y * f.b + nt.z * f.n, f.on);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -830,9 +908,10 @@ fn shade(in: VsOut) -> Shaded {
     let dp_dx = dpdx(in.world);
     let dp_dy = dpdy(in.world);
 
-    let n_geo = safe_normalize(in.normal, vec3f(0.0, 0.0, 1.0));
-    let t_geo = safe_normalize(in.tangent - n_geo * dot(n_geo, in.tangent), vec3f(1.0, 0.0, 0.0));
-    let b_geo = safe_normalize(in.bitangent, cross(n_geo, t_geo));
+    let frame = pixel_frame(in.normal, in.tangent.xyz, in.tangent.w);
+    let n_geo = frame.on;
+    let t_geo = frame.ot;
+    let b_geo = frame.ob;
 
     let v_world = safe_normalize(U.camera_pos.xyz - in.world, n_geo);
     let v_t = vec3f(dot(v_world, t_geo), dot(v_world, b_geo), dot(v_world, n_geo));
@@ -856,7 +935,10 @@ fn shade(in: VsOut) -> Shaded {
     if HAS_NORMAL_MAP {
         let raw = textureSampleGrad(normal_tex, map_sampler, hit.uv, duv_dx, duv_dy).xyz;
         let len = length(raw);
-        n_t = select(vec3f(0.0, 0.0, 1.0), raw / len, len > 1e-6);
+        let nt = select(vec3f(0.0, 0.0, 1.0), raw / len, len > 1e-6);
+        // The synced normal, in the orthonormal frame the lighting uses.
+        let n_w = synced_normal(frame, nt);
+        n_t = vec3f(dot(n_w, t_geo), dot(n_w, b_geo), dot(n_w, n_geo));
         if TOKSVIG {
             // Toksvig: a shortened average normal means spread normals; widen the lobe to match
             // and keep its energy.
@@ -959,5 +1041,29 @@ fn fs_probe(in: VsOut) -> ProbeOut {
     var out: ProbeOut;
     out.uv = bitcast<vec4u>(vec4f(s.hit.uv, in.uv));
     out.view = bitcast<vec4u>(vec4f(s.view_t, s.visibility));
+    return out;
+}
+
+struct FrameOut {
+    // The synced normal in world space, the pixel's sign.
+    @location(0) normal: vec4u,
+    // The interpolated vertex normal the fragment stage saw, 1 (covered).
+    @location(1) vertex: vec4u,
+}
+
+// What the frame's twin test needs per pixel: the interpolated normal and sign, and the synced
+// normal of the normal map's level 0 at the pixel's UV.
+@fragment
+fn fs_frame(in: VsOut) -> FrameOut {
+    let frame = pixel_frame(in.normal, in.tangent.xyz, in.tangent.w);
+    var nt = vec3f(0.0, 0.0, 1.0);
+    if HAS_NORMAL_MAP {
+        let raw = textureSampleLevel(normal_tex, map_sampler, in.uv, 0.0).xyz;
+        let len = length(raw);
+        nt = select(vec3f(0.0, 0.0, 1.0), raw / len, len > 1e-6);
+    }
+    var out: FrameOut;
+    out.normal = bitcast<vec4u>(vec4f(synced_normal(frame, nt), select(1.0, -1.0, in.tangent.w < 0.0)));
+    out.vertex = bitcast<vec4u>(vec4f(in.normal, 1.0));
     return out;
 }

@@ -15,7 +15,7 @@ use crate::RenderError;
 
 impl Renderer {
     pub(crate) fn pipeline(&self, key: PipelineKey, color_format: wgpu::TextureFormat) -> Result<wgpu::RenderPipeline, RenderError> {
-        let format = if key.pass == Pass::Probe { PROBE_FORMAT } else { color_format };
+        let format = if key.pass == Pass::Color { color_format } else { PROBE_FORMAT };
         let mut cache = self.pipelines.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         if let Some(p) = cache.get(&(key, format)) {
             return Ok(p.clone());
@@ -24,10 +24,12 @@ impl Renderer {
         let (entry, targets): (&str, Vec<Option<wgpu::ColorTargetState>>) = match key.pass {
             Pass::Color => (key.features.fragment_entry(), vec![Some(format.into())]),
             Pass::Probe => ("fs_probe", vec![Some(PROBE_FORMAT.into()), Some(PROBE_FORMAT.into())]),
+            Pass::Frame => ("fs_frame", vec![Some(PROBE_FORMAT.into()), Some(PROBE_FORMAT.into())]),
         };
         let name = match key.pass {
             Pass::Color => key.features.name(),
             Pass::Probe => format!("{}+probe", key.features.name()),
+            Pass::Frame => format!("{}+frame", key.features.name()),
         };
         let vertex_layout = wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<Vertex>() as u64,
@@ -179,7 +181,7 @@ impl Renderer {
         let bg = scene.background;
         let clear = match pass_kind {
             Pass::Color => wgpu::Color { r: f64::from(bg.x), g: f64::from(bg.y), b: f64::from(bg.z), a: 1.0 },
-            Pass::Probe => wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: PROBE_UNCOVERED },
+            Pass::Probe | Pass::Frame => wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: PROBE_UNCOVERED },
         };
         let attachments: Vec<Option<wgpu::RenderPassColorAttachment<'_>>> = color_views
             .iter()

@@ -109,3 +109,29 @@ pub struct ProbeImage {
     /// `width * height` texels, top row first.
     pub texels: Vec<ProbeTexel>,
 }
+
+/// The tangent frame at one pixel (see [`FrameImage`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameTexel {
+    /// Whether any geometry covered the pixel.
+    pub covered: bool,
+    /// The synced normal in world space: the normal map's level 0 at the pixel's UV through
+    /// mikktspace.h's recipe (the vertex normal, normalised, without a normal map).
+    pub normal: Vec3,
+    /// The tangent sign the pixel used (the model's handedness applied), ±1.
+    pub sign: f32,
+    /// The interpolated vertex normal the fragment stage saw, world space, not normalised.
+    pub vertex_normal: Vec3,
+}
+
+/// The per-pixel tangent frame of a scene ([`crate::Renderer::render_frame`]), first row at the
+/// top: what the twin test of `relief.wgsl`'s `pixel_frame` reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width * height` texels, top row first.
+    pub texels: Vec<FrameTexel>,
+}

@@ -36,6 +36,9 @@
 //!   on screen and in image files.
 //! * Tangent space is `+x = +u`, `+y = +v`, `+z` out. The bitangent is `cross(N, T) * w` with the
 //!   tangent's `w = ±1` from MikkTSpace, so mirrored UVs keep their normal maps unflipped.
+//!   The fragment stage follows mikktspace.h's pixel-shader recipe: the interpolated normal and
+//!   tangent unnormalised, the bitangent rebuilt per pixel, so a map baked with the matching
+//!   sampler (relief-bake) is undone exactly ([`twin::pixel_frame`] is its CPU twin).
 //! * Heights are sampled as relief-field's bilinear surface, with the material's
 //!   [`relief_field::Edge`] rule, by the shader itself (four texel loads, not the texture unit), so
 //!   that the GPU and the CPU twin see the very same continuous surface on every adapter.
@@ -62,7 +65,7 @@
 //!
 //! ```text
 //! frame     ─▶ draw, timing, resources, pipeline, scene, gpu   (render_to_view, time_frames)
-//! readback  ─▶ draw, resources, pipeline, image, scene, gpu    (render, render_probe)
+//! readback  ─▶ draw, resources, pipeline, image, scene, gpu    (render, render_probe, render_frame)
 //! draw      ─▶ timing, uniforms, upload, scene, resources, pipeline, mesh, gpu
 //! timing    ─▶ gpu                       (FrameTime, the GPU timestamp queries)
 //! scene     ─▶ upload                    (Camera, Light, Lights, Scene)
@@ -99,7 +102,7 @@ mod upload;
 
 pub use error::RenderError;
 pub use gpu::{AdapterSummary, GPU_WAIT, Renderer, RendererOptions};
-pub use image::{ProbeImage, ProbeTexel, RgbaImage};
+pub use image::{FrameImage, FrameTexel, ProbeImage, ProbeTexel, RgbaImage};
 pub use material::{ColorMap, Material};
 pub use mesh::{DrawMesh, Vertex};
 pub use pipeline::{FeatureSet, SHADER_SOURCE, Variant, variants};

@@ -97,6 +97,8 @@ pub(crate) enum Pass {
     Color,
     /// The CPU-twin probe targets.
     Probe,
+    /// The tangent frame's probe targets (`fs_frame`).
+    Frame,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -112,7 +114,7 @@ pub struct Variant {
     pub name: String,
     /// The vertex entry point (`vs_main`).
     pub vertex_entry: &'static str,
-    /// The fragment entry point (`fs_main`, `fs_depth` or `fs_probe`).
+    /// The fragment entry point (`fs_main`, `fs_depth`, `fs_probe` or `fs_frame`).
     pub fragment_entry: &'static str,
     /// The override constants.
     pub constants: Vec<(&'static str, f64)>,
@@ -120,7 +122,7 @@ pub struct Variant {
 
 /// Every pipeline variant the renderer can create, for offline validation of [`SHADER_SOURCE`]
 /// (e.g. with `naga::back::pipeline_constants::process_overrides`): every technique with every
-/// combination of the switches that apply to it, for the colour pass and the probe pass.
+/// combination of the switches that apply to it, for the colour pass and the two probe passes.
 #[must_use]
 pub fn variants() -> Vec<Variant> {
     let mut out = Vec::new();
@@ -151,12 +153,14 @@ pub fn variants() -> Vec<Variant> {
                 constants: f.constants(),
             });
             if !f.depth_offset {
-                out.push(Variant {
-                    name: format!("{}+probe", f.name()),
-                    vertex_entry: "vs_main",
-                    fragment_entry: "fs_probe",
-                    constants: f.constants(),
-                });
+                for (tag, entry) in [("probe", "fs_probe"), ("frame", "fs_frame")] {
+                    out.push(Variant {
+                        name: format!("{}+{tag}", f.name()),
+                        vertex_entry: "vs_main",
+                        fragment_entry: entry,
+                        constants: f.constants(),
+                    });
+                }
             }
         }
     }

@@ -1,7 +1,7 @@
 //! Offscreen renders read back to the CPU: the shaded picture and the CPU-twin probe.
 
 use crate::gpu::Renderer;
-use crate::image::{ProbeImage, ProbeTexel, RgbaImage};
+use crate::image::{FrameImage, FrameTexel, ProbeImage, ProbeTexel, RgbaImage};
 use crate::pipeline::Pass;
 use crate::resources::{COLOR_FORMAT, PROBE_FORMAT, render_target};
 use crate::scene::Scene;
@@ -56,6 +56,37 @@ impl Renderer {
             })
             .collect();
         Ok(ProbeImage { width, height, texels })
+    }
+
+    /// Renders the tangent frame at every pixel: the interpolated vertex normal, the tangent sign
+    /// and the synced normal of the normal map's level 0 (`relief.wgsl`'s `fs_frame`), in 32-bit
+    /// floats, for the twin test of the shader's frame.
+    ///
+    /// # Errors
+    /// As [`Renderer::render`].
+    pub fn render_frame(&self, scene: &Scene, width: u32, height: u32) -> Result<FrameImage, RenderError> {
+        self.check_size(width, height)?;
+        let a = render_target(&self.device, PROBE_FORMAT, width, height);
+        let b = render_target(&self.device, PROBE_FORMAT, width, height);
+        let (va, vb) = (a.create_view(&Default::default()), b.create_view(&Default::default()));
+        let planes = self.scoped("frame render", || {
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            self.encode_scene(&mut encoder, scene, Pass::Frame, PROBE_FORMAT, &[&va, &vb], width, height, None)?;
+            self.read_back(encoder, &[&a, &b], 16)
+        })??;
+        let fa: &[f32] = bytemuck::cast_slice(&planes[0]);
+        let fb: &[f32] = bytemuck::cast_slice(&planes[1]);
+        let texels = fa
+            .chunks_exact(4)
+            .zip(fb.chunks_exact(4))
+            .map(|(p, q)| FrameTexel {
+                covered: q[3] >= 0.0,
+                normal: glam::Vec3::new(p[0], p[1], p[2]),
+                sign: p[3],
+                vertex_normal: glam::Vec3::new(q[0], q[1], q[2]),
+            })
+            .collect();
+        Ok(FrameImage { width, height, texels })
     }
 
     /// Copies textures into one mappable buffer each, waits, and returns their rows unpadded.

@@ -62,6 +62,8 @@ const NO_TWIN: &[(&str, &str)] = &[
     ("fs_main", "entry point: shade's colour, held by the shaded-image comparison"),
     ("fs_depth", "entry point: shade's colour and the hit's depth (the golden images)"),
     ("fs_probe", "entry point: writes shade's answers as bits for the twin tests"),
+    ("fs_frame", "entry point: writes the pixel frame's inputs and synced normal as bits for the frame twin test"),
+    ("unit", "plumbing: a normalisation that cannot overflow, inside pixel_frame's and synced_normal's twins"),
 ];
 
 /// Every `fn` of the shader with the twins named in the comment lines right above it (between

@@ -208,3 +208,114 @@ fn horizon_shadows_match_their_cpu_twin() {
     }
     assert!(any_shadow > 100, "the low lights must actually cast horizon shadows ({any_shadow} pixels)");
 }
+
+/// One triangle whose vertex normals and tangents the frame test chooses freely (non-unit,
+/// zero, along each other), drawn with `model`.
+struct FrameCase {
+    name: &'static str,
+    normals: [Vec3; 3],
+    tangents: [glam::Vec4; 3],
+    model: Mat4,
+    eye: Vec3,
+    /// Whether the interpolated frame is well formed (the recipe's own vectors), or degenerate
+    /// (the orthonormal fallback) at every pixel.
+    synced: bool,
+}
+
+/// rounds to the nearest f16, as the normal map's upload does (for normal-range values).
+fn f16_round(x: f32) -> f32 {
+    let b = x.to_bits();
+    f32::from_bits((b + 0x0fff + ((b >> 13) & 1)) & !0x1fff)
+}
+
+#[test]
+fn the_pixel_frame_matches_its_cpu_twin() {
+    use glam::{Mat3, Vec4};
+    use relief_render::twin::{pixel_frame, synced_normal};
+    let Some(r) = common::renderer("frame twin") else { return };
+    if !common::probe_supported(&r) {
+        return;
+    }
+    let tag = r.adapter_info().file_tag();
+    // A constant normal map whose texel the f16 texture holds exactly (its length is 1 within
+    // 1e-4, as a stored map's must be), tilted in x and y.
+    let texel = Vec3::new(0.375, -0.25, f16_round((1.0f32 - 0.375 * 0.375 - 0.25 * 0.25).sqrt()));
+    let map = relief_normal::NormalMap::from_stored(4, 4, vec![texel; 16]).unwrap();
+    let nt = texel.normalize();
+    let material = r.upload_material(&Material { normal_map: Some(map), ..Material::default() }).unwrap();
+    let bent = [Vec3::new(0.2, 0.1, 1.5), Vec3::new(-0.5, 0.3, 0.7), Vec3::new(0.1, -0.6, 1.1)];
+    let skewed = |w: f32| [Vec4::new(1.3, 0.2, 0.1, w), Vec4::new(0.6, -0.4, 0.2, w), Vec4::new(0.9, 0.5, -0.3, w)];
+    let cases = [
+        FrameCase { name: "unnormalised", normals: bent, tangents: skewed(1.0), model: Mat4::IDENTITY, eye: Vec3::new(0.0, 0.0, 3.0), synced: true },
+        FrameCase {
+            name: "sign -1, rotated and scaled by 3",
+            normals: bent,
+            tangents: skewed(-1.0),
+            model: Mat4::from_rotation_z(0.4) * Mat4::from_scale(Vec3::splat(3.0)),
+            eye: Vec3::new(0.0, 0.0, 9.0),
+            synced: true,
+        },
+        FrameCase {
+            name: "mirrored by the model",
+            normals: bent,
+            tangents: skewed(1.0),
+            model: Mat4::from_rotation_x(0.3) * Mat4::from_scale(Vec3::new(-2.0, 2.0, 2.0)),
+            // The mirror turns the triangle's winding: its front face looks down -z.
+            eye: Vec3::new(0.0, 0.0, -6.0),
+            synced: true,
+        },
+        FrameCase { name: "zero normals", normals: [Vec3::ZERO; 3], tangents: [Vec4::new(1.0, 0.0, 0.0, 1.0); 3], model: Mat4::IDENTITY, eye: Vec3::new(0.0, 0.0, 3.0), synced: false },
+        FrameCase {
+            name: "tangent along the normal",
+            normals: [Vec3::new(0.0, 0.0, 2.0); 3],
+            tangents: [Vec4::new(0.0, 0.0, 1.0, 1.0); 3],
+            model: Mat4::IDENTITY,
+            eye: Vec3::new(0.0, 0.0, 3.0),
+            synced: false,
+        },
+        FrameCase { name: "zero tangents", normals: bent, tangents: [Vec4::ZERO; 3], model: Mat4::IDENTITY, eye: Vec3::new(0.0, 0.0, 3.0), synced: false },
+    ];
+    for c in &cases {
+        let positions = [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(0.0, 1.2, 0.0)];
+        let uvs = [glam::Vec2::new(0.0, 0.0), glam::Vec2::new(1.0, 0.0), glam::Vec2::new(0.5, 1.0)];
+        let mesh = DrawMesh::from_attributes(&positions, &c.normals, &c.tangents, &uvs, vec![0, 1, 2]).unwrap();
+        let mut s = Scene::new(Camera::looking_at(c.eye, Vec3::ZERO), Lights::default());
+        s.add(r.upload_mesh(&mesh).unwrap(), material.clone(), c.model);
+        let frame = r.render_frame(&s, SIZE, SIZE).unwrap();
+        // The vertex stage's vectors, as vs_main transforms them: the scale taken out.
+        let lin = Mat3::from_mat4(c.model);
+        let scale = lin.determinant().abs().cbrt();
+        let handedness = if lin.determinant() < 0.0 { -1.0 } else { 1.0 };
+        let normals = c.normals.map(|n| lin.inverse().transpose() * n * scale);
+        let tangents = c.tangents.map(|t| lin * t.truncate() / scale);
+        let sign = if c.tangents[0].w < 0.0 { -handedness } else { handedness };
+        // Where the three normals are independent, the interpolated normal gives the pixel's
+        // barycentrics, and with them its tangent; else the case's tangents are all one.
+        let basis = Mat3::from_cols(normals[0], normals[1], normals[2]);
+        let independent = basis.determinant().abs() > 1e-3;
+        assert!(independent || tangents.iter().all(|t| *t == tangents[0]), "{}: cannot know the tangent", c.name);
+        let (mut n, mut worst, mut worst_bary) = (0usize, 0f32, 0f32);
+        for p in frame.texels.iter().filter(|p| p.covered) {
+            n += 1;
+            let vt = if independent {
+                let b = basis.inverse() * p.vertex_normal;
+                worst_bary = worst_bary.max((b.x + b.y + b.z - 1.0).abs()).max((-b.min_element()).max(0.0));
+                tangents[0] * b.x + tangents[1] * b.y + tangents[2] * b.z
+            } else {
+                tangents[0]
+            };
+            assert_eq!(p.sign, sign, "[{tag}] {}: the pixel's sign", c.name);
+            let f = pixel_frame(p.vertex_normal, vt, p.sign);
+            assert_eq!(f.synced, c.synced, "[{tag}] {}: vN {} vT {vt}", c.name, p.vertex_normal);
+            let cpu = synced_normal(&f, nt);
+            assert!(p.normal.is_finite() && (p.normal.length() - 1.0).abs() < 1e-4, "[{tag}] {}: shader normal {}", c.name, p.normal);
+            worst = worst.max((cpu - p.normal).abs().max_element());
+        }
+        eprintln!("frame twin {:<32}: {n} px, worst |n - twin| {worst:.2e}, barycentric slack {worst_bary:.2e}", c.name);
+        assert!(n > 200, "[{tag}] {}: the triangle covers {n} pixels", c.name);
+        // The barycentrics from the interpolated normal sum to 1 and stay in the triangle only
+        // if the vertex stage handed over exactly the vectors above (scale removed, unnormalised).
+        assert!(worst_bary < 2e-3, "[{tag}] {}: the interpolated normals are not the vertex normals' blend ({worst_bary})", c.name);
+        assert!(worst < 1e-4, "[{tag}] {}: the shader's synced normal is {worst} from the CPU twin's", c.name);
+    }
+}

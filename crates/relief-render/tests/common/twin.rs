@@ -18,6 +18,8 @@ pub enum HeldBy {
     Horizon,
     /// The parallax twin test's shaded images, by FLIP against the CPU's Blinn-Phong.
     Shading,
+    /// `the_pixel_frame_matches_its_cpu_twin`: the synced normal per pixel (`render_frame`).
+    Frame,
 }
 
 /// One WGSL function of `shaders/relief.wgsl` and its CPU twin, as the shader names it
@@ -39,7 +41,7 @@ const fn pair(wgsl: &'static str, cpu: &'static str, held_by: HeldBy) -> Pair {
 /// Every shader function with a CPU twin (`tests/shaders.rs` checks this list against the
 /// shader's comments, both ways).
 pub const PAIRS: &[Pair] = {
-    use HeldBy::{Horizon, Parallax, Shading};
+    use HeldBy::{Frame, Horizon, Parallax, Shading};
     const fn tech(t: Technique) -> HeldBy {
         HeldBy::Technique(t)
     }
@@ -85,6 +87,8 @@ pub const PAIRS: &[Pair] = {
         pair("horizon_value", "relief_horizon::HorizonMap::sample_bilinear", Horizon),
         pair("horizon_shadow", "relief_horizon::eval::shadow", Horizon),
         pair("shade", "relief_render::twin::blinn_phong", Shading),
+        pair("pixel_frame", "relief_render::twin::pixel_frame", Frame),
+        pair("synced_normal", "relief_render::twin::synced_normal", Frame),
     ]
 };
 

@@ -1,0 +1,23 @@
+//! Bakes over a mesh, not only over a plane.
+//!
+//! Every stage crate (relief-normal, relief-parallax, relief-horizon) bakes a height field on the
+//! flat unit square of UV space. A model people bring is curved and its UV layout is stretched,
+//! cut into islands and sometimes overlapping; a bake that is exact on the plane is then only
+//! approximate. This crate bakes *on the mesh*:
+//!
+//! * [`atlas`]: the texel atlas of a mesh's UV layout. Every texel centre covered by a triangle
+//!   gets that triangle, its barycentrics and the surface point and tangent frame interpolated as
+//!   the renderer interpolates them; texels outside every island get a gutter (dilation) so
+//!   bilinear filtering and mips never read background. Overlapping islands and zero-area UV
+//!   triangles are reported.
+//!
+//! The crate sits in layer 3, beside relief-render: it depends on the stage crates for their
+//! product types and on relief-truth for its watertight ray-query `Scene` (infrastructure tested
+//! on its own), but builds its own displaced geometry and its own searches, so relief-truth stays
+//! the independent ground truth that scores these bakes.
+//!
+//! UVs are in relief's convention (relief-field's crate docs): texel `(i, j)` has its centre at
+//! `((i + 0.5) / width, (j + 0.5) / height)`, row 0 at `v = 0`.
+#![deny(missing_docs)]
+
+pub mod atlas;

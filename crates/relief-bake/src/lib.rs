@@ -10,6 +10,8 @@
 //!   the renderer interpolates them; texels outside every island get a gutter (dilation) so
 //!   bilinear filtering and mips never read background. Overlapping islands and zero-area UV
 //!   triangles are reported.
+//! * [`normals`]: normal maps baked from a detailed mesh onto a low-poly one's atlas, in the low
+//!   mesh's MikkTSpace frame with the exact inverse of the renderer's transform.
 //!
 //! The crate sits in layer 3, beside relief-render: it depends on the stage crates for their
 //! product types and on relief-truth for its watertight ray-query `Scene` (infrastructure tested
@@ -21,3 +23,4 @@
 #![deny(missing_docs)]
 
 pub mod atlas;
+pub mod normals;

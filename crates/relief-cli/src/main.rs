@@ -33,6 +33,8 @@ enum Command {
     Horizon(cmd::horizon::Args),
     /// Print what rendering a scene would bake (and what is cached) and which pipeline variants it needs.
     Plan(cmd::plan::Args),
+    /// Bake a high-poly model's normals into a low-poly model's UV layout and MikkTSpace frame.
+    BakeNormals(cmd::bake_normals::Args),
     /// Bake exactly the maps a technique needs, as PNG/EXR with a JSON manifest, for engines.
     Bake(cmd::bake::Args),
     /// Render a scene to a PNG: plan it, bake what the cache lacks, draw it on the GPU.
@@ -63,6 +65,7 @@ fn main() -> ExitCode {
         Command::Horizon(args) => cmd::horizon::run(args),
         Command::Plan(args) => cmd::plan::run(args),
         Command::Bake(args) => cmd::bake::run(args),
+        Command::BakeNormals(args) => cmd::bake_normals::run(args),
         Command::Render(args) => cmd::render::run(args),
         Command::Demo(args) => cmd::demo::run(args),
         Command::View(args) => cmd::view::run(args),

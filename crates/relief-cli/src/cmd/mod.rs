@@ -3,6 +3,7 @@
 
 pub mod args;
 pub mod bake;
+pub mod bake_normals;
 pub mod demo;
 pub mod height;
 pub mod horizon;

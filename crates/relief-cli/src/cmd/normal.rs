@@ -119,7 +119,7 @@ pub(crate) fn extension(path: &Path) -> String {
 }
 
 /// The format `--format` or the extension implies, refusing a mismatch (a usage error).
-fn output_format(path: &Path, format: Option<FormatArg>) -> Result<FormatArg, CliError> {
+pub(crate) fn output_format(path: &Path, format: Option<FormatArg>) -> Result<FormatArg, CliError> {
     let ext = extension(path);
     match (ext.as_str(), format) {
         ("png", None) => Ok(FormatArg::Png8),
@@ -136,7 +136,7 @@ fn output_format(path: &Path, format: Option<FormatArg>) -> Result<FormatArg, Cl
 }
 
 /// Encodes a normal map as a raster `relief-io` writes, with its file encoding.
-fn to_raster(map: &NormalMap, format: FormatArg, y: YConvention) -> Result<(Raster, Encoding), CliError> {
+pub(crate) fn to_raster(map: &NormalMap, format: FormatArg, y: YConvention) -> Result<(Raster, Encoding), CliError> {
     let (enc, file_enc) = match format {
         FormatArg::Png8 => (NormalEncoding::Rgb8, Encoding::U8),
         FormatArg::Png16 => (NormalEncoding::Rgb16, Encoding::U16),

@@ -134,7 +134,7 @@ mod tests {
 
     #[test]
     fn degenerate_frames_fall_back_to_an_orthonormal_one_and_never_nan() {
-        let nt = Vec3::new(0.5, 0.5, 0.7071).normalize();
+        let nt = Vec3::new(0.5, 0.5, 0.7).normalize();
         let huge = Vec3::splat(1e30);
         for (vn, vt) in [
             (Vec3::ZERO, Vec3::X),

@@ -94,3 +94,43 @@ fn bad_input_is_one_line_a_failure_and_no_output() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains(": 64 missed the high mesh"), "{}", String::from_utf8_lossy(&o.stdout));
 }
+
+#[test]
+fn the_low_models_own_tangents_are_used_and_mikktspaces_are_the_same() {
+    // A smooth sphere baked from a faceted one (a map that depends on the frame), once from a
+    // file with MikkTSpace TANGENTs written in and once from one without (the program computes
+    // them): the same map, texel for texel. With other tangents in the file (relief's fast
+    // method) the map changes: the file's frame is the one used.
+    let d = dir("tangents");
+    let (plain, mikk, fast, high) = (d.join("low.glb"), d.join("low-mikk.glb"), d.join("low-fast.glb"), d.join("high.glb"));
+    let sphere = shapes::uv_sphere(12, 6);
+    GltfFile::from_primitives(&[PrimitiveSpec::new(&sphere)]).write(&plain).unwrap();
+    // The faceted sphere: every triangle its own vertices with its face normal.
+    let mut facets = relief_tangent::Mesh { faces: relief_tangent::Faces::Triangles, ..Default::default() };
+    for c in sphere.triangulated().chunks_exact(3) {
+        let p = [0, 1, 2].map(|k| glam::Vec3::from(sphere.positions[c[k] as usize]));
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+        for &i in c {
+            facets.indices.push(facets.positions.len() as u32);
+            facets.positions.push(sphere.positions[i as usize]);
+            facets.normals.push(n.to_array());
+            facets.uvs.push(sphere.uvs[i as usize]);
+        }
+    }
+    GltfFile::from_primitives(&[PrimitiveSpec::new(&facets)]).write(&high).unwrap();
+    for (path, method) in [(&mikk, relief_tangent::Method::MikkTSpace), (&fast, relief_tangent::Method::Fast)] {
+        let mut f = GltfFile::read(&plain).unwrap();
+        f.add_tangents(relief_io::gltf::TangentOptions { method, keep_existing: false, all_primitives: true }).unwrap();
+        f.write(path).unwrap();
+    }
+    let bake = |low: &Path, name: &str| {
+        let out = d.join(name);
+        let o = relief(&[os("bake-normals"), low.as_os_str(), high.as_os_str(), os("-o"), out.as_os_str(), os("--size"), os("32"), os("--format"), os("png16")]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        relief_io::read_raster(&out, &relief_io::Limits::default()).unwrap().data
+    };
+    let a = bake(&plain, "a.png");
+    assert!(a.chunks_exact(3).any(|p| (p[0] - 0.5).abs() > 0.05), "the faceted normals must lean in the map");
+    assert_eq!(a, bake(&mikk, "b.png"));
+    assert_ne!(a, bake(&fast, "c.png"));
+}

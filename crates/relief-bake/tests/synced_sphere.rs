@@ -11,6 +11,9 @@
 //!   baked from the faceted one renders like the faceted one: the renderer undoes the bake, per
 //!   pixel (the frame probe's normals) and in the picture.
 //!
+//! * The textbook case of a synced tangent basis: a cube with smoothed (corner-averaged) normals
+//!   wearing the map baked from the hard-edged cube has the hard cube's normals at every pixel.
+//!
 //! The views are close enough that the sphere fills the picture (no background dilutes a mean,
 //! no silhouette adds to it), and the lights come from near the eye, so that the shader's
 //! polygon-plane term (which fades a light below the interpolated normal's plane, whatever the
@@ -91,6 +94,11 @@ fn render(r: &Renderer, mesh: &DrawMesh, material: &Material, eye: Vec3) -> Rgba
     img
 }
 
+/// The angle between two vectors in degrees, accurate near 0 (acos of a dot product is not).
+fn angle(a: Vec3, b: Vec3) -> f32 {
+    a.cross(b).length().atan2(a.dot(b)).to_degrees()
+}
+
 fn flip(a: &RgbaImage, b: &RgbaImage) -> f32 {
     Flip::compare(a, b).unwrap().mean()
 }
@@ -168,7 +176,7 @@ fn on_one_geometry_the_renderer_undoes_the_bake() {
             let Some(t) = facet else { continue };
             let [a, b, c] = [0, 1, 2].map(|k| corner(t, k));
             let n = (b - a).cross(c - a).normalize();
-            angles.push(p.normal.dot(n).clamp(-1.0, 1.0).acos().to_degrees());
+            angles.push(angle(p.normal, n));
         }
         angles.sort_by(f32::total_cmp);
         let at = |f: f32| angles[((angles.len() - 1) as f32 * f) as usize];
@@ -177,5 +185,54 @@ fn on_one_geometry_the_renderer_undoes_the_bake() {
         // Within a texel of a facet's edge the bilinear map blends two facets; elsewhere the
         // synced frame gives the facet's normal back to the map's own precision.
         assert!(at(0.5) < 0.01 && at(0.9) < 0.2, "[{tag}] {name}: median {} p90 {} degrees", at(0.5), at(0.9));
+    }
+}
+
+#[test]
+fn a_smoothed_cube_wearing_the_hard_cubes_map_has_its_normals_at_every_pixel() {
+    let Some(r) = renderer() else { return };
+    let tag = r.adapter_info().file_tag();
+    // The cube's six faces laid out on a 3 x 2 grid of the atlas, a margin around each.
+    let mut hard = shapes::cube();
+    for (k, uv) in hard.uvs.iter_mut().enumerate() {
+        let f = (k / 4) as f32;
+        let (col, row) = (f % 3.0, (f / 3.0).floor());
+        *uv = [(col + 0.1 + 0.8 * uv[0]) / 3.0, (row + 0.1 + 0.8 * uv[1]) / 2.0];
+    }
+    // Smoothed: each corner's normal the average of its three faces', along the corner.
+    let mut soft = hard.clone();
+    for (n, p) in soft.normals.iter_mut().zip(&soft.positions) {
+        *n = Vec3::from(*p).normalize().to_array();
+    }
+    let soft = split(&soft);
+    let b = bake(&soft, &hard, &NormalBakeOptions::new(256, 256)).unwrap();
+    assert_eq!((b.report.misses, b.report.degenerate_frames, b.report.atlas.overlapping_texels), (0, 0, 0), "{:?}", b.report);
+    let mapped = Material { normal_map: Some(b.map), ..Material::default() };
+    let mesh = draw(&soft);
+    for eye in [Vec3::new(1.0, 0.8, 1.3), Vec3::new(-1.2, -0.7, 1.1)] {
+        let eye = eye.normalize() * 3.0;
+        let probe = r.render_frame(&scene(&r, &mesh, &mapped, eye), SIZE, SIZE).unwrap();
+        let mut angles = Vec::new();
+        for p in probe.texels.iter().filter(|p| p.covered) {
+            // The face: the dominant axis of the interpolated corner normal (1/sqrt 3 along the
+            // face's axis everywhere on it, less along the others).
+            let v = p.vertex_normal;
+            let a = v.abs();
+            let face = if a.x >= a.y && a.x >= a.z {
+                Vec3::X * v.x.signum()
+            } else if a.y >= a.z {
+                Vec3::Y * v.y.signum()
+            } else {
+                Vec3::Z * v.z.signum()
+            };
+            angles.push(angle(p.normal, face));
+        }
+        angles.sort_by(f32::total_cmp);
+        let at = |f: f32| angles[((angles.len() - 1) as f32 * f) as usize];
+        eprintln!("synced cube [{tag}] eye {eye:.2}: synced normal vs the hard face's, {} px: median {:.4} deg, p90 {:.4}, p99 {:.4}", angles.len(), at(0.5), at(0.9), at(0.99));
+        assert!(angles.len() > 2000, "the cube covers {} pixels", angles.len());
+        // The smoothed normals lean up to 55 degrees off the faces; the map turns them back to
+        // the map's precision, except within a texel of an edge (bilinear blends two faces).
+        assert!(at(0.5) < 0.01 && at(0.9) < 0.05, "[{tag}] median {} p90 {} degrees", at(0.5), at(0.9));
     }
 }

@@ -56,7 +56,11 @@ impl AtlasOptions {
     /// A `width` x `height` atlas with the default gutter.
     #[must_use]
     pub const fn new(width: u32, height: u32) -> Self {
-        Self { width, height, gutter: Self::DEFAULT_GUTTER }
+        Self {
+            width,
+            height,
+            gutter: Self::DEFAULT_GUTTER,
+        }
     }
 }
 
@@ -129,7 +133,9 @@ pub enum AtlasError {
         uvs: usize,
     },
     /// The mesh has no normals (or fewer than positions).
-    #[error("the mesh has {positions} positions but {normals} normals: an atlas needs a normal per vertex")]
+    #[error(
+        "the mesh has {positions} positions but {normals} normals: an atlas needs a normal per vertex"
+    )]
     NoNormals {
         /// Positions.
         positions: usize,
@@ -175,6 +181,8 @@ pub struct Atlas {
     width: u32,
     height: u32,
     samples: Vec<Option<TexelSample>>,
+    /// Per covered texel, its texel coordinates in its triangle's own UV tile (not wrapped).
+    pub(crate) unwrapped: Vec<[i64; 2]>,
     report: AtlasReport,
 }
 
@@ -215,7 +223,13 @@ impl Atlas {
         report.covered = samples.iter().filter(|s| s.is_some()).count();
         report.overlapping_texels = overlap.iter().filter(|&&o| o).count();
         report.gutter = dilate(&mut samples, &unwrapped, &corners, w, h, options.gutter);
-        Ok(Self { width: w, height: h, samples, report })
+        Ok(Self {
+            width: w,
+            height: h,
+            samples,
+            unwrapped,
+            report,
+        })
     }
 
     /// Columns.
@@ -259,10 +273,15 @@ impl Atlas {
     /// [`AtlasError::Overlapping`] or [`AtlasError::ZeroArea`].
     pub fn check_overlaps(&self) -> Result<(), AtlasError> {
         if self.report.overlapping_texels > 0 {
-            return Err(AtlasError::Overlapping { texels: self.report.overlapping_texels });
+            return Err(AtlasError::Overlapping {
+                texels: self.report.overlapping_texels,
+            });
         }
         if let Some(&first) = self.report.zero_area_triangles.first() {
-            return Err(AtlasError::ZeroArea { count: self.report.zero_area_triangles.len(), first });
+            return Err(AtlasError::ZeroArea {
+                count: self.report.zero_area_triangles.len(),
+                first,
+            });
         }
         Ok(())
     }
@@ -271,24 +290,44 @@ impl Atlas {
 fn check(mesh: &SplitMesh, options: &AtlasOptions) -> Result<(), AtlasError> {
     let (w, h) = (options.width, options.height);
     if w == 0 || h == 0 {
-        return Err(AtlasError::ZeroSize { width: w, height: h });
+        return Err(AtlasError::ZeroSize {
+            width: w,
+            height: h,
+        });
     }
     if u64::from(w) * u64::from(h) > MAX_TEXELS {
-        return Err(AtlasError::TooLarge { width: w, height: h, max: MAX_TEXELS });
+        return Err(AtlasError::TooLarge {
+            width: w,
+            height: h,
+            max: MAX_TEXELS,
+        });
     }
     let m = &mesh.mesh;
     let n = m.positions.len();
     if m.uvs.len() != n || (n > 0 && m.uvs.is_empty()) {
-        return Err(AtlasError::NoUvs { positions: n, uvs: m.uvs.len() });
+        return Err(AtlasError::NoUvs {
+            positions: n,
+            uvs: m.uvs.len(),
+        });
     }
     if m.normals.len() != n {
-        return Err(AtlasError::NoNormals { positions: n, normals: m.normals.len() });
+        return Err(AtlasError::NoNormals {
+            positions: n,
+            normals: m.normals.len(),
+        });
     }
     if mesh.tangents.len() != n {
-        return Err(AtlasError::Tangents { positions: n, tangents: mesh.tangents.len() });
+        return Err(AtlasError::Tangents {
+            positions: n,
+            tangents: mesh.tangents.len(),
+        });
     }
     m.validate().map_err(AtlasError::Mesh)?;
-    if let Some(v) = mesh.tangents.iter().position(|t| !t.iter().all(|c| c.is_finite())) {
+    if let Some(v) = mesh
+        .tangents
+        .iter()
+        .position(|t| !t.iter().all(|c| c.is_finite()))
+    {
         return Err(AtlasError::NonFiniteTangent(v));
     }
     Ok(())
@@ -307,7 +346,10 @@ pub(crate) struct Corners<'m> {
 
 impl<'m> Corners<'m> {
     pub(crate) fn new(mesh: &'m SplitMesh) -> Self {
-        Self { mesh, tris: mesh.mesh.triangulated() }
+        Self {
+            mesh,
+            tris: mesh.mesh.triangulated(),
+        }
     }
 
     /// Triangles.
@@ -322,7 +364,8 @@ impl<'m> Corners<'m> {
 
     /// The UVs of triangle `t`.
     pub(crate) fn uvs(&self, t: usize) -> [Vec2; 3] {
-        self.vertices(t).map(|v| Vec2::from(self.mesh.mesh.uvs[v as usize]))
+        self.vertices(t)
+            .map(|v| Vec2::from(self.mesh.mesh.uvs[v as usize]))
     }
 
     /// The attributes of triangle `t` interpolated with `bary` (the gutter flag false, the
@@ -331,11 +374,14 @@ impl<'m> Corners<'m> {
         let v = self.vertices(t);
         let m = &self.mesh.mesh;
         let lerp3 = |a: &[[f32; 3]]| {
-            Vec3::from(a[v[0] as usize]) * bary.x + Vec3::from(a[v[1] as usize]) * bary.y + Vec3::from(a[v[2] as usize]) * bary.z
+            Vec3::from(a[v[0] as usize]) * bary.x
+                + Vec3::from(a[v[1] as usize]) * bary.y
+                + Vec3::from(a[v[2] as usize]) * bary.z
         };
         let uv = v.map(|k| Vec2::from(m.uvs[k as usize]));
         let tan = v.map(|k| Vec4::from(self.mesh.tangents[k as usize]));
-        let txyz = tan[0].truncate() * bary.x + tan[1].truncate() * bary.y + tan[2].truncate() * bary.z;
+        let txyz =
+            tan[0].truncate() * bary.x + tan[1].truncate() * bary.y + tan[2].truncate() * bary.z;
         let sign = if tan[0].w < 0.0 { -1.0 } else { 1.0 };
         TexelSample {
             triangle: t as u32,
@@ -353,7 +399,11 @@ impl<'m> Corners<'m> {
 /// The edge function of the edge `a -> b` at `p`, positive on its left, computed with the edge's
 /// endpoints in canonical order so that the edge `b -> a` gives exactly the negated value.
 fn edge(a: DVec2, b: DVec2, p: DVec2) -> f64 {
-    let (lo, hi, sign) = if (a.x, a.y) <= (b.x, b.y) { (a, b, 1.0) } else { (b, a, -1.0) };
+    let (lo, hi, sign) = if (a.x, a.y) <= (b.x, b.y) {
+        (a, b, 1.0)
+    } else {
+        (b, a, -1.0)
+    };
     sign * ((hi.x - lo.x) * (p.y - lo.y) - (hi.y - lo.y) * (p.x - lo.x))
 }
 
@@ -389,7 +439,11 @@ pub(crate) fn raster(uv: [Vec2; 3], w: u32, h: u32, mut visit: impl FnMut(i64, i
         for i in first(lo.x)..=last(hi.x) {
             let c = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
             // e[k] is the edge opposite corner k: its barycentric weight.
-            let e = [edge(p[1], p[2], c), edge(p[2], p[0], c), edge(p[0], p[1], c)];
+            let e = [
+                edge(p[1], p[2], c),
+                edge(p[2], p[0], c),
+                edge(p[0], p[1], c),
+            ];
             if (0..3).all(|k| e[k] > 0.0 || (e[k] == 0.0 && own[k])) {
                 let sum = e[0] + e[1] + e[2];
                 let mut bary = [0.0f32; 3];
@@ -410,7 +464,11 @@ pub(crate) fn nearest_in_triangle(uv: [Vec2; 3], p: Vec2) -> Vec3 {
     let cross = |u: DVec2, v: DVec2| u.x * v.y - u.y * v.x;
     let area = cross(b - a, c - a);
     if area.abs() > 0.0 {
-        let l = [cross(c - b, p - b) / area, cross(a - c, p - c) / area, cross(b - a, p - a) / area];
+        let l = [
+            cross(c - b, p - b) / area,
+            cross(a - c, p - c) / area,
+            cross(b - a, p - a) / area,
+        ];
         if l.iter().all(|&x| x >= 0.0) {
             return Vec3::new(l[0] as f32, l[1] as f32, l[2] as f32);
         }
@@ -421,7 +479,11 @@ pub(crate) fn nearest_in_triangle(uv: [Vec2; 3], p: Vec2) -> Vec3 {
         let (s, e) = ([a, b, c][k0], [a, b, c][k1]);
         let d = e - s;
         let len2 = d.length_squared();
-        let t = if len2 > 0.0 { ((p - s).dot(d) / len2).clamp(0.0, 1.0) } else { 0.0 };
+        let t = if len2 > 0.0 {
+            ((p - s).dot(d) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let dist = (s + d * t - p).length_squared();
         if dist < best.0 {
             let mut l = [0.0f32; 3];
@@ -445,8 +507,14 @@ fn dilate(
 ) -> usize {
     let (wi, hi) = (i64::from(w), i64::from(h));
     // source[k] = the covered texel texel k copies, for every texel reached so far.
-    let mut source: Vec<u32> = samples.iter().enumerate().map(|(k, s)| if s.is_some() { k as u32 } else { u32::MAX }).collect();
-    let mut front: Vec<usize> = (0..samples.len()).filter(|&k| samples[k].is_some()).collect();
+    let mut source: Vec<u32> = samples
+        .iter()
+        .enumerate()
+        .map(|(k, s)| if s.is_some() { k as u32 } else { u32::MAX })
+        .collect();
+    let mut front: Vec<usize> = (0..samples.len())
+        .filter(|&k| samples[k].is_some())
+        .collect();
     let mut made = 0;
     for _ in 0..gutter {
         let mut next = Vec::new();

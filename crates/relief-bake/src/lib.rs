@@ -10,6 +10,11 @@
 //!   the renderer interpolates them; texels outside every island get a gutter (dilation) so
 //!   bilinear filtering and mips never read background. Overlapping islands and zero-area UV
 //!   triangles are reported.
+//! * [`displaced`]: the mesh displaced along its normals by the height field, built at texel
+//!   resolution island by island, and the horizon search on it (a climb of closest-hit rays on
+//!   relief-truth's watertight `Scene`).
+//! * [`horizon`]: mesh-exact horizon maps in relief-horizon's `HorizonMap` (the renderer reads
+//!   them unchanged) and ambient occlusion from the same queries.
 //!
 //! The crate sits in layer 3, beside relief-render: it depends on the stage crates for their
 //! product types and on relief-truth for its watertight ray-query `Scene` (infrastructure tested
@@ -21,3 +26,7 @@
 #![deny(missing_docs)]
 
 pub mod atlas;
+pub mod displaced;
+pub mod horizon;
+
+pub use displaced::{BakeError, DisplacedMesh, WorldScale};

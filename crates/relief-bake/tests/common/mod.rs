@@ -15,9 +15,13 @@ fn patch(m: &mut Mesh, origin: [f32; 2], size: f32, uv0: [f32; 2], uv1: [f32; 2]
     for j in 0..=n {
         for i in 0..=n {
             let (s, t) = (i as f32 / n as f32, j as f32 / n as f32);
-            m.positions.push([origin[0] + s * size, origin[1] + t * size, 0.0]);
+            m.positions
+                .push([origin[0] + s * size, origin[1] + t * size, 0.0]);
             m.normals.push([0.0, 0.0, 1.0]);
-            m.uvs.push([uv0[0] + s * (uv1[0] - uv0[0]), uv0[1] + t * (uv1[1] - uv0[1])]);
+            m.uvs.push([
+                uv0[0] + s * (uv1[0] - uv0[0]),
+                uv0[1] + t * (uv1[1] - uv0[1]),
+            ]);
         }
     }
     for j in 0..n {
@@ -42,4 +46,67 @@ pub fn islands() -> Mesh {
     patch(&mut m, [3.0, 0.0], 1.0, [0.35, 0.6], [0.65, 0.9], 3);
     m.faces = Faces::Triangles;
     m
+}
+
+/// The base mesh of relief-truth's displaced sphere for a `w x h` field (its own construction,
+/// not relief-truth's code): radius `radius`, the field `repeat_u` times around, z up; one vertex
+/// per texel centre `((i + 0.5) / w, (j + 0.5) / h)` for `i` in `0..=repeat_u * w` (the seam
+/// column repeated at the end) and `j` in `0..h`, cells split along `+u +v`, a fan of triangles
+/// to a pole vertex per column at each pole. Normals are the sphere's, tangents point east
+/// (`+u`), w = +1: the frame relief-truth measures in.
+pub fn truth_sphere(w: u32, h: u32, radius: f32, repeat_u: u32) -> SplitMesh {
+    use std::f32::consts::{PI, TAU};
+    let cols = repeat_u * w + 1;
+    let mut m = Mesh::default();
+    let mut tangents = Vec::new();
+    let mut vertex = |m: &mut Mesh, u: f32, v: f32| {
+        let (lon, lat) = (TAU * u / repeat_u as f32, PI * (v - 0.5));
+        let (so, co) = lon.sin_cos();
+        let (sa, ca) = lat.sin_cos();
+        let n = [ca * co, ca * so, sa];
+        m.positions.push(n.map(|c| c * radius));
+        m.normals.push(n);
+        m.uvs.push([u, v]);
+        tangents.push([-so, co, 0.0, 1.0]);
+    };
+    for j in 0..h {
+        for i in 0..cols {
+            vertex(
+                &mut m,
+                (i as f32 + 0.5) / w as f32,
+                (j as f32 + 0.5) / h as f32,
+            );
+        }
+    }
+    let poles = m.positions.len() as u32;
+    for (k, v) in [0.0f32, 1.0].into_iter().enumerate() {
+        for i in 0..cols - 1 {
+            vertex(&mut m, (i as f32 + 1.0) / w as f32, v);
+            // Exactly on the axis (cos(+-pi/2) is not 0 in f32).
+            let p = m.positions.len() - 1;
+            m.positions[p] = [0.0, 0.0, if k == 0 { -radius } else { radius }];
+            m.normals[p] = [0.0, 0.0, if k == 0 { -1.0 } else { 1.0 }];
+        }
+    }
+    let at = |i: u32, j: u32| j * cols + i;
+    for j in 0..h - 1 {
+        for i in 0..cols - 1 {
+            let (v00, v10, v01, v11) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
+            m.indices.extend_from_slice(&[v00, v10, v11, v00, v11, v01]);
+        }
+    }
+    for i in 0..cols - 1 {
+        m.indices
+            .extend_from_slice(&[at(i, 0), poles + i, at(i + 1, 0)]);
+        m.indices
+            .extend_from_slice(&[at(i, h - 1), at(i + 1, h - 1), poles + cols - 1 + i]);
+    }
+    m.faces = Faces::Triangles;
+    let n = m.positions.len() as u32;
+    SplitMesh {
+        mesh: m,
+        tangents,
+        source: (0..n).collect(),
+        fallback_corners: 0,
+    }
 }

@@ -33,13 +33,16 @@
 //! The horizon at a receiver `o` and azimuth `phi` in its frame `(t, b, n)` (the shader's: `n`
 //! the normalised interpolated normal, `t` the tangent made perpendicular to it, `b = sign *
 //! cross(n, t)`) is the lowest elevation whose ray escapes. It is found by *climbing* instead of a
-//! bisection: a ray at elevation `e` that hits a triangle proves the horizon is at least the
-//! highest elevation of that triangle's cut by the half-plane of the azimuth (the cut is a
-//! segment, and the elevation seen from `o` along a segment is monotone, so its highest point is
-//! an end), so the next ray is cast just above it; the first ray that escapes ends the climb. Each
-//! ray is a closest-hit query on relief-truth's watertight `Scene`; a climb takes about as many
-//! rays as there are successive occluders (typically 2 to 6) where a bisection takes 20, and the
-//! answer is exact for the triangles (to the step of 2e-6 radians above each occluder's top).
+//! bisection: a ray at elevation `e` that hits a triangle proves that the horizon is at least as
+//! high as the ridge it ran into. The ridge's top is found without rays: the plane of the azimuth
+//! (through `o`, spanned by the azimuth's direction and `n`) cuts the surface in a polyline, which
+//! is followed from the hit triangle across its neighbours while its elevation seen from `o` keeps
+//! rising (the elevation along each straight piece is monotone, so the top is a vertex of the
+//! polyline). The next ray is cast just above that top; the first ray that escapes ends the climb.
+//! Each ray is a closest-hit query on relief-truth's watertight `Scene`; a climb takes one ray per
+//! ridge it meets plus the escaping one (about 2 to 3) where a bisection takes 20 or more, and the
+//! answer is exact for the triangles (to a step of 2e-6 radians above each ridge). A climb that
+//! needs more than 64 rays finishes by bisection.
 //! Elevations are limited to relief-truth's search range, `LOWEST_DEG..HIGHEST_DEG`.
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -100,13 +103,20 @@ pub enum BakeError {
 pub struct DisplacedMesh {
     scene: Scene,
     /// Per atlas texel (covered ones only): the ray origin and the frame `(t, b, n)`.
-    receivers: Vec<Option<(Vec3, [Vec3; 3])>>,
+    receivers: Vec<Option<(Vec3, [Vec3; 3], u32)>>,
     /// Per atlas texel: the covered texel whose values it takes (itself, or a gutter's source).
     source: Vec<Option<u32>>,
     width: u32,
     height: u32,
     scale_range: (f32, f32),
     rays: AtomicU64,
+    /// Per displaced triangle and edge `k` (corners `k`, `k + 1`): the triangle across it, NONE
+    /// at a boundary or where more than two triangles share the edge.
+    neighbours: Vec<[u32; 3]>,
+    /// The triangles around each displaced vertex `v`: `fan[fan_start[v]..fan_start[v + 1]]`.
+    fan_start: Vec<u32>,
+    fan: Vec<u32>,
+    times: (std::time::Duration, std::time::Duration),
 }
 
 impl std::fmt::Debug for DisplacedMesh {
@@ -119,6 +129,9 @@ impl std::fmt::Debug for DisplacedMesh {
 }
 
 const NONE: u32 = u32::MAX;
+
+/// The most triangles one walk along a cut crosses.
+const MAX_WALK: usize = 1 << 14;
 
 /// Union-find root with path halving.
 fn root(parent: &mut [u32], mut k: u32) -> u32 {
@@ -342,6 +355,61 @@ fn border(
     }
 }
 
+/// The triangle across each edge of each triangle (see [`DisplacedMesh`]'s field).
+fn neighbours(triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
+    use rayon::prelude::*;
+    let mut half: Vec<(u64, u32)> = triangles
+        .iter()
+        .enumerate()
+        .flat_map(|(t, v)| {
+            (0..3).map(move |k| {
+                let (a, b) = (v[k], v[(k + 1) % 3]);
+                ((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), (3 * t + k) as u32)
+            })
+        })
+        .collect();
+    half.par_sort_unstable();
+    let mut out = vec![[NONE; 3]; triangles.len()];
+    let mut start = 0;
+    while start < half.len() {
+        let mut end = start + 1;
+        while end < half.len() && half[end].0 == half[start].0 {
+            end += 1;
+        }
+        if end - start == 2 {
+            let (x, y) = (half[start].1 as usize, half[start + 1].1 as usize);
+            if x / 3 != y / 3 {
+                out[x / 3][x % 3] = (y / 3) as u32;
+                out[y / 3][y % 3] = (x / 3) as u32;
+            }
+        }
+        start = end;
+    }
+    out
+}
+
+/// The triangles around every vertex, as offsets and a list.
+fn fans(triangles: &[[u32; 3]], vertices: usize) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; vertices + 1];
+    for t in triangles {
+        for &v in t {
+            start[v as usize + 1] += 1;
+        }
+    }
+    for k in 0..vertices {
+        start[k + 1] += start[k];
+    }
+    let mut fill = start.clone();
+    let mut fan = vec![0u32; start[vertices] as usize];
+    for (t, tri) in triangles.iter().enumerate() {
+        for &v in tri {
+            fan[fill[v as usize] as usize] = t as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    (start, fan)
+}
+
 /// The 8 neighbours of a texel, the 4 edge neighbours first.
 const NEIGHBOURS: [(i64, i64); 8] = [
     (1, 0),
@@ -367,6 +435,7 @@ impl DisplacedMesh {
         atlas: &Atlas,
         scale: WorldScale,
     ) -> Result<Self, BakeError> {
+        let started = std::time::Instant::now();
         let (w, h) = (atlas.width(), atlas.height());
         if surface.field.size() != (w, h) {
             return Err(BakeError::SizeMismatch {
@@ -529,9 +598,13 @@ impl DisplacedMesh {
             let b_axis = n.cross(t_axis) * smp.tangent.w;
             let texel = scale_of(island[t]) / w.max(h) as f32;
             let origin = mesh_out.positions[v as usize] + n * (1e-4 * texel);
-            receivers[k] = Some((origin, [t_axis, b_axis, n]));
+            receivers[k] = Some((origin, [t_axis, b_axis, n], v));
         }
+        let neighbours = neighbours(&mesh_out.triangles);
+        let (fan_start, fan) = fans(&mesh_out.triangles, mesh_out.positions.len());
+        let surface_time = started.elapsed();
         let scene = Scene::new(mesh_out).map_err(BakeError::Trace)?;
+        let bvh_time = started.elapsed() - surface_time;
         Ok(Self {
             scene,
             receivers,
@@ -540,6 +613,10 @@ impl DisplacedMesh {
             height: h,
             scale_range,
             rays: AtomicU64::new(0),
+            neighbours,
+            fan_start,
+            fan,
+            times: (surface_time, bvh_time),
         })
     }
 
@@ -553,6 +630,12 @@ impl DisplacedMesh {
     #[must_use]
     pub fn scale_range(&self) -> (f32, f32) {
         self.scale_range
+    }
+
+    /// How long [`DisplacedMesh::new`] took to build the displaced triangles and then their BVH.
+    #[must_use]
+    pub fn build_times(&self) -> (std::time::Duration, std::time::Duration) {
+        self.times
     }
 
     /// Rays cast so far by the searches.
@@ -584,20 +667,27 @@ impl DisplacedMesh {
     /// `azimuth` (radians from its `t` toward its `b`); `None` for a texel that is not a receiver.
     #[must_use]
     pub fn horizon(&self, k: usize, azimuth: f32) -> Option<f32> {
-        let (o, [t, b, n]) = self.receivers.get(k).copied().flatten()?;
+        let (o, [t, b, n], v) = self.receivers.get(k).copied().flatten()?;
         let (sa, ca) = azimuth.sin_cos();
         let d = t * ca + b * sa;
-        Some(self.climb(o, d, n))
+        Some(self.climb(o, d, n, v))
     }
 
-    fn climb(&self, o: Vec3, d: Vec3, n: Vec3) -> f32 {
+    fn climb(&self, o: Vec3, d: Vec3, n: Vec3, v: u32) -> f32 {
         const STEP: f32 = 2e-6;
         let (lowest, highest) = (LOWEST_DEG.to_radians(), HIGHEST_DEG.to_radians());
-        let mesh = self.scene.mesh();
         let (od, dd, nd) = (o.as_dvec3(), d.as_dvec3(), n.as_dvec3());
         let m = dd.cross(nd);
         let mut e = lowest;
         let mut rays = 0u64;
+        // The receiver's own ridge, walked from its vertex: it saves the first ray.
+        if let Some(top) = self.walk_from_vertex(v, od, m, dd, nd) {
+            let next = (top as f32).max(e) + STEP;
+            if next >= highest {
+                return highest;
+            }
+            e = next;
+        }
         let result = loop {
             if rays >= 64 {
                 // Far more occluders than a climb meets: finish by bisection.
@@ -608,9 +698,7 @@ impl DisplacedMesh {
             let Some(hit) = self.scene.first_hit(o, d * ce + n * se) else {
                 break e;
             };
-            let tri = mesh.triangles[hit.triangle as usize]
-                .map(|v| mesh.positions[v as usize].as_dvec3() - od);
-            let next = (top_of_cut(tri, m, dd, nd, f64::from(e)) as f32).max(e) + STEP;
+            let next = (self.walk(hit.triangle, od, m, dd, nd, f64::from(e)) as f32).max(e) + STEP;
             if next >= highest {
                 break highest;
             }
@@ -618,6 +706,127 @@ impl DisplacedMesh {
         };
         self.rays.fetch_add(rays, Ordering::Relaxed);
         result
+    }
+
+    /// From the triangle `t0` that a ray at elevation `e` hit, follows the cut of the surface by
+    /// the azimuth's plane (through `o`, normal `m`) upward across neighbouring triangles while its
+    /// elevation seen from `o` keeps rising, and returns the highest elevation reached (radians):
+    /// the top of the ridge the ray ran into, a proven lower bound of the horizon. The cut is a
+    /// polyline whose vertices are where it crosses triangle edges; the elevation along a straight
+    /// piece is monotone, so its maxima are at those vertices.
+    fn walk(&self, t0: u32, o: DVec3, m: DVec3, d: DVec3, n: DVec3, e: f64) -> f64 {
+        use std::f64::consts::{PI, TAU};
+        let mesh = self.scene.mesh();
+        let pos = |v: u32| mesh.positions[v as usize].as_dvec3() - o;
+        let side = |v: u32| pos(v).dot(m) >= 0.0;
+        let angle = |v: u32, w: u32| {
+            let (p, q) = (pos(v), pos(w));
+            let (sp, sq) = (p.dot(m), q.dot(m));
+            let x = p + (q - p) * (sp / (sp - sq));
+            let mut delta = x.dot(n).atan2(x.dot(d)) - e;
+            if delta > PI {
+                delta -= TAU;
+            } else if delta <= -PI {
+                delta += TAU;
+            }
+            e + delta
+        };
+        let tri = mesh.triangles[t0 as usize];
+        let mut up: Option<(usize, f64)> = None;
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            if side(a) != side(b) {
+                let x = angle(a, b);
+                if up.is_none_or(|u| x > u.1) {
+                    up = Some((k, x));
+                }
+            }
+        }
+        let Some((edge, best)) = up else { return e };
+        self.walk_on(t0, edge, best, o, m, d, n, e)
+    }
+
+    /// The walk of [`walk`](Self::walk) starting at the receiver's vertex `v` itself (on the
+    /// plane): from the incident triangle whose opposite edge the cut crosses ahead of `v`.
+    /// `None` where no incident triangle has one (a boundary or a degenerate fan).
+    fn walk_from_vertex(&self, v: u32, o: DVec3, m: DVec3, d: DVec3, n: DVec3) -> Option<f64> {
+        let mesh = self.scene.mesh();
+        let pos = |v: u32| mesh.positions[v as usize].as_dvec3() - o;
+        let pv = pos(v);
+        let range = self.fan_start[v as usize] as usize..self.fan_start[v as usize + 1] as usize;
+        for &t in &self.fan[range] {
+            let tri = mesh.triangles[t as usize];
+            let Some(k) = (0..3).find(|&k| tri[k] == v) else { continue };
+            let edge = (k + 1) % 3;
+            let (a, b) = (pos(tri[edge]), pos(tri[(edge + 1) % 3]));
+            let (sa, sb) = (a.dot(m), b.dot(m));
+            if (sa >= 0.0) == (sb >= 0.0) {
+                continue;
+            }
+            let x = a + (b - a) * (sa / (sa - sb));
+            if (x - pv).dot(d) <= 0.0 {
+                continue;
+            }
+            // Seen from o (just above v) the first piece of the cut starts straight below.
+            let e = -std::f64::consts::FRAC_PI_2;
+            let mut at = x.dot(n).atan2(x.dot(d));
+            if at < e - std::f64::consts::PI {
+                at += std::f64::consts::TAU;
+            }
+            return Some(self.walk_on(t, edge, at, o, m, d, n, e));
+        }
+        None
+    }
+
+    /// The walk's loop: from triangle `cur`, whose cut leaves across `edge` at elevation `best`.
+    #[allow(clippy::too_many_arguments)]
+    fn walk_on(&self, mut cur: u32, mut edge: usize, mut best: f64, o: DVec3, m: DVec3, d: DVec3, n: DVec3, e: f64) -> f64 {
+        use std::f64::consts::{PI, TAU};
+        let mesh = self.scene.mesh();
+        let pos = |v: u32| mesh.positions[v as usize].as_dvec3() - o;
+        let side = |v: u32| pos(v).dot(m) >= 0.0;
+        let angle = |v: u32, w: u32| {
+            let (p, q) = (pos(v), pos(w));
+            let (sp, sq) = (p.dot(m), q.dot(m));
+            let x = p + (q - p) * (sp / (sp - sq));
+            let mut delta = x.dot(n).atan2(x.dot(d)) - e;
+            if delta > PI {
+                delta -= TAU;
+            } else if delta <= -PI {
+                delta += TAU;
+            }
+            e + delta
+        };
+        let mut tri = mesh.triangles[cur as usize];
+        for _ in 0..MAX_WALK {
+            let next = self.neighbours[cur as usize][edge];
+            if next == NONE {
+                break;
+            }
+            let (a, b) = (tri[edge], tri[(edge + 1) % 3]);
+            let nt = mesh.triangles[next as usize];
+            let Some(shared) = (0..3).find(|&k| {
+                let (x, y) = (nt[k], nt[(k + 1) % 3]);
+                (x == a && y == b) || (x == b && y == a)
+            }) else {
+                break;
+            };
+            let third = nt[(shared + 2) % 3];
+            let exit = if side(nt[(shared + 1) % 3]) != side(third) { (shared + 1) % 3 } else { (shared + 2) % 3 };
+            let (x, y) = (nt[exit], nt[(exit + 1) % 3]);
+            if side(x) == side(y) {
+                break;
+            }
+            let here = angle(x, y);
+            if here < best {
+                break;
+            }
+            best = here;
+            cur = next;
+            edge = exit;
+            tri = nt;
+        }
+        best
     }
 
     fn bisect(&self, o: Vec3, d: Vec3, n: Vec3, mut lo: f32, mut hi: f32, rays: &mut u64) -> f32 {
@@ -642,33 +851,3 @@ impl DisplacedMesh {
     }
 }
 
-/// The highest elevation (radians) of triangle `tri` (relative to the receiver) cut by the
-/// plane through the receiver with normal `m`, reached from the elevation `e` of a ray that hits
-/// it by turning upward in the `(d, n)` frame: the cut is a segment that the ray crosses and
-/// that subtends less than a half turn, so its ends lie on either side of `e` once their
-/// elevations are unwrapped around it; the upper end is the top. `e` itself if the cut is
-/// empty (rounding).
-fn top_of_cut(tri: [DVec3; 3], m: DVec3, d: DVec3, n: DVec3, e: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    let s = tri.map(|p| p.dot(m));
-    let mut best = e;
-    let mut consider = |p: DVec3| {
-        let mut delta = p.dot(n).atan2(p.dot(d)) - e;
-        if delta > PI {
-            delta -= TAU;
-        } else if delta <= -PI {
-            delta += TAU;
-        }
-        best = best.max(e + delta);
-    };
-    for k in 0..3 {
-        let (p, q, sp, sq) = (tri[k], tri[(k + 1) % 3], s[k], s[(k + 1) % 3]);
-        if sp == 0.0 {
-            consider(p);
-        }
-        if (sp < 0.0 && sq > 0.0) || (sp > 0.0 && sq < 0.0) {
-            consider(p + (q - p) * (sp / (sp - sq)));
-        }
-    }
-    best
-}

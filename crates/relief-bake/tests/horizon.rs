@@ -2,6 +2,7 @@
 //! ray-traced validation (relief-horizon's own harness), the torus and the multi-island mesh.
 
 mod common;
+#[rustfmt::skip]
 #[path = "../../relief-horizon/tests/common/mod.rs"]
 mod hcommon;
 

@@ -35,6 +35,15 @@ pub enum BakeError {
     /// The horizon stage refused.
     #[error(transparent)]
     Horizon(#[from] relief_horizon::HorizonError),
+    /// A mesh file for a mesh bake could not be read.
+    #[error(transparent)]
+    Gltf(#[from] relief_io::gltf::GltfError),
+    /// A mesh for a mesh bake is not a valid mesh.
+    #[error(transparent)]
+    Tangent(#[from] relief_tangent::TangentError),
+    /// The mesh bake refused.
+    #[error(transparent)]
+    MeshBake(#[from] relief_bake::BakeError),
     /// A baker other than relief's own failed.
     #[error(transparent)]
     Custom(Cause),
@@ -110,6 +119,16 @@ pub trait Bakers {
     /// # Errors
     /// The stage fails.
     fn horizon(&self, surface: &Surface, directions: Directions, max_distance: Option<f32>) -> Result<HorizonMap, BakeError>;
+    /// Horizon maps with `directions` azimuths baked on `mesh` displaced by `surface`
+    /// (relief-bake; the atlas at the field's size, the amplitude turned into world units by the
+    /// mesh's own UV-to-world scale).
+    ///
+    /// # Errors
+    /// The stage fails.
+    fn mesh_horizon(&self, mesh: &relief_tangent::SplitMesh, surface: &Surface, directions: Directions) -> Result<HorizonMap, BakeError> {
+        let options = relief_bake::horizon::MeshHorizonOptions { directions, ..Default::default() };
+        Ok(relief_bake::horizon::bake(mesh, surface, &options)?.map)
+    }
     /// Ambient visibility (1 = open sky) from horizon maps.
     ///
     /// # Errors
@@ -233,6 +252,11 @@ fn run_one(bake: &Bake, done: &[ProductData], bakers: &dyn Bakers) -> Result<Pro
         Recipe::HorizonMaps { height, amplitude, edge, directions, max_distance } => {
             let d = Directions::try_from_count(*directions)?;
             ProductData::HorizonMap(bakers.horizon(&surface(*height, *amplitude, *edge)?, d, *max_distance)?)
+        }
+        Recipe::MeshHorizonMaps { height, amplitude, edge, directions, mesh, uv_scale, .. } => {
+            let d = Directions::try_from_count(*directions)?;
+            let split = crate::mesh_bake::split_mesh(mesh, *uv_scale)?;
+            ProductData::HorizonMap(bakers.mesh_horizon(&split, &surface(*height, *amplitude, *edge)?, d)?)
         }
         Recipe::AmbientOcclusion { horizon } => match input(*horizon)? {
             ProductData::HorizonMap(h) => ProductData::AmbientOcclusion(bakers.ambient_occlusion(h)?),

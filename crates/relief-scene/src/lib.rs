@@ -97,6 +97,7 @@ pub mod demo;
 mod error;
 pub mod export;
 pub mod hash;
+pub mod mesh_bake;
 pub mod plan;
 pub mod product;
 pub mod render;

@@ -11,7 +11,7 @@ use crate::cache::Cache;
 use crate::hash::{Key, KeyHasher};
 use relief_render::Technique;
 
-use crate::{HeightSource, Scene, SceneError, Shadows};
+use crate::{HeightSource, MeshSource, Scene, SceneError, Shadows};
 
 /// What a plan serves: a picture, or files for another program. Each bakes only what it uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -159,6 +159,23 @@ pub enum Recipe {
         /// How far (UV units) a texel looks; `None` for the whole field.
         max_distance: Option<f32>,
     },
+    /// Horizon maps of the heights baked on the scene's mesh (every mesh but the plane).
+    MeshHorizonMaps {
+        /// The height bake.
+        height: usize,
+        /// Physical amplitude (UV units; the mesh's UV-to-world scale turns it into world units).
+        amplitude: f32,
+        /// Edge rule (how texels of repeated UV tiles are read).
+        edge: Edge,
+        /// 4, 8 or 16.
+        directions: u32,
+        /// The mesh.
+        mesh: MeshSource,
+        /// The material's UV scale, applied to the mesh's UVs.
+        uv_scale: f32,
+        /// The mesh's identity in the cache key: its primitive's name or its files' contents.
+        mesh_key: Key,
+    },
     /// Ambient occlusion from a horizon bake.
     AmbientOcclusion {
         /// The horizon bake.
@@ -180,7 +197,9 @@ impl Recipe {
             Recipe::NormalFile { .. } | Recipe::NormalMap { .. } => Product::NormalMap,
             Recipe::ConeMap { relaxed, .. } => Product::ConeMap { relaxed: *relaxed },
             Recipe::MinMaxPyramid { .. } => Product::MinMaxPyramid,
-            Recipe::HorizonMaps { directions, .. } => Product::HorizonMaps { directions: *directions },
+            Recipe::HorizonMaps { directions, .. } | Recipe::MeshHorizonMaps { directions, .. } => {
+                Product::HorizonMaps { directions: *directions }
+            }
             Recipe::AmbientOcclusion { .. } => Product::AmbientOcclusion,
             Recipe::NormalMips { .. } => Product::NormalMips,
         }
@@ -193,7 +212,8 @@ impl Recipe {
             Recipe::NormalMap { height, .. }
             | Recipe::ConeMap { height, .. }
             | Recipe::MinMaxPyramid { height, .. }
-            | Recipe::HorizonMaps { height, .. } => Some(*height),
+            | Recipe::HorizonMaps { height, .. }
+            | Recipe::MeshHorizonMaps { height, .. } => Some(*height),
             _ => None,
         }
     }
@@ -341,6 +361,23 @@ fn height_key(h: &mut KeyHasher, source: &HeightSource, depth: bool) -> Result<(
     Ok(())
 }
 
+/// The identity of a mesh in the cache key of a mesh bake: a built-in shape's name, or the
+/// contents of a glTF file and its buffers.
+fn mesh_key(mesh: &MeshSource) -> Result<Key, SceneError> {
+    let mut h = KeyHasher::new("mesh", 1);
+    match mesh {
+        MeshSource::Primitive(p) => {
+            h.str("primitive", p.name());
+        }
+        MeshSource::Gltf { info, .. } => {
+            for file in &info.files {
+                h.file("file", file).map_err(|e| SceneError::BadFile { file: file.clone(), source: e.into() })?;
+            }
+        }
+    }
+    Ok(h.finish())
+}
+
 struct Builder<'a> {
     cache: &'a Cache,
     plan: Plan,
@@ -377,6 +414,9 @@ impl Builder<'_> {
                 if let Some(d) = max_distance {
                     h.f32("max_distance", *d);
                 }
+            }
+            Recipe::MeshHorizonMaps { directions, uv_scale, mesh_key, .. } => {
+                h.u64("directions", (*directions).into()).key("mesh", *mesh_key).f32("uv_scale", *uv_scale);
             }
             _ => {}
         }
@@ -473,8 +513,16 @@ impl Plan {
                         Shadows::Horizon { max_distance, .. } => max_distance,
                         _ => None,
                     };
-                    let recipe = Recipe::HorizonMaps { height: hi, amplitude, edge, directions, max_distance };
-                    let hz = b.derived(recipe, scene, "horizon shadows".into());
+                    let (recipe, why) = if crate::mesh_bake::bakes_on_mesh(&scene.mesh) {
+                        // Baked on the mesh, which searches the whole mesh (no distance limit).
+                        let mesh = scene.mesh.clone();
+                        let (uv_scale, mesh_key) = (m.uv_scale, mesh_key(&mesh)?);
+                        let recipe = Recipe::MeshHorizonMaps { height: hi, amplitude, edge, directions, mesh, uv_scale, mesh_key };
+                        (recipe, "horizon shadows, baked on the mesh")
+                    } else {
+                        (Recipe::HorizonMaps { height: hi, amplitude, edge, directions, max_distance }, "horizon shadows")
+                    };
+                    let hz = b.derived(recipe, scene, why.into());
                     maps.horizon = Some(hz);
                     if purpose == Purpose::Export {
                         let recipe = Recipe::AmbientOcclusion { horizon: hz };

@@ -64,6 +64,14 @@ pub struct Args {
     /// Also write the ambient-occlusion map (one channel) to this file.
     #[arg(long, value_name = "OUT")]
     pub ao: Option<PathBuf>,
+    /// Bake on this mesh (a glTF/GLB file, or sphere, torus, cube, plane) displaced by the
+    /// heights, instead of on the flat plane.
+    #[arg(long, value_name = "MODEL")]
+    pub mesh: Option<String>,
+    /// With --mesh: world units per UV unit for the amplitude: `mesh` (sqrt of the mesh's world
+    /// area over its UV area), `island` (the same per UV island) or a number.
+    #[arg(long, value_parser = crate::cmd::mesh_horizon::world_scale_arg, default_value = "mesh", requires = "mesh")]
+    pub world_scale: relief_bake::WorldScale,
 }
 
 /// `PREFIX_t.ext`.
@@ -91,8 +99,16 @@ pub fn run(args: Args) -> CliResult {
     if let Some(ao) = &args.ao {
         all_outputs.push(ao);
     }
+    let mesh = args.mesh.as_deref().map(crate::cmd::mesh_horizon::mesh_source).transpose()?;
+    if mesh.is_some() && (args.max_distance.is_some() || args.method != MethodArg::Sweep) {
+        return Err(CliError::usage("--mesh searches the whole mesh: --max-distance and --method do not apply"));
+    }
+    let mut inputs: Vec<&Path> = vec![&args.height];
+    if let Some(m) = &mesh {
+        inputs.extend(crate::cmd::mesh_horizon::mesh_files(m));
+    }
     for out in &all_outputs {
-        relief_io::ensure_not_input(out, &[&args.height]).map_err(|e| CliError::file(out, e))?;
+        relief_io::ensure_not_input(out, &inputs).map_err(|e| CliError::file(out, e))?;
     }
     for (n, a) in all_outputs.iter().enumerate() {
         if all_outputs[..n].contains(a) {
@@ -125,7 +141,13 @@ pub fn run(args: Args) -> CliResult {
             b.set_position(u64::from(done));
         }
     };
-    let map = relief_horizon::bake_with_progress(&surface, &options, method, &progress);
+    let (map, mesh_ao) = match &mesh {
+        Some(m) => {
+            let baked = crate::cmd::mesh_horizon::bake(m, &surface, directions, args.world_scale, args.ao.is_some())?;
+            (baked.map, baked.ao)
+        }
+        None => (relief_horizon::bake_with_progress(&surface, &options, method, &progress), None),
+    };
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -137,7 +159,10 @@ pub fn run(args: Args) -> CliResult {
         rasters.push(Raster::from_data(w, h, 4, data).map_err(CliError::failed)?);
     }
     let ao = match &args.ao {
-        Some(_) => Some(Raster::from_data(w, h, 1, map.ambient_occlusion()).map_err(CliError::failed)?),
+        Some(_) => {
+            let visibility = mesh_ao.unwrap_or_else(|| map.ambient_occlusion());
+            Some(Raster::from_data(w, h, 1, visibility).map_err(CliError::failed)?)
+        }
         None => None,
     };
     let mut jobs: Vec<(&Path, &Raster)> =

@@ -6,6 +6,7 @@ pub mod bake;
 pub mod demo;
 pub mod height;
 pub mod horizon;
+pub mod mesh_horizon;
 pub mod normal;
 pub mod parallax;
 pub mod plan;

@@ -100,6 +100,15 @@ fn ao_table(s: &Surface, mesh: &relief_tangent::SplitMesh, m: SphereMapping) {
     }
 }
 
+/// CPU seconds this process has used (all threads), from /proc (Linux); `None` elsewhere. On a
+/// shared machine it tells what the bake costs when the wall clock also counts other work.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 /// The speed figure: a 1024^2 atlas, 8 directions, a ~100k-triangle UV sphere.
 fn speed() {
     let n = 1024;
@@ -112,9 +121,10 @@ fn speed() {
     let t_atlas = t0.elapsed().as_secs_f64();
     let displaced = DisplacedMesh::new(&mesh, &s, &atlas, WorldScale::PerMesh).unwrap();
     let (t_surface, t_bvh) = displaced.build_times();
-    let t1 = Instant::now();
+    let (t1, c1) = (Instant::now(), cpu_seconds());
     let map: HorizonMap = bake_horizon(&displaced, Directions::Eight).unwrap();
     let t_trace = t1.elapsed().as_secs_f64();
+    let cpu_trace = c1.zip(cpu_seconds()).map(|(a, b)| b - a);
     let total = t0.elapsed().as_secs_f64();
     let rays = displaced.rays();
     let queries = atlas.report().covered as f64 * 8.0;
@@ -122,12 +132,15 @@ fn speed() {
     println!(
         "mesh horizon bake {n}², 8 directions, uv_sphere with {tris} triangles ({} displaced), {threads} threads: \
          total {total:.1} s = atlas {t_atlas:.2} s + displaced surface {:.2} s + BVH {:.2} s + trace {t_trace:.1} s; \
-         {rays} rays for {queries:.0} horizons ({:.2} per horizon), {:.2} M rays/s per thread",
+         {rays} rays for {queries:.0} horizons ({:.2} per horizon), {:.2} M rays/s per thread; \
+         the trace used {} CPU s ({} M rays per CPU second)",
         displaced.triangles(),
         t_surface.as_secs_f64(),
         t_bvh.as_secs_f64(),
         rays as f64 / queries,
         rays as f64 / t_trace / threads as f64 / 1e6,
+        cpu_trace.map_or("?".to_string(), |c| format!("{c:.1}")),
+        cpu_trace.map_or("?".to_string(), |c| format!("{:.2}", rays as f64 / c / 1e6)),
     );
     assert_eq!(map.width(), n);
 }

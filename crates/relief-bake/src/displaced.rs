@@ -39,7 +39,8 @@
 //! is followed from the hit triangle across its neighbours while its elevation seen from `o` keeps
 //! rising (the elevation along each straight piece is monotone, so the top is a vertex of the
 //! polyline). The next ray is cast just above that top; the first ray that escapes ends the climb.
-//! Each ray is a closest-hit query on relief-truth's watertight `Scene`; a climb takes one ray per
+//! Each ray is an any-hit query on relief-truth's watertight `Scene` (any blocking triangle
+//! leads to its ridge); a climb takes one ray per
 //! ridge it meets plus the escaping one (about 2 to 3) where a bisection takes 20 or more, and the
 //! answer is exact for the triangles (to a step of 2e-6 radians above each ridge). A climb that
 //! needs more than 64 rays finishes by bisection.
@@ -695,10 +696,11 @@ impl DisplacedMesh {
             }
             let (se, ce) = e.sin_cos();
             rays += 1;
-            let Some(hit) = self.scene.first_hit(o, d * ce + n * se) else {
+            // Any blocking triangle will do: the walk finds the top of its ridge.
+            let Some(hit) = self.scene.any_hit(o, d * ce + n * se, f32::INFINITY) else {
                 break e;
             };
-            let next = (self.walk(hit.triangle, od, m, dd, nd, f64::from(e)) as f32).max(e) + STEP;
+            let next = (self.walk(hit, od, m, dd, nd, f64::from(e)) as f32).max(e) + STEP;
             if next >= highest {
                 break highest;
             }

@@ -11,7 +11,7 @@
 //!   bilinear filtering and mips never read background. Overlapping islands and zero-area UV
 //!   triangles are reported.
 //! * [`displaced`]: the mesh displaced along its normals by the height field, built at texel
-//!   resolution island by island, and the horizon search on it (a climb of closest-hit rays on
+//!   resolution island by island, and the horizon search on it (a climb of any-hit rays on
 //!   relief-truth's watertight `Scene`).
 //! * [`horizon`]: mesh-exact horizon maps in relief-horizon's `HorizonMap` (the renderer reads
 //!   them unchanged) and ambient occlusion from the same queries.

@@ -323,6 +323,24 @@ impl Scene {
         !bvh.ray_traverse_miss(ray, |r, id| pre.intersect(&self.corners[id], r.tmax).0)
     }
 
+    /// A triangle (index in [`Triangulation::triangles`]) that the ray from `origin` toward
+    /// `direction` meets at `0 < t < tmax`, the first one the traversal finds (not necessarily
+    /// the nearest), if any: a shadow ray that also says what blocked it. Same conventions as
+    /// [`Scene::occluded`], which is true exactly when this is `Some`.
+    #[must_use]
+    pub fn any_hit(&self, origin: Vec3, direction: Vec3, tmax: f32) -> Option<u32> {
+        let (bvh, ray, pre) = self.prepare(origin, direction, tmax)?;
+        let mut found = None;
+        let missed = bvh.ray_traverse_miss(ray, |r, id| {
+            let t = pre.intersect(&self.corners[id], r.tmax).0;
+            if t < r.tmax {
+                found = Some(self.ids[id]);
+            }
+            t
+        });
+        if missed { None } else { found }
+    }
+
     /// The nearest point where the ray from `origin` toward `direction` meets the mesh, if any.
     #[must_use]
     pub fn first_hit(&self, origin: Vec3, direction: Vec3) -> Option<Hit> {

@@ -105,6 +105,13 @@ fn shadow_rays_along_grid_axes_and_diagonals_from_vertices_never_slip_through() 
         for (e, shadowed) in [(top - 0.01, true), (top + 0.01, false)] {
             let d = Vec3::new(e.cos(), 0.0, e.sin());
             assert_eq!(scene.occluded(p, d, f32::INFINITY), shadowed, "row {j} e {e}");
+            // any_hit agrees, and what it names is on the ridge (a vertex in column 8).
+            let hit = scene.any_hit(p, d, f32::INFINITY);
+            assert_eq!(hit.is_some(), shadowed, "row {j} e {e}");
+            if let Some(t) = hit {
+                let tri = scene.mesh().triangles[t as usize];
+                assert!(tri.iter().any(|&v| (scene.mesh().positions[v as usize].z - 0.25).abs() < 1e-6), "{tri:?}");
+            }
         }
         // Along the diagonal toward the ridge as well.
         let e = (0.25f32 / (4.0 * 2f32.sqrt() / 16.0)).atan() - 0.01;

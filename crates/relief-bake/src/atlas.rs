@@ -422,7 +422,7 @@ pub(crate) fn raster(uv: [Vec2; 3], w: u32, h: u32, mut visit: impl FnMut(i64, i
     let mut p = uv.map(|c| c.as_dvec2() * scale);
     let mut order = [0usize, 1, 2];
     let area = edge(p[0], p[1], p[2]);
-    if !(area.abs() > 0.0) || !area.is_finite() {
+    if area == 0.0 || !area.is_finite() {
         return false;
     }
     if area < 0.0 {

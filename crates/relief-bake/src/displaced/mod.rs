@@ -171,13 +171,13 @@ fn islands(corners: &Corners<'_>) -> (Vec<u32>, u32) {
     let mut id = vec![NONE; n];
     let mut island = vec![0u32; n];
     let mut count = 0;
-    for t in 0..n {
+    for (t, slot) in island.iter_mut().enumerate() {
         let r = root(&mut parent, t as u32) as usize;
         if id[r] == NONE {
             id[r] = count;
             count += 1;
         }
-        island[t] = id[r];
+        *slot = id[r];
     }
     (island, count)
 }
@@ -185,7 +185,7 @@ fn islands(corners: &Corners<'_>) -> (Vec<u32>, u32) {
 /// `sqrt(world area / UV area)` per island (and for the whole mesh, last).
 fn area_scales(corners: &Corners<'_>, mesh: &SplitMesh, island: &[u32], count: u32) -> Vec<f32> {
     let mut sums = vec![(0.0f64, 0.0f64); count as usize + 1];
-    for t in 0..corners.count() {
+    for (t, &isl) in island.iter().enumerate().take(corners.count()) {
         let [a, b, c] = corners
             .vertices(t)
             .map(|v| Vec3::from(mesh.mesh.positions[v as usize]).as_dvec3());
@@ -193,7 +193,7 @@ fn area_scales(corners: &Corners<'_>, mesh: &SplitMesh, island: &[u32], count: u
         let uv_area = ((q - p).perp_dot(r - p) * 0.5).abs();
         if uv_area > 0.0 {
             let world = (b - a).cross(c - a).length() * 0.5;
-            for k in [island[t] as usize, count as usize] {
+            for k in [isl as usize, count as usize] {
                 sums[k].0 += world;
                 sums[k].1 += uv_area;
             }
@@ -264,13 +264,12 @@ fn border(
         })
         .collect();
     let mut candidates: Vec<(u32, u32, u32)> = Vec::new();
-    for t in 0..corners.count() {
+    for (t, &isl) in island.iter().enumerate().take(corners.count()) {
         let uv = corners.uvs(t);
         let [p, q, r] = uv.map(|c| c.as_dvec2());
         if (q - p).perp_dot(r - p) == 0.0 {
             continue;
         }
-        let isl = island[t];
         let g = &grids[isl as usize];
         let (x0, x1) = (
             p.x.min(q.x).min(r.x) * wf - 0.5,
@@ -290,7 +289,7 @@ fn border(
     }
     candidates.sort_unstable();
     // Border points that share a mesh point: (island, position bits) -> (vertex, sources).
-    let mut shared: HashMap<(u32, [u32; 3]), (u32, Vec3, f32, Vec<(i64, i64)>)> = HashMap::new();
+    let mut shared: HashMap<(u32, [u32; 3]), Shared> = HashMap::new();
     let mut start = 0;
     while start < candidates.len() {
         let (isl, k) = (candidates[start].0, candidates[start].1);
@@ -412,6 +411,10 @@ fn fans(triangles: &[[u32; 3]], vertices: usize) -> (Vec<u32>, Vec<u32>) {
     (start, fan)
 }
 
+/// Border points on one mesh point: the vertex, its unit normal, the island's scale and the
+/// covered texels whose heights it averages.
+type Shared = (u32, Vec3, f32, Vec<(i64, i64)>);
+
 /// The 8 neighbours of a texel, the 4 edge neighbours first.
 const NEIGHBOURS: [(i64, i64); 8] = [
     (1, 0),
@@ -445,10 +448,10 @@ impl DisplacedMesh {
                 field: surface.field.size(),
             });
         }
-        if let WorldScale::Fixed(s) = scale {
-            if !s.is_finite() || s <= 0.0 {
-                return Err(BakeError::BadScale(s));
-            }
+        if let WorldScale::Fixed(s) = scale
+            && (!s.is_finite() || s <= 0.0)
+        {
+            return Err(BakeError::BadScale(s));
         }
         let corners = Corners::new(mesh);
         if let Some(s) = atlas

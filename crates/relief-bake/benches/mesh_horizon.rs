@@ -16,8 +16,10 @@ use relief_bake::{DisplacedMesh, WorldScale};
 use relief_field::{Edge, Surface};
 use relief_horizon::{Directions, HorizonMap, HorizonOptions, bake_sweep};
 use relief_tangent::shapes;
-use relief_truth::SphereMapping;
-use relief_truth::horizon::HorizonTruth;
+use relief_field::procedural::SplitMix64;
+use relief_horizon::shadow;
+use relief_truth::horizon::{HorizonTruth, score};
+use relief_truth::{SphereMapping, TorusMapping};
 
 const BANDS: [(f32, f32); 6] = [(0.0, 20.0), (20.0, 45.0), (45.0, 70.0), (70.0, 80.0), (80.0, 90.0), (70.0, 90.0)];
 
@@ -58,7 +60,43 @@ fn table() {
             );
         }
     }
+    torus_table(&s);
     ao_table(&s, &mesh, m);
+}
+
+/// The same field on relief-truth's torus: its outer (convex) and inner (saddle) halves.
+fn torus_table(s: &Surface) {
+    let n = s.field.width();
+    let m = TorusMapping::UNIT_OUTER_EQUATOR;
+    let mesh = common::truth_torus(n, n, m.major, m.minor, m.repeat_u);
+    let truth = HorizonTruth::torus(s, m, 22).unwrap();
+    println!();
+    println!("Torus (tube circumference 1, outer equator 4, the field 4 times around), same columns;");
+    println!("inner half: some lights are blocked by the tube's far side across the hole:");
+    println!("| half   |  D | flat mean ° | flat p95 ° | flat mism. % | flat >2° % | mesh mean ° | mesh p95 ° | mesh mism. % | mesh >2° % |");
+    println!("|--------|----|-------------|------------|--------------|------------|-------------|------------|--------------|------------|");
+    for d in [Directions::Eight, Directions::Sixteen] {
+        let flat = bake_sweep(s, &HorizonOptions::new(d));
+        let opts = MeshHorizonOptions { directions: d, scale: WorldScale::Fixed(1.0), ..MeshHorizonOptions::default() };
+        let meshed = bake(&mesh, s, &opts).unwrap().map;
+        for (name, band) in [("outer", (45.0, 90.0)), ("inner", (0.0, 45.0))] {
+            let samples = truth.samples_between_latitudes(band, 3000, &mut SplitMix64::new(9));
+            let sc = |map: &HorizonMap| score(&samples, |i, j| map.sin_alpha(i, j), |v, l| shadow(v, l, 0.0) == 1.0);
+            let (f, g) = (sc(&flat), sc(&meshed));
+            println!(
+                "| {name:<6} | {:>2} | {:>11.2} | {:>10.2} | {:>12.2} | {:>10.2} | {:>11.2} | {:>10.2} | {:>12.2} | {:>10.2} |",
+                d.count(),
+                f.mean_err,
+                f.p95_err,
+                100.0 * f.mismatch,
+                100.0 * f.mismatch_outside_band,
+                g.mean_err,
+                g.p95_err,
+                100.0 * g.mismatch,
+                100.0 * g.mismatch_outside_band
+            );
+        }
+    }
 }
 
 /// AO against a truth integrated from relief-truth's traced horizons at 64 azimuths.

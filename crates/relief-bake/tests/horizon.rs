@@ -12,7 +12,10 @@ use relief_bake::{BakeError, DisplacedMesh, WorldScale};
 use relief_field::{Edge, HeightField, Surface};
 use relief_horizon::{Directions, HorizonOptions, bake_sweep};
 use relief_tangent::shapes;
-use relief_truth::SphereMapping;
+use relief_field::procedural::SplitMix64;
+use relief_horizon::shadow;
+use relief_truth::horizon::{HIGHEST_DEG, score};
+use relief_truth::{SphereMapping, TorusMapping};
 use relief_truth::horizon::HorizonTruth;
 
 /// Waves that fall to 0 at the border (so the clamped border of the flat bake, extruded outward,
@@ -142,6 +145,45 @@ fn sphere_is_exact_at_the_stored_azimuths_and_within_the_goal_by_latitude() {
         polar.mean_err <= 0.6 && polar.mismatch_outside_band < 0.01,
         "{polar:?}"
     );
+}
+
+#[test]
+fn torus_is_exact_at_the_stored_azimuths_and_within_the_goal_on_its_outer_half() {
+    let n = 32;
+    let surface = Surface::new(hcommon::waves(n, n, 6, 3, 11), 0.03, Edge::Wrap).unwrap();
+    let m = TorusMapping::UNIT_OUTER_EQUATOR;
+    let mesh = common::truth_torus(n, n, m.major, m.minor, m.repeat_u);
+    let opts = MeshHorizonOptions { scale: WorldScale::Fixed(1.0), ..MeshHorizonOptions::default() };
+    let baked = bake(&mesh, &surface, &opts).unwrap();
+    let truth = HorizonTruth::torus(&surface, m, 22).unwrap();
+    for j in [0, n / 4, n / 2, n - 1] {
+        for i in (0..n).step_by(5) {
+            for k in 0..8 {
+                let (c, s) = Directions::Eight.direction(k);
+                let t = truth.true_horizon_at(i, j, (s as f32).atan2(c as f32));
+                let a = baked.map.alpha_degrees(i, j, k);
+                assert!((a - t).abs() < 0.01, "texel ({i}, {j}) direction {k}: {a} vs {t}");
+            }
+        }
+    }
+    let flat = bake_sweep(&surface, &HorizonOptions::new(Directions::Eight));
+    let scored = |map: &relief_horizon::HorizonMap, band| {
+        let mut samples = truth.samples_between_latitudes(band, 400, &mut SplitMix64::new(9));
+        println!("{band:?}: {} of {} samples see the sky blocked overhead", samples.iter().filter(|s| s.true_horizon >= HIGHEST_DEG).count(), samples.len());
+        score(&samples, |i, j| map.sin_alpha(i, j), |s, light| shadow(s, light, 0.0) == 1.0)
+    };
+    // The outer (convex) half meets the goal. On the inner half the tube's far side, across the
+    // hole, blocks the sky above the normal for some azimuths and not for their neighbours:
+    // there the horizon jumps to its ceiling between two stored azimuths and visibility is not
+    // monotone in elevation, which no interpolated horizon map follows (exact at the stored
+    // azimuths, checked above); the mesh bake still beats the flat one there.
+    let (outer, outer_flat) = (scored(&baked.map, (45.0, 90.0)), scored(&flat, (45.0, 90.0)));
+    println!("outer: mesh {outer:?}\n       flat {outer_flat:?}");
+    assert!(outer.mean_err <= 0.5 && outer.mismatch_outside_band < 0.01, "{outer:?}");
+    assert!(outer.mean_err < outer_flat.mean_err / 3.0, "{outer:?} vs {outer_flat:?}");
+    let (inner, inner_flat) = (scored(&baked.map, (0.0, 45.0)), scored(&flat, (0.0, 45.0)));
+    println!("inner: mesh {inner:?}\n       flat {inner_flat:?}");
+    assert!(inner.mean_err < inner_flat.mean_err && inner.mismatch < inner_flat.mismatch, "{inner:?} vs {inner_flat:?}");
 }
 
 #[test]

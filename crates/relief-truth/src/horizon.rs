@@ -28,7 +28,7 @@ use rayon::prelude::*;
 use relief_field::Surface;
 use relief_field::procedural::SplitMix64;
 
-use crate::{Scene, SphereMapping, TruthError, displaced_sphere, height_mesh};
+use crate::{Scene, SphereMapping, TorusMapping, TruthError, displaced_sphere, displaced_torus, height_mesh};
 
 /// The lowest elevation the bisection searches, degrees: below it a texel's horizon reads as this.
 pub const LOWEST_DEG: f32 = -80.0;
@@ -114,6 +114,8 @@ enum Layout {
     Flat,
     /// Wrapped around a sphere ([`displaced_sphere`]).
     Sphere(SphereMapping),
+    /// Wrapped around a torus ([`displaced_torus`]).
+    Torus(TorusMapping),
 }
 
 /// A surface traced as triangles, answering where its true horizons are.
@@ -145,12 +147,25 @@ impl<'s> HorizonTruth<'s> {
         Ok(Self { surface, scene, layout: Layout::Sphere(mapping), halvings })
     }
 
+    /// The surface wrapped around a torus by `mapping`, its horizons measured in each vertex's
+    /// tangent frame. [`samples_between_latitudes`](Self::samples_between_latitudes) reads the
+    /// rows' "latitude" `180 |v - 1/2|` here as the angle from the inner equator: `0..45` is the
+    /// inner (saddle-shaped) half of the tube, `45..90` the outer (convex) half.
+    ///
+    /// # Errors
+    /// As [`Scene::new`].
+    pub fn torus(surface: &'s Surface, mapping: TorusMapping, halvings: u32) -> Result<Self, TruthError> {
+        let scene = Scene::new(displaced_torus(surface, mapping))?;
+        Ok(Self { surface, scene, layout: Layout::Torus(mapping), halvings })
+    }
+
     /// Columns the receivers run over: the field's width, times the repeats around a sphere.
     fn columns(&self) -> u32 {
         let w = self.surface.field.width();
         match self.layout {
             Layout::Flat => w,
             Layout::Sphere(m) => w * m.repeat_u,
+            Layout::Torus(m) => w * m.repeat_u,
         }
     }
 
@@ -165,6 +180,7 @@ impl<'s> HorizonTruth<'s> {
         let (p, frame) = match self.layout {
             Layout::Flat => (uv.extend(height), (Vec3::X, Vec3::Y, Vec3::Z)),
             Layout::Sphere(m) => (m.position(uv, height), m.frame(uv)),
+            Layout::Torus(m) => (m.position(uv, height), m.frame(uv)),
         };
         (p + frame.2 * (1e-4 * texel), frame)
     }
@@ -219,7 +235,7 @@ impl<'s> HorizonTruth<'s> {
                 let light = Vec3::new(ce * azimuth.cos(), ce * azimuth.sin(), se);
                 let ray = match self.layout {
                     Layout::Flat => light,
-                    Layout::Sphere(_) => frame.0 * light.x + frame.1 * light.y + frame.2 * light.z,
+                    Layout::Sphere(_) | Layout::Torus(_) => frame.0 * light.x + frame.1 * light.y + frame.2 * light.z,
                 };
                 HorizonSample {
                     texel: (i % w, j),

@@ -14,6 +14,8 @@
 //!   `Clamp` the border extruded outward. A ray leaving the outermost copy sees nothing.
 //! * [`displaced_sphere`] wraps the field around a sphere and displaces it along the normals, for
 //!   measuring where a flat tangent-plane assumption breaks on curved geometry.
+//! * [`displaced_torus`] does the same around a torus (both curvatures: the outer half is
+//!   convex, the inner half saddle-shaped).
 //! * [`Scene`] holds a [`Triangulation`] and its BVH and answers [`Scene::occluded`] (shadow rays) and
 //!   [`Scene::first_hit`].
 //! * [`horizon`] finds true horizons by bisection on shadow rays and scores a baked horizon map
@@ -205,6 +207,82 @@ pub fn displaced_sphere(surface: &Surface, mapping: SphereMapping) -> Triangulat
     for i in 0..cols {
         mesh.triangles.push([at(i, 0), south, at(i + 1, 0)]);
         mesh.triangles.push([at(i, rows - 1), at(i + 1, rows - 1), north]);
+    }
+    mesh
+}
+
+/// How a field is wrapped around a torus by [`displaced_torus`]: about the z axis, `u` around
+/// the axis (`repeat_u` times), `v` once around the tube from the outer equator (`v = 0`) up
+/// over the top (`v = 1/4`) to the inner equator (`v = 1/2`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TorusMapping {
+    /// Distance from the axis to the tube's centre line.
+    pub major: f32,
+    /// The tube's radius.
+    pub minor: f32,
+    /// How many times the field repeats around the axis.
+    pub repeat_u: u32,
+}
+
+impl TorusMapping {
+    /// A tube of circumference 1 (one UV unit = one unit of length along `v`) whose outer
+    /// equator is 4 long, with the field repeated 4 times around: one UV unit is one unit of
+    /// length along both axes on the outer equator, half a unit along `u` on the inner one.
+    pub const UNIT_OUTER_EQUATOR: Self = Self {
+        major: 3.0 / std::f32::consts::TAU,
+        minor: 1.0 / std::f32::consts::TAU,
+        repeat_u: 4,
+    };
+
+    /// The angles around the axis and around the tube (radians) of UV `(u, v)`.
+    #[must_use]
+    pub fn angles(&self, uv: Vec2) -> (f32, f32) {
+        (std::f32::consts::TAU * uv.x / self.repeat_u.max(1) as f32, std::f32::consts::TAU * uv.y)
+    }
+
+    /// The tangent frame at `uv`: `(tangent, bitangent, normal)` = along `+u`, along `+v`,
+    /// outward. Right-handed, like relief's tangent space.
+    #[must_use]
+    pub fn frame(&self, uv: Vec2) -> (Vec3, Vec3, Vec3) {
+        let (theta, phi) = self.angles(uv);
+        let (st, ct) = theta.sin_cos();
+        let (sp, cp) = phi.sin_cos();
+        (Vec3::new(-st, ct, 0.0), Vec3::new(-sp * ct, -sp * st, cp), Vec3::new(cp * ct, cp * st, sp))
+    }
+
+    /// The point at `uv` lifted `displacement` along the normal.
+    #[must_use]
+    pub fn position(&self, uv: Vec2, displacement: f32) -> Vec3 {
+        let (theta, _) = self.angles(uv);
+        let (st, ct) = theta.sin_cos();
+        Vec3::new(ct, st, 0.0) * self.major + self.frame(uv).2 * (self.minor + displacement)
+    }
+}
+
+/// The field wrapped around a torus by `mapping`, every texel centre displaced by
+/// `amplitude * h` along the normal; two triangles per cell split along `+u +v` as in
+/// [`height_mesh`], closed around both circles. Vertex `(i, j)`, `i < repeat_u * w`, is at index
+/// `j * repeat_u * w + i`.
+#[must_use]
+pub fn displaced_torus(surface: &Surface, mapping: TorusMapping) -> Triangulation {
+    let (w, h) = surface.field.size();
+    let cols = i64::from(w) * i64::from(mapping.repeat_u.max(1));
+    let rows = i64::from(h);
+    let mut mesh = Triangulation::default();
+    for j in 0..rows {
+        for i in 0..cols {
+            let uv = Vec2::new((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32);
+            mesh.positions.push(mapping.position(uv, surface.texel_height(i, j)));
+            mesh.uvs.push(uv);
+        }
+    }
+    let at = |i: i64, j: i64| (j.rem_euclid(rows) * cols + i.rem_euclid(cols)) as u32;
+    for j in 0..rows {
+        for i in 0..cols {
+            let (v00, v10, v01, v11) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
+            mesh.triangles.push([v00, v10, v11]);
+            mesh.triangles.push([v00, v11, v01]);
+        }
     }
     mesh
 }

@@ -2,7 +2,7 @@
 
 use glam::{Vec2, Vec3};
 use relief_field::{Edge, HeightField, Surface};
-use relief_truth::{Triangulation, Scene, SphereMapping, TruthError, displaced_sphere, height_mesh};
+use relief_truth::{Triangulation, Scene, SphereMapping, TorusMapping, TruthError, displaced_sphere, displaced_torus, height_mesh};
 
 fn bumpy(w: u32, h: u32) -> HeightField {
     HeightField::from_fn(w, h, |i, j| {
@@ -161,6 +161,39 @@ fn the_sphere_is_displaced_along_its_normals() {
     // The tangent frame is right-handed and orthonormal.
     let (t, b, n) = map.frame(Vec2::new(0.3, 0.6));
     assert!((t.cross(b) - n).length() < 1e-6 && t.dot(b).abs() < 1e-6);
+}
+
+#[test]
+fn the_torus_is_displaced_along_its_normals_and_closed() {
+    let field = bumpy(16, 8);
+    let s = Surface::new(field.clone(), 0.05, Edge::Wrap).unwrap();
+    let map = TorusMapping::UNIT_OUTER_EQUATOR;
+    let mesh = displaced_torus(&s, map);
+    assert_eq!(mesh.positions.len(), 64 * 8);
+    for j in 0..8u32 {
+        for i in 0..64u32 {
+            let p = mesh.positions[(j * 64 + i) as usize];
+            // Distance from the tube's centre line: the tube radius plus the displacement.
+            let axis = Vec3::new(p.x, p.y, 0.0).normalize() * map.major;
+            let want = map.minor + 0.05 * field.get(i % 16, j).unwrap();
+            assert!(((p - axis).length() - want).abs() < 1e-5);
+        }
+    }
+    // Closed: every edge is shared by exactly two triangles.
+    let mut edges = std::collections::HashMap::new();
+    for t in &mesh.triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
+            *edges.entry((a, b)).or_insert(0) += 1;
+        }
+    }
+    assert!(edges.values().all(|&c| c == 2));
+    let (t, b, n) = map.frame(Vec2::new(0.3, 0.6));
+    assert!((t.cross(b) - n).length() < 1e-6 && t.dot(b).abs() < 1e-6);
+    // From outside, toward the axis at the tube's height: the outer wall, facing out.
+    let scene = Scene::new(mesh).unwrap();
+    let hit = scene.first_hit(Vec3::new(2.0, 0.0, 0.0), -Vec3::X).unwrap();
+    assert!(hit.normal.x > 0.9 && (hit.position.x - (map.major + map.minor)).abs() < 0.06);
 }
 
 #[test]

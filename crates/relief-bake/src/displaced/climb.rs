@@ -55,6 +55,14 @@ impl DisplacedMesh {
         let (lowest, highest) = (LOWEST_DEG.to_radians(), HIGHEST_DEG.to_radians());
         let (dd, nd) = (d.as_dvec3(), n.as_dvec3());
         let cut = Cut { mesh: self.scene.mesh(), o: o.as_dvec3(), m: dd.cross(nd), d: dd, n: nd };
+        // Straight up first, as relief-truth's bisection does: where something blocks the sky
+        // around the normal (the far side of a torus's hole, a deep pit) the horizon is at its
+        // ceiling, even where lower rays escape beneath the blocker.
+        let (sh, ch) = highest.sin_cos();
+        if self.scene.occluded(o, d * ch + n * sh, f32::INFINITY) {
+            self.rays.fetch_add(1, Ordering::Relaxed);
+            return highest;
+        }
         let mut e = lowest;
         // The receiver's own ridge, walked from its vertex: it saves the first ray.
         if let Some(top) = self.walk_from_vertex(&cut, v) {
@@ -64,9 +72,9 @@ impl DisplacedMesh {
             }
             e = next;
         }
-        let mut rays = 0u64;
+        let mut rays = 1u64;
         let result = loop {
-            if rays >= 64 {
+            if rays >= 65 {
                 // Far more ridges than a climb meets: finish by bisection.
                 break self.bisect(o, d, n, e, highest, &mut rays);
             }

@@ -110,3 +110,36 @@ pub fn truth_sphere(w: u32, h: u32, radius: f32, repeat_u: u32) -> SplitMesh {
         fallback_corners: 0,
     }
 }
+
+/// The base mesh of relief-truth's displaced torus for a `w x h` field (its own construction):
+/// about the z axis, radii `major` and `minor`, the field `repeat_u` times around; one vertex per
+/// texel centre for `i` in `0..=repeat_u * w` and `j` in `0..=h` (both seams repeated at the
+/// end), cells split along `+u +v`. Normals are the tube's, tangents point along `+u`, w = +1.
+pub fn truth_torus(w: u32, h: u32, major: f32, minor: f32, repeat_u: u32) -> SplitMesh {
+    use std::f32::consts::TAU;
+    let (cols, rows) = (repeat_u * w + 1, h + 1);
+    let mut m = Mesh::default();
+    let mut tangents = Vec::new();
+    for j in 0..rows {
+        for i in 0..cols {
+            let (u, v) = ((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32);
+            let (st, ct) = (TAU * u / repeat_u as f32).sin_cos();
+            let (sp, cp) = (TAU * v).sin_cos();
+            let n = [cp * ct, cp * st, sp];
+            m.positions.push([major * ct + minor * n[0], major * st + minor * n[1], minor * n[2]]);
+            m.normals.push(n);
+            m.uvs.push([u, v]);
+            tangents.push([-st, ct, 0.0, 1.0]);
+        }
+    }
+    for j in 0..rows - 1 {
+        for i in 0..cols - 1 {
+            let (v00, v10) = (j * cols + i, j * cols + i + 1);
+            let (v01, v11) = (v00 + cols, v10 + cols);
+            m.indices.extend_from_slice(&[v00, v10, v11, v00, v11, v01]);
+        }
+    }
+    m.faces = Faces::Triangles;
+    let n = m.positions.len() as u32;
+    SplitMesh { mesh: m, tangents, source: (0..n).collect(), fallback_corners: 0 }
+}

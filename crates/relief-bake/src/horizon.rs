@@ -63,12 +63,13 @@ fn per_texel(mesh: &DisplacedMesh, d: u32, f: impl Fn(f32) -> f32 + Sync) -> Vec
             Err(_) => std::f32::consts::TAU * k as f32 / d as f32,
         }
     };
+    let azimuths: Vec<f32> = (0..d).map(azimuth).collect();
     let mut out = vec![0.0f32; w * h * du];
     out.par_chunks_mut(w * du).enumerate().for_each(|(j, row)| {
-        for i in 0..w {
-            for k in 0..d {
-                if let Some(a) = mesh.horizon(j * w + i, azimuth(k)) {
-                    row[i * du + k as usize] = f(a).clamp(-1.0, 1.0);
+        for (i, texel) in row.chunks_exact_mut(du).enumerate() {
+            if mesh.horizons(j * w + i, &azimuths, texel) {
+                for v in texel.iter_mut() {
+                    *v = f(*v).clamp(-1.0, 1.0);
                 }
             }
         }

@@ -168,7 +168,7 @@ fn torus_is_exact_at_the_stored_azimuths_and_within_the_goal_on_its_outer_half()
     }
     let flat = bake_sweep(&surface, &HorizonOptions::new(Directions::Eight));
     let scored = |map: &relief_horizon::HorizonMap, band| {
-        let mut samples = truth.samples_between_latitudes(band, 400, &mut SplitMix64::new(9));
+        let samples = truth.samples_between_latitudes(band, 400, &mut SplitMix64::new(9));
         println!("{band:?}: {} of {} samples see the sky blocked overhead", samples.iter().filter(|s| s.true_horizon >= HIGHEST_DEG).count(), samples.len());
         score(&samples, |i, j| map.sin_alpha(i, j), |s, light| shadow(s, light, 0.0) == 1.0)
     };

@@ -49,8 +49,9 @@ impl Cut<'_> {
 }
 
 impl DisplacedMesh {
-    /// The horizon (radians) from `o` (receiver vertex `v`) along `d`, normal `n`.
-    pub(super) fn climb(&self, o: Vec3, d: Vec3, n: Vec3, v: u32) -> f32 {
+    /// The horizon (radians) from `o` (receiver vertex `v`) along `d`, normal `n`; the ray at
+    /// the search's ceiling is cast first when `zenith` says to.
+    pub(super) fn climb(&self, o: Vec3, d: Vec3, n: Vec3, v: u32, zenith: bool) -> f32 {
         const STEP: f32 = 2e-6;
         let (lowest, highest) = (LOWEST_DEG.to_radians(), HIGHEST_DEG.to_radians());
         let (dd, nd) = (d.as_dvec3(), n.as_dvec3());
@@ -58,10 +59,12 @@ impl DisplacedMesh {
         // Straight up first, as relief-truth's bisection does: where something blocks the sky
         // around the normal (the far side of a torus's hole, a deep pit) the horizon is at its
         // ceiling, even where lower rays escape beneath the blocker.
-        let (sh, ch) = highest.sin_cos();
-        if self.scene.occluded(o, d * ch + n * sh, f32::INFINITY) {
+        if zenith {
+            let (sh, ch) = highest.sin_cos();
             self.rays.fetch_add(1, Ordering::Relaxed);
-            return highest;
+            if self.scene.occluded(o, d * ch + n * sh, f32::INFINITY) {
+                return highest;
+            }
         }
         let mut e = lowest;
         // The receiver's own ridge, walked from its vertex: it saves the first ray.
@@ -72,9 +75,9 @@ impl DisplacedMesh {
             }
             e = next;
         }
-        let mut rays = 1u64;
+        let mut rays = 0u64;
         let result = loop {
-            if rays >= 65 {
+            if rays >= 64 {
                 // Far more ridges than a climb meets: finish by bisection.
                 break self.bisect(o, d, n, e, highest, &mut rays);
             }

@@ -43,7 +43,11 @@
 //! leads to its ridge); a climb takes one ray per
 //! ridge it meets plus the escaping one (about 2 to 3) where a bisection takes 20 or more, and the
 //! answer is exact for the triangles (to a step of 2e-6 radians above each ridge). A climb that
-//! needs more than 64 rays finishes by bisection.
+//! needs more than 64 rays finishes by bisection. Before climbing, a ray straight up (along the
+//! normal, once per texel, then at the ceiling of each azimuth where that one is blocked) finds
+//! a blocked sky, as across a torus's hole: the horizon is then at the search's ceiling, which is
+//! what relief-truth's bisection reports there (visibility is not monotone in elevation; a map of
+//! one elevation per azimuth cannot be exact for both the near surface and the far blocker).
 //! Elevations are limited to relief-truth's search range, `LOWEST_DEG..HIGHEST_DEG`.
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -674,8 +678,24 @@ impl DisplacedMesh {
     pub fn horizon(&self, k: usize, azimuth: f32) -> Option<f32> {
         let (o, [t, b, n], v) = self.receivers.get(k).copied().flatten()?;
         let (sa, ca) = azimuth.sin_cos();
-        let d = t * ca + b * sa;
-        Some(self.climb(o, d, n, v))
+        Some(self.climb(o, t * ca + b * sa, n, v, true))
+    }
+
+    /// The horizons of covered texel `k` at every azimuth of `azimuths` into `out` (radians),
+    /// as [`horizon`](Self::horizon) gives them but with one ray along the normal for the texel
+    /// first: only where that one is blocked are the azimuths' own rays at the search's ceiling
+    /// cast (so a blocker that leaves the normal free but reaches within half a degree of it is
+    /// not seen; it saves nearly a ray per horizon). False (and `out` untouched) for a texel that
+    /// is not a receiver.
+    pub fn horizons(&self, k: usize, azimuths: &[f32], out: &mut [f32]) -> bool {
+        let Some((o, [t, b, n], v)) = self.receivers.get(k).copied().flatten() else { return false };
+        self.rays.fetch_add(1, Ordering::Relaxed);
+        let overhead = self.scene.occluded(o, n, f32::INFINITY);
+        for (slot, &azimuth) in out.iter_mut().zip(azimuths) {
+            let (sa, ca) = azimuth.sin_cos();
+            *slot = self.climb(o, t * ca + b * sa, n, v, overhead);
+        }
+        true
     }
 }
 

@@ -10,6 +10,11 @@
 //!   the renderer interpolates them; texels outside every island get a gutter (dilation) so
 //!   bilinear filtering and mips never read background. Overlapping islands and zero-area UV
 //!   triangles are reported.
+//! * [`displaced`]: the mesh displaced along its normals by the height field, built at texel
+//!   resolution island by island, and the horizon search on it (a climb of any-hit rays on
+//!   relief-truth's watertight `Scene`).
+//! * [`horizon`]: mesh-exact horizon maps in relief-horizon's `HorizonMap` (the renderer reads
+//!   them unchanged) and ambient occlusion from the same queries.
 //! * [`normals`]: normal maps baked from a detailed mesh onto a low-poly one's atlas, in the low
 //!   mesh's MikkTSpace frame with the exact inverse of the renderer's transform.
 //!
@@ -23,4 +28,8 @@
 #![deny(missing_docs)]
 
 pub mod atlas;
+pub mod displaced;
+pub mod horizon;
 pub mod normals;
+
+pub use displaced::{BakeError, DisplacedMesh, WorldScale};

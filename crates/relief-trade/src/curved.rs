@@ -194,7 +194,7 @@ pub fn write(md: &mut Markdown, study: &CurvedStudy, plane: &ParallaxStudy) {
     md.para(&format!(
         "The plane study's fields ({}), {}^2 texels, amplitude {AMPLITUDE} UV, wrapped around a sphere (radius 1/π, the field \
          twice around: one UV unit is one unit of length at the equator; samples within 45° of the equator) and a torus (tube \
-         circumference 1, ring 3 at the outer equator; everywhere, its inner side a saddle). The drawn surface is the base \
+         circumference 1, ring 4 at the outer equator; everywhere, its inner side a saddle). The drawn surface is the base \
          lifted by the amplitude, the relief carved into it (relief's top reference plane). Ground truth: relief-truth's \
          `curved`, the displaced mesh in an obvhs BVH; each sample is a random fragment seen from `θ` off its normal at a \
          random azimuth, and the truth is the UV where that ray first meets the relief. Each technique is given the eye \

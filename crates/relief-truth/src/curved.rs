@@ -25,49 +25,15 @@ use glam::{Vec2, Vec3};
 use relief_field::Surface;
 use relief_field::procedural::SplitMix64;
 
-use crate::{Scene, SphereMapping, Triangulation, TruthError};
-
-/// How a field is wrapped around a torus: `u` runs around the ring (`repeat_u` times), `v` around
-/// the tube (`repeat_v` times). Tangent `+u` runs along the ring, bitangent `+v` around the tube,
-/// the normal outward from the tube's core: right-handed like relief's tangent space.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TorusMapping {
-    /// Distance from the torus centre to the tube's core.
-    pub major: f32,
-    /// The tube's radius (less than `major`).
-    pub minor: f32,
-    /// Repeats of the field around the ring.
-    pub repeat_u: u32,
-    /// Repeats of the field around the tube.
-    pub repeat_v: u32,
-}
-
-impl TorusMapping {
-    /// A torus whose outer equator has the field's own scale along both axes (one UV unit is one
-    /// unit of length there, as [`SphereMapping::UNIT_EQUATOR`] at the sphere's equator): tube
-    /// circumference 1, ring of circumference 3 at the outer equator; the inner equator is
-    /// squeezed to a third along `u` and curves the other way (a saddle).
-    pub const UNIT_OUTER_EQUATOR: Self = Self {
-        major: 1.0 / std::f32::consts::PI,
-        minor: 0.5 / std::f32::consts::PI,
-        repeat_u: 3,
-        repeat_v: 1,
-    };
-
-    fn angles(&self, uv: Vec2) -> (f32, f32) {
-        (
-            std::f32::consts::TAU * uv.x / self.repeat_u.max(1) as f32,
-            std::f32::consts::TAU * uv.y / self.repeat_v.max(1) as f32,
-        )
-    }
-}
+use crate::{Scene, SphereMapping, TorusMapping, Triangulation, TruthError};
 
 /// A base surface a field is wrapped around.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Curved {
     /// A sphere ([`crate::displaced_sphere`]'s mapping: longitude along `u`, latitude along `v`).
     Sphere(SphereMapping),
-    /// A torus.
+    /// A torus ([`crate::displaced_torus`]'s mapping: `u` around the axis, `v` once around the
+    /// tube from the outer equator).
     Torus(TorusMapping),
 }
 
@@ -123,7 +89,7 @@ impl Curved {
             Curved::Torus(m) => {
                 let (_, ph) = m.angles(uv);
                 let r = m.minor + displacement;
-                Vec2::new((m.major + r * ph.cos()) * TAU / m.repeat_u.max(1) as f32, r * TAU / m.repeat_v.max(1) as f32)
+                Vec2::new((m.major + r * ph.cos()) * TAU / m.repeat_u.max(1) as f32, r * TAU)
             }
         }
     }
@@ -166,7 +132,7 @@ impl Curved {
     fn uv_range(&self) -> Vec2 {
         match self {
             Curved::Sphere(m) => Vec2::new(m.repeat_u.max(1) as f32, 1.0),
-            Curved::Torus(m) => Vec2::new(m.repeat_u.max(1) as f32, m.repeat_v.max(1) as f32),
+            Curved::Torus(m) => Vec2::new(m.repeat_u.max(1) as f32, 1.0),
         }
     }
 

@@ -6,8 +6,8 @@
 use relief_field::procedural::SplitMix64;
 use relief_field::{Edge, Surface};
 use relief_parallax::{CurvedRelief, Fragment, Options, Quadric, Technique, Tracer};
-use relief_truth::SphereMapping;
-use relief_truth::curved::{Curved, CurvedSample, CurvedTruth, TorusMapping, wrapped_texel_error};
+use relief_truth::curved::{Curved, CurvedSample, CurvedTruth, wrapped_texel_error};
+use relief_truth::{SphereMapping, TorusMapping};
 
 use crate::Config;
 use crate::parallax::{AMPLITUDE, ParallaxStudy, Rule, settings, surfaces};

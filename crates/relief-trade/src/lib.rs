@@ -15,6 +15,7 @@
 pub mod chart;
 pub mod curved;
 pub mod horizon;
+pub mod mesh_horizon;
 pub mod normal;
 pub mod parallax;
 pub mod render;
@@ -140,6 +141,8 @@ pub struct Study {
     pub tangent: tangent::TangentStudy,
     /// Horizon.
     pub horizon: horizon::HorizonStudy,
+    /// Horizon maps on a curved mesh: flat bake against mesh bake.
+    pub mesh_horizon: mesh_horizon::MeshHorizonStudy,
     /// Rendered images against the ray-traced ground truth.
     pub render: render::RenderStudy,
 }
@@ -157,9 +160,11 @@ pub fn measure(cfg: &Config) -> Study {
     let tangent = tangent::measure(cfg);
     eprintln!("relief-trade: horizon");
     let horizon = horizon::measure(cfg);
+    eprintln!("relief-trade: horizon maps on a curved mesh");
+    let mesh_horizon = mesh_horizon::measure(cfg);
     eprintln!("relief-trade: rendered images");
     let render = render::measure(cfg);
-    Study { normal, parallax, curved, tangent, horizon, render }
+    Study { normal, parallax, curved, tangent, horizon, mesh_horizon, render }
 }
 
 /// One line of the closing table.
@@ -293,6 +298,7 @@ pub fn report(study: &Study, cfg: &Config, command: &str) -> String {
     curved::write(&mut md, &study.curved, &study.parallax);
     tangent::write(&mut md, &study.tangent);
     horizon::write(&mut md, &study.horizon);
+    mesh_horizon::write(&mut md, &study.mesh_horizon);
     render::write(&mut md, &study.render);
     md.as_str().to_string()
 }

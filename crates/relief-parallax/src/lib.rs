@@ -10,8 +10,11 @@
 //!
 //! | [`Technique`] | source | samples |
 //! |---|---|---|
-//! | [`Offset`](Technique::Offset) | Kaneko 2001, the lecture's `p = o + (n_z h / n.v) v` | 1 |
-//! | [`OffsetLimited`](Technique::OffsetLimited) | Welsh 2004, the lecture's `p_xy = n_z h v_xy` | 1 |
+//! | [`Offset`](Technique::Offset) | Kaneko 2001: the lecture's `p = o + (n_z h / n.v) v` with `n = +z` | 1 |
+//! | [`OffsetLimited`](Technique::OffsetLimited) | Welsh 2004: the lecture's `p_xy = n_z h v_xy` with `n = +z` | 1 |
+//! | [`Slope`](Technique::Slope) | the lecture's `p = o + (n_z h / n.v) v`, `n` from the normal map at `o` (Premecz 2006) | 2 |
+//! | [`SlopeLimited`](Technique::SlopeLimited) | the lecture's practical `p_xy = n_z h v_xy`, `n` from the normal map | 2 |
+//! | [`SlopeIterated`](Technique::SlopeIterated) | Premecz 2006: the slope step repeated from the point found | 2 S |
 //! | [`Steep`](Technique::Steep) | McGuire & McGuire 2005: N equal layers | <= N + 1 |
 //! | [`Occlusion`](Technique::Occlusion) | Tatarchuk 2006: layers by view angle + segment intersection | <= N + 1 |
 //! | [`Relief`](Technique::Relief) | Policarpo, Oliveira & Comba 2005: layers + binary search | <= N + 1 + B |
@@ -69,6 +72,7 @@ pub mod cone;
 pub mod measure;
 pub mod pyramid;
 pub mod shadow;
+pub mod slope;
 mod techniques;
 pub mod test_surfaces;
 mod truth;
@@ -80,6 +84,7 @@ pub use cone::{ConeMap, RelaxedConeMap};
 pub use measure::{Score, SweepRow, score, sweep, format_table};
 pub use pyramid::MinMaxPyramid;
 pub use shadow::{Shadow, ShadowParams};
+pub use slope::SlopeMap;
 
 /// The default lower bound on the view direction's `z` (see [`Options::min_view_z`]).
 pub const DEFAULT_MIN_VIEW_Z: f32 = 1e-3;
@@ -253,12 +258,33 @@ pub struct Hit {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Technique {
     /// Kaneko 2001, one sample: `h0 = h(o)`, then `uv = start - delta * (1 - h0)` (top plane:
-    /// `o - delta (1 - h0)`; bottom plane: `o + delta h0`, the lecture's full equation).
+    /// `o - delta (1 - h0)`; bottom plane: `o + delta h0`: the lecture's full equation with the
+    /// normal fixed at `+z`; [`Technique::Slope`] reads it from the normal map).
     Offset,
     /// Welsh 2004, one sample, no division by `e_z`: `h0 = h(o)`, then top plane
     /// `uv = o - amplitude (1 - h0) e_xy`, bottom plane `uv = o + amplitude h0 e_xy` (the
-    /// lecture's `p_xy = n_z h v_xy`). Height reported: `h0`.
+    /// lecture's `p_xy = n_z h v_xy` with `n = +z`; [`Technique::SlopeLimited`] reads `n`).
+    /// Height reported: `h0`.
     OffsetLimited,
+    /// Parallax mapping with slope information (Premecz 2006, in Szirmay-Kalos and Umenhoffer's
+    /// 2008 survey): the lecture's `p = o + (n_z h / (n . v)) v`, the view ray cut with the
+    /// tangent plane at `(o, h(o))` whose normal `n` is read from the [`SlopeMap`] at `o`. In the
+    /// ray parameter: `t = t0 + g0 w`, `w = n_z e_z' / max(n . e', min_view_z)`, `g0 = (1 - t0) -
+    /// h(o)`, `t0` = 0 (top plane) or 1 (bottom plane); see [`slope`](crate::slope). With a flat
+    /// map it is [`Technique::Offset`]. Two samples (height, normal).
+    Slope,
+    /// The lecture's practical form `p_xy = n_z h v_xy` with `n` read from the [`SlopeMap`] at
+    /// `o`: top plane `uv = o - amplitude (1 - h0) n_z e_xy`, bottom plane
+    /// `uv = o + amplitude h0 n_z e_xy`. With a flat map it is [`Technique::OffsetLimited`].
+    /// Height reported: `h0`. Two samples.
+    SlopeLimited,
+    /// Premecz's iterative parallax mapping with slope information: [`Technique::Slope`]'s plane
+    /// step taken `steps` times (1..=64), each from the ray point the last one found,
+    /// `t <- clamp(t + g w, 0, 1)` with `h` and `n` read there. Two samples a step.
+    SlopeIterated {
+        /// Plane steps (at least 1).
+        steps: u32,
+    },
     /// McGuire & McGuire 2005: the linear search with exactly `layers` layers (no angle
     /// dependence); the hit is the first layer point at or under the surface, `t = t_i`.
     Steep {
@@ -350,6 +376,8 @@ impl Technique {
     pub const RELAXED_CONE: Self = Self::RelaxedCone { cone_steps: 24, binary_steps: 8 };
     /// A 256-iteration max-mip budget.
     pub const MAX_MIP: Self = Self::MaxMip { max_steps: 256 };
+    /// Four slope steps (Premecz's figures show the iteration settled by then).
+    pub const SLOPE_ITERATED: Self = Self::SlopeIterated { steps: 4 };
 
     /// The name used by `relief parallax --technique`.
     #[must_use]
@@ -357,6 +385,9 @@ impl Technique {
         match self {
             Self::Offset => "offset",
             Self::OffsetLimited => "limit",
+            Self::Slope => "slope",
+            Self::SlopeLimited => "slope-limit",
+            Self::SlopeIterated { .. } => "slope-iter",
             Self::Steep { .. } => "steep",
             Self::Occlusion { .. } => "pom",
             Self::Relief { .. } => "relief",
@@ -369,15 +400,20 @@ impl Technique {
     }
 
     /// Every technique name, in the order of the table in the crate docs.
-    pub const NAMES: [&'static str; 10] =
-        ["offset", "limit", "steep", "pom", "relief", "secant", "cone", "relaxed", "maxmip", "exact"];
+    pub const NAMES: [&'static str; 13] = [
+        "offset", "limit", "slope", "slope-limit", "slope-iter", "steep", "pom", "relief", "secant", "cone", "relaxed", "maxmip",
+        "exact",
+    ];
 
     /// Every technique with its default parameters (the constants above), in the order of
     /// [`NAMES`](Self::NAMES): what a table over all of them (the benchmark, the fuzz target, the
     /// extreme-case tests) starts from.
-    pub const ALL: [Self; 10] = [
+    pub const ALL: [Self; 13] = [
         Self::Offset,
         Self::OffsetLimited,
+        Self::Slope,
+        Self::SlopeLimited,
+        Self::SLOPE_ITERATED,
         Self::STEEP,
         Self::OCCLUSION,
         Self::RELIEF,
@@ -390,7 +426,8 @@ impl Technique {
 
     /// The technique called `name` with its main step count set to `steps` (layers for steep;
     /// maximum layers for pom, relief and secant, whose minimum becomes `max(steps / 4, 1)`; the
-    /// budget for cone and maxmip; cone steps for relaxed), or its defaults when `steps` is `None`.
+    /// budget for cone and maxmip; cone steps for relaxed; plane steps for slope-iter), or its
+    /// defaults when `steps` is `None`.
     /// `None` for an unknown name.
     #[must_use]
     pub fn from_name(name: &str, steps: Option<u32>) -> Option<Self> {
@@ -398,6 +435,10 @@ impl Technique {
         Some(match (name, steps) {
             ("offset", _) => Self::Offset,
             ("limit", _) => Self::OffsetLimited,
+            ("slope", _) => Self::Slope,
+            ("slope-limit", _) => Self::SlopeLimited,
+            ("slope-iter", None) => Self::SLOPE_ITERATED,
+            ("slope-iter", Some(n)) => Self::SlopeIterated { steps: n },
             ("steep", None) => Self::STEEP,
             ("steep", Some(n)) => Self::Steep { layers: n },
             ("pom", None) => Self::OCCLUSION,
@@ -512,6 +553,7 @@ pub struct Tracer<'a> {
     pyramid: Option<MinMaxPyramid>,
     cones: Option<ConeMap>,
     relaxed: Option<RelaxedConeMap>,
+    slopes: Option<SlopeMap>,
     /// The highest height of the field as read (for the ground truth's start).
     field_max: f32,
 }
@@ -525,7 +567,7 @@ impl<'a> Tracer<'a> {
         options.validate()?;
         let (lo, hi) = surface.field.min_max();
         let field_max = if options.map == MapKind::Depth { 1.0 - lo } else { hi };
-        Ok(Self { surface, options, pyramid: None, cones: None, relaxed: None, field_max })
+        Ok(Self { surface, options, pyramid: None, cones: None, relaxed: None, slopes: None, field_max })
     }
 
     /// Bakes whatever map `technique` needs (idempotent).
@@ -544,6 +586,9 @@ impl<'a> Tracer<'a> {
             Technique::RelaxedCone { .. } if self.relaxed.is_none() => {
                 self.relaxed = Some(RelaxedConeMap::bake(&self.surface.field, self.surface.edge, self.map_kind()));
             }
+            Technique::Slope | Technique::SlopeLimited | Technique::SlopeIterated { .. } if self.slopes.is_none() => {
+                self.slopes = Some(SlopeMap::from_surface(self.surface, self.map_kind()));
+            }
             _ => {}
         }
     }
@@ -553,6 +598,23 @@ impl<'a> Tracer<'a> {
         self.prepare(Technique::MAX_MIP);
         self.prepare(Technique::CONE);
         self.prepare(Technique::RELAXED_CONE);
+        self.prepare(Technique::Slope);
+    }
+
+    /// Uses `map` as the normal map the slope techniques read (a renderer's own normal map, say),
+    /// in place of the one [`Tracer::prepare`] bakes ([`SlopeMap::from_surface`]).
+    pub fn set_slope_map(&mut self, map: SlopeMap) {
+        self.slopes = Some(map);
+    }
+
+    fn slope_map_or_err(&self) -> Result<&SlopeMap, ParallaxError> {
+        self.slopes.as_ref().ok_or(ParallaxError::MissingMap("parallax with slope information"))
+    }
+
+    /// The slope techniques' normal map, once prepared or set.
+    #[must_use]
+    pub fn slope_map(&self) -> Option<&SlopeMap> {
+        self.slopes.as_ref()
     }
 
     /// The surface traced.
@@ -611,6 +673,9 @@ impl<'a> Tracer<'a> {
         let est = match technique {
             Technique::Offset => techniques::offset(&s, &ray, &self.options),
             Technique::OffsetLimited => techniques::offset_limited(&s, &ray, &self.options),
+            Technique::Slope => slope::slope(&s, Some(self.slope_map_or_err()?), &ray, &self.options),
+            Technique::SlopeLimited => slope::slope_limited(&s, Some(self.slope_map_or_err()?), &ray, &self.options),
+            Technique::SlopeIterated { steps } => slope::iterated(&s, Some(self.slope_map_or_err()?), &ray, &self.options, steps),
             Technique::Steep { layers } => techniques::steep(&s, &ray, layers),
             Technique::Occlusion { min_layers, max_layers } => {
                 techniques::occlusion(&s, &ray, min_layers, max_layers)

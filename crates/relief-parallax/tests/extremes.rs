@@ -129,7 +129,7 @@ fn one_by_one_field_is_flat_and_exact() {
         for t in all_techniques() {
             let hit = tr.trace(t, Fragment::new(o, eye)).unwrap();
             assert!(hit.uv.is_finite());
-            if !matches!(t, Technique::OffsetLimited) {
+            if !matches!(t, Technique::OffsetLimited | Technique::SlopeLimited) {
                 let tol = plane_tolerance(t, (0.1 / eye.z) * Vec2::new(eye.x, eye.y).length(), eye.z);
                 assert!((hit.uv - expect).length() < tol, "{} {edge:?}: {:?} vs {expect:?}", t.name(), hit.uv);
             }
@@ -149,8 +149,9 @@ fn flat_field_every_technique_finds_the_plane() {
     for t in all_techniques() {
         let hit = tr.trace(t, Fragment::new(o, eye)).unwrap();
         let expect = match t {
-            // Welsh drops the division by e_z: a shorter shift by design.
-            Technique::OffsetLimited => o - exy * 0.05 * (1.0 - c),
+            // Welsh drops the division by e_z: a shorter shift by design (and so does the slope
+            // form's practical equation, whose n_z is 1 on a flat field).
+            Technique::OffsetLimited | Technique::SlopeLimited => o - exy * 0.05 * (1.0 - c),
             _ => exact,
         };
         let tol = plane_tolerance(t, (exy * (0.05 / eye.z)).length(), eye.z);

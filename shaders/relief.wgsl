@@ -23,6 +23,9 @@ const TECHNIQUE_SECANT: u32 = 6u;
 const TECHNIQUE_CONE: u32 = 7u;
 const TECHNIQUE_RELAXED_CONE: u32 = 8u;
 const TECHNIQUE_MAX_MIP: u32 = 9u;
+const TECHNIQUE_SLOPE: u32 = 10u;
+const TECHNIQUE_SLOPE_LIMITED: u32 = 11u;
+const TECHNIQUE_SLOPE_ITERATED: u32 = 12u;
 
 // One of the TECHNIQUE_* constants.
 override TECHNIQUE: u32 = TECHNIQUE_NORMAL;
@@ -294,6 +297,65 @@ fn trace_offset_limited(r: Ray) -> Hit {
     let h0 = height_at(r.origin);
     var h: Hit;
     h.uv = r.origin - r.eye.xy * r.amplitude * (1.0 - h0);
+    h.height = h0;
+    return h;
+}
+
+// --- Parallax with slope information (relief-parallax's slope.rs): the lecture's equations with
+// n read from the normal map at the point, not fixed at +z.
+
+// The normal map's mip 0, filtered exactly as the heights are (four loads) so that the CPU twin
+// reads the same normal; +z without a normal map.
+// twin: relief_parallax::slope::SlopeMap::sample
+fn slope_normal(uv: vec2f) -> vec3f {
+    if !HAS_NORMAL_MAP {
+        return vec3f(0.0, 0.0, 1.0);
+    }
+    let size = vec2i(textureDimensions(normal_tex, 0));
+    let c = bilinear_coords(uv, size);
+    let i = i32(c.x);
+    let j = i32(c.y);
+    let a = textureLoad(normal_tex, vec2i(resolve(i, size.x), resolve(j, size.y)), 0).xyz;
+    let b = textureLoad(normal_tex, vec2i(resolve(i + 1, size.x), resolve(j, size.y)), 0).xyz;
+    let cc = textureLoad(normal_tex, vec2i(resolve(i, size.x), resolve(j + 1, size.y)), 0).xyz;
+    let d = textureLoad(normal_tex, vec2i(resolve(i + 1, size.x), resolve(j + 1, size.y)), 0).xyz;
+    let lo = a + (b - a) * c.z;
+    let hi = cc + (d - cc) * c.z;
+    return safe_normalize(lo + (hi - lo) * c.w, vec3f(0.0, 0.0, 1.0));
+}
+
+// w = n_z e_z' / max(n . e', min_view_z): the plane step's factor (1 for n = +z).
+// twin: relief_parallax::slope::plane_factor
+fn plane_factor(n: vec3f, r: Ray) -> f32 {
+    return n.z * r.eye.z / max(dot(n, r.eye), MIN_VIEW_Z);
+}
+
+// t <- clamp(t + g w, 0, 1) from o (t = 0 on the top plane), h and n read at each point.
+// twin: relief_parallax::slope::iterated
+fn trace_slope_iterated(r: Ray, steps: u32) -> Hit {
+    var t = 0.0;
+    for (var k = 0u; k < clamp(steps, 1u, 64u); k = k + 1u) {
+        let uv = ray_at(r, t);
+        let g = (1.0 - t) - height_at(uv);
+        let next = t + g * plane_factor(slope_normal(uv), r);
+        t = clamp(next, 0.0, 1.0);
+    }
+    return at_t(r, t);
+}
+
+// The lecture's p = o + (n_z h / (n . v)) v: one plane step.
+// twin: relief_parallax::slope::slope
+fn trace_slope(r: Ray) -> Hit {
+    return trace_slope_iterated(r, 1u);
+}
+
+// The lecture's practical p_xy = n_z h v_xy, n read at o.
+// twin: relief_parallax::slope::slope_limited
+fn trace_slope_limited(r: Ray) -> Hit {
+    let h0 = height_at(r.origin);
+    let n = slope_normal(r.origin);
+    var h: Hit;
+    h.uv = r.origin - r.eye.xy * (r.amplitude * n.z) * (1.0 - h0);
     h.height = h0;
     return h;
 }
@@ -716,6 +778,9 @@ fn trace(uv0: vec2f, v: vec3f) -> Hit {
         case TECHNIQUE_CONE: { hit = trace_cone(r); }
         case TECHNIQUE_RELAXED_CONE: { hit = trace_relaxed_cone(r); }
         case TECHNIQUE_MAX_MIP: { hit = trace_max_mip(r); }
+        case TECHNIQUE_SLOPE: { hit = trace_slope(r); }
+        case TECHNIQUE_SLOPE_LIMITED: { hit = trace_slope_limited(r); }
+        case TECHNIQUE_SLOPE_ITERATED: { hit = trace_slope_iterated(r, U.refine_steps); }
         default: { hit = at_t(r, 0.0); }
     }
     // Tracer::finish: depth below the polygon, and the distance along the ray to it.

@@ -12,10 +12,11 @@ pub enum Technique {
     /// Normal (bump) mapping, or plain Blinn-Phong when the material has no normal map.
     #[default]
     Normal,
-    /// Kaneko's parallax offset mapping, the lecture's full equation (one height sample, divided
-    /// by `V.z`).
+    /// Kaneko's parallax offset mapping: the lecture's full equation with the normal fixed at `+z`
+    /// (one height sample, divided by `V.z`).
     Offset,
-    /// Welsh's offset limiting, the lecture's practical equation (no division by `V.z`).
+    /// Welsh's offset limiting: the lecture's practical equation with the normal fixed at `+z`
+    /// (no division by `V.z`).
     OffsetLimited,
     /// McGuire's steep parallax mapping (a linear march over equal layers).
     Steep,
@@ -31,6 +32,14 @@ pub enum Technique {
     RelaxedCone,
     /// Tevs' maximum mipmaps (needs the min-max pyramid).
     MaxMip,
+    /// Parallax mapping with slope information (Premecz 2006): the lecture's
+    /// `p = o + (n_z h / (n . v)) v` with `n` read from the material's normal map at `o` (`+z`
+    /// without one, which is [`Technique::Offset`]).
+    Slope,
+    /// The lecture's practical `p_xy = n_z h v_xy` with `n` from the normal map at `o`.
+    SlopeLimited,
+    /// Premecz's iterated form of [`Technique::Slope`]: `refine_steps` plane steps.
+    SlopeIterated,
 }
 
 /// One row of the technique table.
@@ -44,7 +53,7 @@ struct Row {
 
 /// The table: every technique in [`Technique::ALL`]'s order. `None` draws with the normal-mapping
 /// shader, its material's normal map left out.
-const TABLE: [Row; 11] = [
+const TABLE: [Row; 14] = [
     Row { technique: Technique::None, name: "none", shader: ("TECHNIQUE_NORMAL", 0) },
     Row { technique: Technique::Normal, name: "normal", shader: ("TECHNIQUE_NORMAL", 0) },
     Row { technique: Technique::Offset, name: "offset", shader: ("TECHNIQUE_OFFSET", 1) },
@@ -56,12 +65,15 @@ const TABLE: [Row; 11] = [
     Row { technique: Technique::Cone, name: "cone", shader: ("TECHNIQUE_CONE", 7) },
     Row { technique: Technique::RelaxedCone, name: "relaxed-cone", shader: ("TECHNIQUE_RELAXED_CONE", 8) },
     Row { technique: Technique::MaxMip, name: "maxmip", shader: ("TECHNIQUE_MAX_MIP", 9) },
+    Row { technique: Technique::Slope, name: "slope", shader: ("TECHNIQUE_SLOPE", 10) },
+    Row { technique: Technique::SlopeLimited, name: "slope-limited", shader: ("TECHNIQUE_SLOPE_LIMITED", 11) },
+    Row { technique: Technique::SlopeIterated, name: "slope-iterated", shader: ("TECHNIQUE_SLOPE_ITERATED", 12) },
 ];
 
 impl Technique {
     /// Every technique, in the lecture's order.
-    pub const ALL: [Technique; 11] = {
-        let mut all = [Technique::None; 11];
+    pub const ALL: [Technique; 14] = {
+        let mut all = [Technique::None; 14];
         let mut k = 0;
         while k < TABLE.len() {
             all[k] = TABLE[k].technique;
@@ -138,7 +150,8 @@ impl Technique {
     #[must_use]
     pub fn params(self) -> &'static [&'static str] {
         match self {
-            Technique::None | Technique::Normal | Technique::Offset | Technique::OffsetLimited => &[],
+            Technique::None | Technique::Normal | Technique::Offset | Technique::OffsetLimited | Technique::Slope | Technique::SlopeLimited => &[],
+            Technique::SlopeIterated => &["refine_steps"],
             Technique::Steep | Technique::Cone | Technique::MaxMip => &["steps"],
             Technique::Occlusion => &["min_steps", "max_steps"],
             Technique::Relief | Technique::Secant => &["min_steps", "max_steps", "refine_steps"],
@@ -161,6 +174,9 @@ impl Technique {
             Technique::Cone => relief_parallax::Technique::Cone { max_steps: p.budget },
             Technique::RelaxedCone => relief_parallax::Technique::RelaxedCone { cone_steps: p.max_steps, binary_steps: p.refine_steps },
             Technique::MaxMip => relief_parallax::Technique::MaxMip { max_steps: p.budget },
+            Technique::Slope => relief_parallax::Technique::Slope,
+            Technique::SlopeLimited => relief_parallax::Technique::SlopeLimited,
+            Technique::SlopeIterated => relief_parallax::Technique::SlopeIterated { steps: p.refine_steps },
         })
     }
 }
@@ -178,6 +194,7 @@ impl std::fmt::Display for Technique {
 /// | steep | `max_steps` layers |
 /// | occlusion, relief, secant | `min_steps..=max_steps` layers by view angle, `refine_steps` bisections / secant steps |
 /// | relaxed cone | `max_steps` cone steps, `refine_steps` bisections |
+/// | slope iterated | `refine_steps` plane steps |
 /// | cone, maximum mipmap | `budget` iterations |
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ParallaxParams {
@@ -185,7 +202,7 @@ pub struct ParallaxParams {
     pub min_steps: u32,
     /// Layers of the linear march at grazing angles (steep: always; relaxed cone: cone steps).
     pub max_steps: u32,
-    /// Binary-search or secant iterations after the march.
+    /// Binary-search or secant iterations after the march; the plane steps of slope-iterated.
     pub refine_steps: u32,
     /// Iteration budget of cone stepping and maximum-mipmap tracing.
     pub budget: u32,
@@ -260,7 +277,10 @@ mod tests {
                 | Technique::Secant
                 | Technique::Cone
                 | Technique::RelaxedCone
-                | Technique::MaxMip => {}
+                | Technique::MaxMip
+                | Technique::Slope
+                | Technique::SlopeLimited
+                | Technique::SlopeIterated => {}
             }
         }
     }
@@ -313,6 +333,8 @@ mod tests {
                     (Technique::Secant, relief_parallax::Technique::Secant { min_layers, max_layers, secant_steps }) => (min_layers, max_layers, secant_steps) == (3, 17, 5),
                     (Technique::Cone, relief_parallax::Technique::Cone { max_steps }) | (Technique::MaxMip, relief_parallax::Technique::MaxMip { max_steps }) => max_steps == 99,
                     (Technique::RelaxedCone, relief_parallax::Technique::RelaxedCone { cone_steps, binary_steps }) => (cone_steps, binary_steps) == (17, 5),
+                    (Technique::Slope, relief_parallax::Technique::Slope) | (Technique::SlopeLimited, relief_parallax::Technique::SlopeLimited) => true,
+                    (Technique::SlopeIterated, relief_parallax::Technique::SlopeIterated { steps }) => steps == 5,
                     _ => false,
                 };
                 assert!(same, "{t:?} -> {c:?}");

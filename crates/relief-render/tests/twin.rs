@@ -53,7 +53,13 @@ fn compare(
     light: Vec3,
     tol: f32,
 ) -> (Agreement, RgbaImage) {
-    let tracer = twin::tracer(surface);
+    let mut tracer = twin::tracer(surface);
+    // The slope techniques read the material's normal map (mip 0, filtered as the heights are):
+    // the twin reads the same normals, and shades with them as the shader does.
+    let slopes = m.normal_map.as_ref().map(|n| relief_parallax::SlopeMap::new(n.width(), n.height(), n.as_slice().to_vec()).unwrap());
+    if let Some(map) = &slopes {
+        tracer.set_slope_map(map.clone());
+    }
     let cpu = tech.cpu(&m.parallax).expect("a parallax technique");
     let probe = r.render_probe(s, SIZE, SIZE).unwrap();
     let mut a = Agreement { pixels: 0, off: 0, worst: 0.0, vis_off: 0, plumbing: 0.0 };
@@ -93,7 +99,8 @@ fn compare(
             }
         }
         let albedo = m.albedo_map.as_ref().map_or(m.albedo, |c| m.albedo * twin::sample_color(c, h.uv, surface.edge));
-        let shade = twin::blinn_phong(m, albedo, Vec3::splat(0.1), Vec3::Z, light, p.view, Vec3::ONE, visibility);
+        let n = slopes.as_ref().map_or(Vec3::Z, |map| map.sample(h.uv, surface.edge));
+        let shade = twin::blinn_phong(m, albedo, Vec3::splat(0.1), n, light, p.view, Vec3::ONE, visibility);
         px.copy_from_slice(&shade);
     }
     (a, RgbaImage::new(SIZE, SIZE, cpu_image).unwrap())
@@ -123,8 +130,12 @@ fn every_parallax_technique_matches_its_cpu_twin() {
         let surface = Surface::new(field, 0.06, edge).unwrap();
         let tracer = twin::tracer(&surface);
         for tech in twin::techniques() {
+            let slope = matches!(tech, Technique::Slope | Technique::SlopeLimited | Technique::SlopeIterated);
             let base = Material {
                 height: Some(surface.clone()),
+                // The slope techniques are held to their twin with a relief's own normal map (the
+                // rest without one, shading with the polygon's normal).
+                normal_map: slope.then(|| common::scenes::lecture_normals(&surface.field, surface.amplitude())),
                 albedo: Vec3::ONE,
                 albedo_map: Some(twin::height_colors(&surface.field)),
                 technique: tech,

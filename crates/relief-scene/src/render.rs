@@ -199,6 +199,7 @@ pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<Material
             params.max_steps = p.steps;
             params.refine_steps = p.refine_steps;
         }
+        Technique::SlopeIterated => params.refine_steps = p.refine_steps,
         Technique::Occlusion | Technique::Relief | Technique::Secant => {
             params.min_steps = p.min_steps;
             params.max_steps = p.max_steps.max(p.min_steps);

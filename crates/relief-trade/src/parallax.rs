@@ -6,7 +6,7 @@ use glam::Vec3;
 use relief_field::procedural::{Bricks, Rocks};
 use relief_field::{Edge, HeightField, Surface};
 use relief_parallax::measure::{score_against, texel_fragments};
-use relief_parallax::{Fragment, Hit, Options, Score, Technique, Tracer, test_surfaces};
+use relief_parallax::{Fragment, Hit, Options, Score, SlopeMap, Technique, Tracer, test_surfaces};
 use rayon::prelude::*;
 
 use crate::chart::{Chart, Point};
@@ -40,6 +40,12 @@ pub enum Rule {
         /// Secant steps.
         secant_steps: u32,
     },
+    /// Iterative parallax mapping without slope information: relief's slope-iter with every
+    /// normal `+z` (each step `t <- t + g`), the baseline of the iterated slope form.
+    FlatIterated {
+        /// Plane steps.
+        steps: u32,
+    },
 }
 
 /// One point on the parallax charts.
@@ -56,7 +62,10 @@ pub struct Setting {
 impl Setting {
     fn fixed(t: Technique) -> Self {
         let label = match t {
-            Technique::Offset | Technique::OffsetLimited | Technique::Exact => t.name().to_string(),
+            Technique::Offset | Technique::OffsetLimited | Technique::Slope | Technique::SlopeLimited | Technique::Exact => {
+                t.name().to_string()
+            }
+            Technique::SlopeIterated { steps } => format!("slope-iter {steps}"),
             Technique::Steep { layers } => format!("steep {layers}"),
             Technique::Occlusion { min_layers, max_layers } => format!("pom {min_layers}-{max_layers}"),
             Technique::Relief { min_layers, max_layers, binary_steps } => {
@@ -85,6 +94,7 @@ impl Setting {
                 let n = (min_layers as f32 + (max_layers as f32 - min_layers as f32) * f).round().max(1.0) as u32;
                 (Technique::Secant { min_layers: n, max_layers: n, secant_steps }, 1.0)
             }
+            Rule::FlatIterated { steps } => (Technique::SlopeIterated { steps }, 1.0),
         }
     }
 }
@@ -112,6 +122,83 @@ pub fn presets() -> Vec<Setting> {
     ]
 }
 
+/// The plane steps of the iterated slope technique in the sweep.
+pub const SLOPE_STEPS: [u32; 3] = [2, 4, 8];
+
+/// The view angles at which the slope forms are compared with the plain forms.
+pub const SLOPE_ANGLES: [f32; 3] = [45.0, 70.0, 85.0];
+
+/// The pairs compared: each slope form, and the plain form it reduces to with `n = +z`.
+pub const SLOPE_PAIRS: [(&str, &str); 5] = [
+    ("slope", "offset"),
+    ("slope-limit", "limit"),
+    ("slope-iter 2", "iter 2"),
+    ("slope-iter 4", "iter 4"),
+    ("slope-iter 8", "iter 8"),
+];
+
+/// One row of the slope comparison: a slope form against its plain form at one angle, on one
+/// surface (or `mean` over them).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlopeRow {
+    /// The surface, or `mean`.
+    pub surface: String,
+    /// The view angle, degrees.
+    pub theta: f32,
+    /// The slope form's label.
+    pub slope: String,
+    /// The plain form's label.
+    pub plain: String,
+    /// Mean UV error of the slope form, texels.
+    pub slope_texels: f64,
+    /// Mean UV error of the plain form, texels.
+    pub plain_texels: f64,
+}
+
+impl SlopeRow {
+    /// `slope / plain`: below 1 the slope helps.
+    #[must_use]
+    pub fn ratio(&self) -> f64 {
+        if self.plain_texels > 0.0 { self.slope_texels / self.plain_texels } else { f64::NAN }
+    }
+}
+
+impl ParallaxStudy {
+    /// The slope forms against the plain forms at [`SLOPE_ANGLES`] (the nearest angles
+    /// measured), per surface and as the mean over surfaces.
+    #[must_use]
+    pub fn slope_rows(&self) -> Vec<SlopeRow> {
+        let index = |label: &str| self.settings.iter().position(|s| s.label == label);
+        let mut out = Vec::new();
+        let mut thetas: Vec<f32> = SLOPE_ANGLES.iter().map(|&t| self.nearest_theta(t)).collect();
+        thetas.dedup();
+        for theta in thetas {
+            for (slope, plain) in SLOPE_PAIRS {
+                let (Some(a), Some(b)) = (index(slope), index(plain)) else { continue };
+                let mut sums = (0.0, 0.0, 0usize);
+                for surface in &self.surfaces {
+                    let find = |k: usize| self.rows.iter().find(|r| r.setting == k && r.theta == theta && &r.surface == surface);
+                    let (Some(ra), Some(rb)) = (find(a), find(b)) else { continue };
+                    sums = (sums.0 + ra.score.mean_texels, sums.1 + rb.score.mean_texels, sums.2 + 1);
+                    out.push(SlopeRow {
+                        surface: surface.clone(),
+                        theta,
+                        slope: slope.into(),
+                        plain: plain.into(),
+                        slope_texels: ra.score.mean_texels,
+                        plain_texels: rb.score.mean_texels,
+                    });
+                }
+                if sums.2 > 0 {
+                    let n = sums.2 as f64;
+                    out.push(SlopeRow { surface: "mean".into(), theta, slope: slope.into(), plain: plain.into(), slope_texels: sums.0 / n, plain_texels: sums.1 / n });
+                }
+            }
+        }
+        out
+    }
+}
+
 /// relief's own techniques at the step counts of the sweep.
 #[must_use]
 pub fn settings(quick: bool) -> Vec<Setting> {
@@ -119,6 +206,14 @@ pub fn settings(quick: bool) -> Vec<Setting> {
     let budgets: &[u32] = if quick { &[32, 128] } else { &[16, 32, 64, 128, 256] };
     let relaxed: &[u32] = if quick { &[16] } else { &[4, 8, 16, 32] };
     let mut out = vec![Setting::fixed(Technique::Offset), Setting::fixed(Technique::OffsetLimited)];
+    // The lecture's equations with the normal read at the fragment (the tracer's slope map: the
+    // central-difference normal map of the surface), beside the n = +z forms above.
+    out.push(Setting::fixed(Technique::Slope));
+    out.push(Setting::fixed(Technique::SlopeLimited));
+    for n in SLOPE_STEPS {
+        out.push(Setting::fixed(Technique::SlopeIterated { steps: n }));
+        out.push(Setting { label: format!("iter {n}"), family: "iter".into(), rule: Rule::FlatIterated { steps: n } });
+    }
     for &n in layered {
         out.push(Setting::fixed(Technique::Steep { layers: n }));
     }
@@ -209,6 +304,10 @@ pub fn measure(cfg: &Config) -> ParallaxStudy {
         let Ok(surface) = Surface::new(field, AMPLITUDE, Edge::Wrap) else { continue };
         let Ok(mut tracer) = Tracer::new(&surface, options) else { continue };
         tracer.prepare_all();
+        let mut flat = tracer.clone();
+        if let Ok(map) = SlopeMap::new(1, 1, vec![Vec3::Z]) {
+            flat.set_slope_map(map);
+        }
         names.push(name.to_string());
         for &theta in &cfg.thetas {
             // Azimuth 30 degrees: not along a grid axis, so no technique gets a lucky alignment.
@@ -220,7 +319,9 @@ pub fn measure(cfg: &Config) -> ParallaxStudy {
                 let (t, scale) = s.at(eye.z);
                 let scaled;
                 let scaled_tracer;
-                let tr = if scale == 1.0 {
+                let tr = if matches!(s.rule, Rule::FlatIterated { .. }) {
+                    &flat
+                } else if scale == 1.0 {
                     &tracer
                 } else {
                     scaled = Surface::new(surface.field.clone(), AMPLITUDE * scale, Edge::Wrap)
@@ -401,6 +502,21 @@ pub fn write(md: &mut Markdown, study: &ParallaxStudy, charts: &[Chart]) {
         &["setting", "mean UV error (texels)", "worst surface mean", "max (texels)", "skipped", "samples/fragment", "ns/fragment"],
         &table,
     );
+    md.subsection("Slope information: the lecture's normal against n = +z");
+    md.para(
+        "The lecture's `p = o + (n_z h / (n . v)) v` and `p_xy = n_z h v_xy` read the normal `n` at `o`; with `n = +z` they \
+         are Kaneko's offset mapping and Welsh's offset limiting (`offset`, `limit`). `slope` and `slope-limit` read `n` from the \
+         surface's central-difference normal map (Premecz 2006, \"parallax mapping with slope information\" in Szirmay-Kalos \
+         and Umenhoffer's 2008 survey); `slope-iter N` repeats the plane step N times from the point found, and `iter N` is the \
+         same iteration with `n = +z` (plain iterative parallax mapping, `t <- t + g`). Mean UV error in texels; the ratio is \
+         slope over plain (below 1: the slope helps).",
+    );
+    let slope: Vec<Vec<String>> = study
+        .slope_rows()
+        .iter()
+        .map(|r| vec![format!("{}", r.theta), r.surface.clone(), format!("{} vs {}", r.slope, r.plain), sig(r.slope_texels, 3), sig(r.plain_texels, 3), sig(r.ratio(), 3)])
+        .collect();
+    md.table(&["theta", "surface", "pair", "slope form (texels)", "plain form (texels)", "ratio"], &slope);
     let raw: Vec<Vec<String>> = study
         .rows
         .iter()

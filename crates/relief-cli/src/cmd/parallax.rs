@@ -17,11 +17,13 @@ use crate::error::{CliError, CliResult};
 pub struct Args {
     /// Height map (PNG, JPEG or OpenEXR; white = high unless --depth).
     pub height: PathBuf,
-    /// Technique: offset, limit, steep, pom, relief, secant, cone, relaxed, maxmip or exact.
+    /// Technique: offset, limit, slope, slope-limit, slope-iter, steep, pom, relief, secant, cone,
+    /// relaxed, maxmip or exact (the slope forms read the central-difference normal of the map).
     #[arg(long, short = 't')]
     pub technique: String,
     /// Main step count: layers (steep), maximum layers (pom, relief, secant; the minimum is a
-    /// quarter of it), cone steps (relaxed) or iteration budget (cone, maxmip).
+    /// quarter of it), cone steps (relaxed), plane steps (slope-iter) or iteration budget (cone,
+    /// maxmip).
     #[arg(long)]
     pub steps: Option<u32>,
     /// View direction THETA,PHI in degrees: THETA from the normal in [0, 90), PHI from +u toward +v.

@@ -165,6 +165,10 @@ pub struct Options {
     /// Lower bound on the view direction's `z`, in `(0, 1]`: grazing (`e_z` near 0) and backfacing
     /// (`e_z <= 0`) views are traced as if `e_z` were this.
     pub min_view_z: f32,
+    /// Choose the layer count from the height map's mip level before the march (as PlayCanvas
+    /// and HDRP do, so far surfaces cost little): the layered techniques take
+    /// [`mip_layers`]`(n, floor(lod))` layers for a fragment at [`Fragment::lod`].
+    pub mip_steps: bool,
 }
 
 impl Default for Options {
@@ -175,6 +179,7 @@ impl Default for Options {
             discard_outside: false,
             fade: None,
             min_view_z: DEFAULT_MIN_VIEW_Z,
+            mip_steps: false,
         }
     }
 }
@@ -206,13 +211,16 @@ pub struct Fragment {
     pub eye: Vec3,
     /// Distance to the eye, used only by [`Options::fade`].
     pub distance: f32,
+    /// The height map's mip level at the fragment (`log2` of the texels one pixel spans), used
+    /// only by [`Options::mip_steps`].
+    pub lod: f32,
 }
 
 impl Fragment {
     /// A fragment at `uv` seen from direction `eye`, at distance 0.
     #[must_use]
     pub fn new(uv: Vec2, eye: Vec3) -> Self {
-        Self { uv, eye, distance: 0.0 }
+        Self { uv, eye, distance: 0.0, lod: 0.0 }
     }
 
     /// The tangent-space direction toward the eye for polar angle `theta` from the normal and
@@ -251,7 +259,8 @@ pub struct Hit {
 ///
 /// Layered techniques pick their layer count by view angle, cos-linear as in Tatarchuk's sample:
 /// `n = floor(max + (min - max) * e_z' + 0.5)`, clamped into `[min, max]` after
-/// `min, max` are sorted, raised to at least 1 and capped at [`MAX_LAYERS`]. Layer `i` (0..=n) is
+/// `min, max` are sorted, raised to at least 1 and capped at [`MAX_LAYERS`] (then, with
+/// [`Options::mip_steps`], halved per mip level: [`mip_layers`]; steep's fixed count too). Layer `i` (0..=n) is
 /// at `t_i = i / n` (computed as `f32(i) / f32(n)`, never accumulated). The linear search samples
 /// `h_i = h(start - delta * t_i)` for `i = 0, 1, ...` and stops at the first `i` with
 /// `g_i = (1 - t_i) - h_i <= 0` (ray at or under the surface); it always stops by `i = n`.
@@ -476,6 +485,16 @@ pub fn layer_count(min_layers: u32, max_layers: u32, view_z: f32) -> u32 {
     (n as u32).clamp(lo, hi)
 }
 
+/// The most mip levels [`mip_layers`] halves by.
+pub const MAX_LAYER_SHIFT: u32 = 12;
+
+/// The layer count at a mip level: `max(n >> shift, 1)`, the count halved per level the
+/// fragment's footprint spans (`shift = floor(lod)` clamped into `0..=`[`MAX_LAYER_SHIFT`]).
+#[must_use]
+pub fn mip_layers(n: u32, shift: u32) -> u32 {
+    (n >> shift.min(MAX_LAYER_SHIFT)).max(1)
+}
+
 /// The ray of one fragment, as every technique sees it (see the crate docs' geometry).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RaySetup {
@@ -489,6 +508,9 @@ pub struct RaySetup {
     pub delta: Vec2,
     /// The amplitude.
     pub amplitude: f32,
+    /// Mip levels the layer counts are halved by ([`mip_layers`]): `floor(lod)` clamped into
+    /// `0..=`[`MAX_LAYER_SHIFT`] with [`Options::mip_steps`], else 0.
+    pub layer_shift: u32,
 }
 
 impl RaySetup {
@@ -512,7 +534,12 @@ impl RaySetup {
             ReferencePlane::Top => origin,
             ReferencePlane::Bottom => origin + delta,
         };
-        Self { origin, eye, start, delta, amplitude }
+        let layer_shift = if options.mip_steps && frag.lod.is_finite() {
+            frag.lod.floor().clamp(0.0, MAX_LAYER_SHIFT as f32) as u32
+        } else {
+            0
+        };
+        Self { origin, eye, start, delta, amplitude, layer_shift }
     }
 
     /// The ray's UV at `t`.

@@ -1,7 +1,7 @@
 //! The map-free techniques: offset, offset limiting and the layered searches. Each is the plain
 //! `f32` loop its [`Technique`](crate::Technique) doc states.
 
-use crate::{Estimate, Options, RaySetup, ReferencePlane, Sampler, layer_count};
+use crate::{Estimate, Options, RaySetup, ReferencePlane, Sampler, layer_count, mip_layers};
 
 pub(crate) fn offset(s: &Sampler<'_>, ray: &RaySetup, _options: &Options) -> Estimate {
     let h0 = s.h(ray.origin);
@@ -52,12 +52,12 @@ pub(crate) fn linear_search(s: &Sampler<'_>, ray: &RaySetup, n: u32) -> Linear {
 }
 
 pub(crate) fn steep(s: &Sampler<'_>, ray: &RaySetup, layers: u32) -> Estimate {
-    let lin = linear_search(s, ray, layers.clamp(1, crate::MAX_LAYERS));
+    let lin = linear_search(s, ray, mip_layers(layers.clamp(1, crate::MAX_LAYERS), ray.layer_shift));
     Estimate::at_t(ray, lin.t, lin.samples)
 }
 
 pub(crate) fn occlusion(s: &Sampler<'_>, ray: &RaySetup, min: u32, max: u32) -> Estimate {
-    let lin = linear_search(s, ray, layer_count(min, max, ray.eye.z));
+    let lin = linear_search(s, ray, mip_layers(layer_count(min, max, ray.eye.z), ray.layer_shift));
     if lin.i == 0 {
         return Estimate::at_t(ray, 0.0, lin.samples);
     }
@@ -66,7 +66,7 @@ pub(crate) fn occlusion(s: &Sampler<'_>, ray: &RaySetup, min: u32, max: u32) -> 
 }
 
 pub(crate) fn relief(s: &Sampler<'_>, ray: &RaySetup, min: u32, max: u32, binary: u32) -> Estimate {
-    let lin = linear_search(s, ray, layer_count(min, max, ray.eye.z));
+    let lin = linear_search(s, ray, mip_layers(layer_count(min, max, ray.eye.z), ray.layer_shift));
     if lin.i == 0 {
         return Estimate::at_t(ray, 0.0, lin.samples);
     }
@@ -91,7 +91,7 @@ pub(crate) fn bisect(s: &Sampler<'_>, ray: &RaySetup, (mut lo, mut hi): (f32, f3
 }
 
 pub(crate) fn secant(s: &Sampler<'_>, ray: &RaySetup, min: u32, max: u32, steps: u32) -> Estimate {
-    let lin = linear_search(s, ray, layer_count(min, max, ray.eye.z));
+    let lin = linear_search(s, ray, mip_layers(layer_count(min, max, ray.eye.z), ray.layer_shift));
     if lin.i == 0 {
         return Estimate::at_t(ray, 0.0, lin.samples);
     }

@@ -253,7 +253,7 @@ fn fading_blends_to_plain_normal_mapping() {
     let tr = prepared(&s, Options { fade: Some(fade), ..Options::default() });
     let eye = Fragment::eye_from_angles(45.0, 0.0);
     let o = Vec2::new(0.5, 0.5);
-    let at = |d: f32| tr.trace(Technique::OCCLUSION, Fragment { uv: o, eye, distance: d }).unwrap();
+    let at = |d: f32| tr.trace(Technique::OCCLUSION, Fragment { uv: o, eye, distance: d, lod: 0.0 }).unwrap();
     let (near, mid, far) = (at(1.0), at(15.0), at(50.0));
     assert!((near.uv.x - (0.5 - 0.2)).abs() < 1e-5);
     assert!((mid.uv.x - (0.5 - 0.1)).abs() < 1e-5);
@@ -344,4 +344,26 @@ fn exact_tracing_of_an_absurd_amplitude_stops_at_its_cell_cap() {
     let t = prepared(&s, Options::default());
     let hit = t.trace(Technique::Exact, Fragment::new(Vec2::new(0.3, 0.25), Vec3::new(1.0, 0.0, 0.02))).unwrap();
     assert!(!hit.exhausted && (hit.height - 0.2).abs() < 1e-4, "{hit:?}");
+}
+
+#[test]
+fn mip_steps_halve_the_layers_per_mip_level_and_only_when_asked() {
+    assert_eq!(relief_parallax::mip_layers(32, 0), 32);
+    assert_eq!(relief_parallax::mip_layers(32, 2), 8);
+    assert_eq!(relief_parallax::mip_layers(32, 9), 1);
+    assert_eq!(relief_parallax::mip_layers(32, 99), 1);
+    let s = Surface::new(test_surfaces::waves(32), 0.05, Edge::Wrap).unwrap();
+    let eye = Fragment::eye_from_angles(60.0, 10.0);
+    let far = Fragment { uv: Vec2::new(0.3, 0.6), eye, distance: 0.0, lod: 2.7 };
+    let on = prepared(&s, Options { mip_steps: true, ..Options::default() });
+    let off = prepared(&s, Options::default());
+    let t = Technique::Steep { layers: 32 };
+    // A march stops at the first layer under the surface: count the layers by the hit's t.
+    let (a, b) = (on.trace(t, far).unwrap(), off.trace(t, far).unwrap());
+    let layer = |h: f32, n: f32| ((1.0 - h) * n).round() / n;
+    assert!(((1.0 - a.height) - layer(a.height, 8.0)).abs() < 1e-5, "on a 8-layer grid: {a:?}");
+    assert!(a.samples <= 9 && b.samples > a.samples, "{} vs {}", a.samples, b.samples);
+    // At lod < 1 nothing changes.
+    let near = Fragment { lod: 0.9, ..far };
+    assert_eq!(on.trace(Technique::OCCLUSION, near).unwrap(), off.trace(Technique::OCCLUSION, near).unwrap());
 }

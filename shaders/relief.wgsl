@@ -83,6 +83,13 @@ struct Uniforms {
     // 16 bytes, so four rows share one element).
     pyramid_rows: array<vec4u, 4>,
     lights: array<Light, 8>,
+    // Distance fading of the parallax shift: full nearer than x, none beyond y (off: y <= x).
+    fade: vec2f,
+    // 1: halve the layer count per mip level of the height map (relief_parallax::mip_layers).
+    mip_steps: u32,
+    // How horizon_tex holds sin(alpha): HORIZON_FLOAT (texel loads, filtered by hand) or
+    // HORIZON_SIGNED_UNORM (2 v - 1 of a unorm texture, filtered by the sampler).
+    horizon_encoding: u32,
 }
 
 // The edge rules of relief_field::Edge, as `Uniforms::edge` holds them.
@@ -201,6 +208,7 @@ struct Ray {
     start: vec2f,
     delta: vec2f,
     amplitude: f32,
+    layer_shift: u32,
 }
 
 struct Hit {
@@ -212,7 +220,7 @@ struct Hit {
 }
 
 // twin: relief_parallax::RaySetup::new
-fn ray_setup(uv: vec2f, e_in: vec3f) -> Ray {
+fn ray_setup(uv: vec2f, e_in: vec3f, lod: f32) -> Ray {
     var r: Ray;
     let len = length(e_in);
     var e = vec3f(0.0, 0.0, 1.0);
@@ -225,7 +233,16 @@ fn ray_setup(uv: vec2f, e_in: vec3f) -> Ray {
     r.origin = uv;
     r.delta = e.xy * (r.amplitude / ez);
     r.start = uv;
+    r.layer_shift = 0u;
+    if U.mip_steps != 0u {
+        r.layer_shift = u32(clamp(floor(lod), 0.0, 12.0));
+    }
     return r;
+}
+
+// twin: relief_parallax::mip_layers
+fn mip_layers(n: u32, shift: u32) -> u32 {
+    return max(n >> min(shift, 12u), 1u);
 }
 
 // twin: relief_parallax::RaySetup::at
@@ -362,13 +379,13 @@ fn trace_slope_limited(r: Ray) -> Hit {
 
 // twin: relief_parallax::techniques::steep
 fn trace_steep(r: Ray) -> Hit {
-    let lin = linear_search(r, clamp(U.max_steps, 1u, MAX_LAYERS));
+    let lin = linear_search(r, mip_layers(clamp(U.max_steps, 1u, MAX_LAYERS), r.layer_shift));
     return at_t(r, lin.t);
 }
 
 // twin: relief_parallax::techniques::occlusion
 fn trace_occlusion(r: Ray) -> Hit {
-    let lin = linear_search(r, layer_count(U.min_steps, U.max_steps, r.eye.z));
+    let lin = linear_search(r, mip_layers(layer_count(U.min_steps, U.max_steps, r.eye.z), r.layer_shift));
     if lin.i == 0u {
         return at_t(r, 0.0);
     }
@@ -392,7 +409,7 @@ fn bisect(r: Ray, lo_in: f32, hi_in: f32, steps: u32) -> f32 {
 
 // twin: relief_parallax::techniques::relief
 fn trace_relief(r: Ray) -> Hit {
-    let lin = linear_search(r, layer_count(U.min_steps, U.max_steps, r.eye.z));
+    let lin = linear_search(r, mip_layers(layer_count(U.min_steps, U.max_steps, r.eye.z), r.layer_shift));
     if lin.i == 0u {
         return at_t(r, 0.0);
     }
@@ -401,7 +418,7 @@ fn trace_relief(r: Ray) -> Hit {
 
 // twin: relief_parallax::techniques::secant
 fn trace_secant(r: Ray) -> Hit {
-    let lin = linear_search(r, layer_count(U.min_steps, U.max_steps, r.eye.z));
+    let lin = linear_search(r, mip_layers(layer_count(U.min_steps, U.max_steps, r.eye.z), r.layer_shift));
     if lin.i == 0u {
         return at_t(r, 0.0);
     }
@@ -765,9 +782,20 @@ fn trace_cone(r: Ray) -> Hit {
 }
 
 // twin: relief_parallax::Tracer::try_trace
-fn trace(uv0: vec2f, v: vec3f) -> Hit {
-    let r = ray_setup(uv0, v);
+fn trace(uv0: vec2f, v: vec3f, distance: f32, lod: f32) -> Hit {
+    let r = ray_setup(uv0, v, lod);
     var hit: Hit;
+    // Tracer::fade_weight: beyond the fade's end no sample is taken at all.
+    var fade = 0.0;
+    if U.fade.y > U.fade.x {
+        fade = clamp((distance - U.fade.x) / (U.fade.y - U.fade.x), 0.0, 1.0);
+    }
+    if fade >= 1.0 {
+        hit.uv = uv0;
+        hit.height = 1.0;
+        hit.travel = 0.0;
+        return hit;
+    }
     switch TECHNIQUE {
         case TECHNIQUE_OFFSET: { hit = trace_offset(r); }
         case TECHNIQUE_OFFSET_LIMITED: { hit = trace_offset_limited(r); }
@@ -783,10 +811,24 @@ fn trace(uv0: vec2f, v: vec3f) -> Hit {
         case TECHNIQUE_SLOPE_ITERATED: { hit = trace_slope_iterated(r, U.refine_steps); }
         default: { hit = at_t(r, 0.0); }
     }
-    // Tracer::finish: depth below the polygon, and the distance along the ray to it.
+    // Tracer::finish: faded toward the polygon point, then the depth below the polygon and the
+    // distance along the ray to it.
     hit.height = clamp(hit.height, 0.0, 1.0);
+    if fade > 0.0 {
+        hit.uv = hit.uv + (r.origin - hit.uv) * fade;
+        hit.height = hit.height + (1.0 - hit.height) * fade;
+    }
     hit.travel = r.amplitude * (1.0 - hit.height) / r.eye.z;
     return hit;
+}
+
+// The height map's mip level at this pixel (log2 of the texels its footprint spans), from the
+// UV derivatives taken before any branch: what the mip-chosen step count reads.
+fn height_lod(duv_dx: vec2f, duv_dy: vec2f) -> f32 {
+    let size = vec2f(textureDimensions(height_tex, 0));
+    let a = duv_dx * size;
+    let b = duv_dy * size;
+    return 0.5 * log2(max(max(dot(a, a), dot(b, b)), 1e-30));
 }
 
 // Parallax self-shadowing (relief-parallax's shadow.rs): 1 = lit, 0 = shadowed.
@@ -823,30 +865,23 @@ fn parallax_shadow(hit: Hit, light: vec3f) -> f32 {
 
 // --- Horizon mapping (relief-horizon's eval.rs `shadow`, after its bilinear `sample_bilinear`).
 
-// twin: relief_horizon::HorizonMap::fetch
-fn horizon_texel(i: i32, j: i32, size: vec2i, layer: u32) -> vec4f {
-    return textureLoad(horizon_tex, vec2i(resolve(i, size.x), resolve(j, size.y)), layer, 0);
-}
+// The encodings of Uniforms::horizon_encoding.
+const HORIZON_FLOAT: u32 = 0u;
+const HORIZON_SIGNED_UNORM: u32 = 1u;
 
+// sin(alpha) of direction k at uv, filtered by the sampler (bilinear, and trilinear between the
+// map's mip levels by the pixel's UV derivatives); a unorm texture holds (sin(alpha) + 1) / 2.
 // twin: relief_horizon::HorizonMap::sample_bilinear
-fn horizon_value(uv: vec2f, k: u32) -> f32 {
-    let size = vec2i(textureDimensions(horizon_tex, 0));
-    let c = bilinear_coords(uv, size);
-    let i = i32(c.x);
-    let j = i32(c.y);
-    let layer = k / 4u;
-    let ch = k % 4u;
-    let a = horizon_texel(i, j, size, layer)[ch];
-    let b = horizon_texel(i + 1, j, size, layer)[ch];
-    let cc = horizon_texel(i, j + 1, size, layer)[ch];
-    let e = horizon_texel(i + 1, j + 1, size, layer)[ch];
-    let lo = a + (b - a) * c.z;
-    let hi = cc + (e - cc) * c.z;
-    return lo + (hi - lo) * c.w;
+fn horizon_value(uv: vec2f, k: u32, duv_dx: vec2f, duv_dy: vec2f) -> f32 {
+    let v = textureSampleGrad(horizon_tex, map_sampler, uv, i32(k / 4u), duv_dx, duv_dy)[k % 4u];
+    if U.horizon_encoding == HORIZON_SIGNED_UNORM {
+        return 2.0 * v - 1.0;
+    }
+    return v;
 }
 
 // twin: relief_horizon::eval::shadow
-fn horizon_shadow(uv: vec2f, light: vec3f) -> f32 {
+fn horizon_shadow(uv: vec2f, light: vec3f, duv_dx: vec2f, duv_dy: vec2f) -> f32 {
     let d = U.horizon_directions;
     if d == 0u {
         return 1.0;
@@ -865,8 +900,8 @@ fn horizon_shadow(uv: vec2f, light: vec3f) -> f32 {
     let f = s - f0;
     let k0 = u32(rem_e(i32(f0), i32(d)));
     let k1 = (k0 + 1u) % d;
-    let h0 = horizon_value(uv, k0);
-    let h1 = horizon_value(uv, k1);
+    let h0 = horizon_value(uv, k0, duv_dx, duv_dy);
+    let h1 = horizon_value(uv, k1, duv_dx, duv_dy);
     let hs = h0 + (h1 - h0) * f;
     let k = max(U.horizon_softness, 0.0);
     if k > 0.0 {
@@ -907,7 +942,7 @@ fn shade(in: VsOut) -> Shaded {
     hit.height = 1.0;
     hit.travel = 0.0;
     if TECHNIQUE != TECHNIQUE_NORMAL {
-        hit = trace(in.uv, v_t);
+        hit = trace(in.uv, v_t, length(U.camera_pos.xyz - in.world), height_lod(duv_dx, duv_dy));
     }
 
     // UV units to world units, for the world position of the hit.
@@ -959,7 +994,7 @@ fn shade(in: VsOut) -> Shaded {
             visibility = visibility * parallax_shadow(hit, l_t);
         }
         if HORIZON {
-            visibility = visibility * horizon_shadow(hit.uv, l_t);
+            visibility = visibility * horizon_shadow(hit.uv, l_t, duv_dx, duv_dy);
         }
         if k == 0u {
             first_visibility = visibility;

@@ -132,6 +132,9 @@ impl Renderer {
                 rows
             },
             lights: gl,
+            fade: p.parallax.fade.map_or([0.0; 2], |f| [f.start, f.end]),
+            mip_steps: u32::from(p.parallax.mip_steps),
+            horizon_encoding: m.horizon.as_ref().map_or(0, |h| h.2),
         }
     }
 

@@ -221,6 +221,8 @@ impl Renderer {
         if timestamps {
             required_features |= wgpu::Features::TIMESTAMP_QUERY;
         }
+        // 16-bit unorm horizon maps, where the adapter has them (HorizonFormat::Unorm16).
+        required_features |= adapter.features() & wgpu::Features::TEXTURE_FORMAT_16BIT_NORM;
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("relief-render"),

@@ -66,13 +66,14 @@
 //! draw      ─▶ timing, uniforms, upload, scene, resources, pipeline, mesh, gpu
 //! timing    ─▶ gpu                       (FrameTime, the GPU timestamp queries)
 //! scene     ─▶ upload                    (Camera, Light, Lights, Scene)
-//! upload    ─▶ gpu, resources, pipeline, material, technique, mesh   (GpuMesh, GpuMaterial)
+//! upload    ─▶ gpu, resources, pipeline, material, technique, texels, mesh   (GpuMesh, GpuMaterial)
 //! gpu       ─▶ resources, pipeline       (Renderer: adapter, device, error scopes, waits)
 //! resources ─▶ uniforms, pipeline        (formats, bind layout, shader module, textures)
 //! uniforms                               (the uniform block's layout)
 //! pipeline  ─▶ material, technique       (FeatureSet, variants, SHADER_SOURCE)
-//! twin      ─▶ material                  (CPU twins of the shading)
-//! material  ─▶ technique                 (Material, the maps it carries)
+//! twin      ─▶ material, texels          (CPU twins of the shading and the horizon texture)
+//! material  ─▶ technique, texels         (Material, the maps it carries, HorizonFormat)
+//! texels                                 (half floats, the horizon map's mip chain)
 //! technique                              (Technique's table, ParallaxParams)
 //! mesh, image                            (the other inputs and outputs)
 //! error                                  (RenderError, used by all)
@@ -92,6 +93,7 @@ mod readback;
 mod resources;
 mod scene;
 mod technique;
+mod texels;
 mod timing;
 pub mod twin;
 mod uniforms;
@@ -100,7 +102,7 @@ mod upload;
 pub use error::RenderError;
 pub use gpu::{AdapterSummary, GPU_WAIT, Renderer, RendererOptions};
 pub use image::{ProbeImage, ProbeTexel, RgbaImage};
-pub use material::{ColorMap, Material};
+pub use material::{ColorMap, HorizonFormat, Material};
 pub use mesh::{DrawMesh, Vertex};
 pub use pipeline::{FeatureSet, SHADER_SOURCE, Variant, variants};
 pub use timing::FrameTime;

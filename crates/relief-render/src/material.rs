@@ -49,6 +49,69 @@ impl ColorMap {
     }
 }
 
+/// How horizon maps go to the GPU. Every format holds `sin(alpha)` in `[-1, 1]` with its sign
+/// (a horizon below the tangent plane stays negative), carries a mip chain (2x2 means of
+/// `sin(alpha)`) and is filtered by the sampler, trilinear; the lecture's one or two ordinary
+/// RGBA textures per 4 or 8 directions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum HorizonFormat {
+    /// `Rgba8Unorm` holding `(sin(alpha) + 1) / 2` (steps of 2/255 in `sin(alpha)`): the default.
+    #[default]
+    Unorm8,
+    /// `Rgba16Unorm` holding `(sin(alpha) + 1) / 2` (steps of 2/65535); needs the adapter's
+    /// `TEXTURE_FORMAT_16BIT_NORM` feature.
+    Unorm16,
+    /// `Rgba16Float` holding `sin(alpha)` (11-bit mantissa; `Rgba32Float` does not filter in
+    /// core WebGPU).
+    Float,
+}
+
+impl HorizonFormat {
+    /// Every format.
+    pub const ALL: [HorizonFormat; 3] = [HorizonFormat::Unorm8, HorizonFormat::Unorm16, HorizonFormat::Float];
+
+    /// The name scene files and the command line use: `rgba8`, `rgba16`, `float`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            HorizonFormat::Unorm8 => "rgba8",
+            HorizonFormat::Unorm16 => "rgba16",
+            HorizonFormat::Float => "float",
+        }
+    }
+
+    /// The format called `name` ([`HorizonFormat::name`]).
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<HorizonFormat> {
+        Self::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    /// `sin(alpha)` as the texture gives it back after the shader's decoding: the value the CPU
+    /// twin filters (`2 q / (2^n - 1) - 1` of the rounded unorm code `q`, or the half float).
+    #[must_use]
+    pub fn quantise(self, sin_alpha: f32) -> f32 {
+        let s = if sin_alpha.is_finite() { sin_alpha.clamp(-1.0, 1.0) } else { 0.0 };
+        match self {
+            HorizonFormat::Unorm8 | HorizonFormat::Unorm16 => {
+                let max = if self == HorizonFormat::Unorm8 { 255.0 } else { 65535.0 };
+                let q = ((s + 1.0) * 0.5 * max).round();
+                q / max * 2.0 - 1.0
+            }
+            HorizonFormat::Float => crate::texels::f16_to_f32(crate::texels::f16_bits(s)),
+        }
+    }
+
+    /// `map` with every value [`HorizonFormat::quantise`]d: level 0 of what the GPU holds, for
+    /// the CPU twin (relief-horizon's `sample_bilinear` and `shadow` on it are the shader's
+    /// sampling where it reads level 0).
+    #[must_use]
+    pub fn quantised(self, map: &HorizonMap) -> HorizonMap {
+        let values = map.as_slice().iter().map(|&v| self.quantise(v)).collect();
+        // Same size and count, every value in [-1, 1]: from_sin_alpha cannot refuse it.
+        HorizonMap::from_sin_alpha(map.width(), map.height(), map.directions(), values).unwrap_or_else(|_| map.clone())
+    }
+}
+
 /// Everything a surface looks like: Blinn-Phong colours plus optional baked maps.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Material {
@@ -78,6 +141,8 @@ pub struct Material {
     pub min_max_pyramid: Option<MinMaxPyramid>,
     /// The horizon map, for horizon-mapped self-shadowing.
     pub horizon_map: Option<HorizonMap>,
+    /// How the horizon map is stored on the GPU.
+    pub horizon_format: HorizonFormat,
     /// Horizon shadow softness: the half-width of the penumbra band in units of `sin(elevation)`
     /// (relief-horizon's `softness`); 0 is a hard shadow.
     pub horizon_softness: f32,
@@ -105,6 +170,7 @@ impl Default for Material {
             relaxed_cone_map: None,
             min_max_pyramid: None,
             horizon_map: None,
+            horizon_format: HorizonFormat::default(),
             horizon_softness: 0.05,
             technique: Technique::Normal,
             parallax: ParallaxParams::default(),
@@ -163,6 +229,11 @@ impl Material {
         }
         if p.shadow_min_steps == 0 || p.shadow_max_steps > 4096 || !(p.shadow_hardness.is_finite() && p.shadow_hardness >= 0.0) {
             return Err(RenderError::invalid("material", "shadow steps in 1..=4096, hardness finite and >= 0"));
+        }
+        if let Some(f) = p.fade {
+            if !(f.start.is_finite() && f.end.is_finite() && f.start >= 0.0 && f.start < f.end) {
+                return Err(RenderError::invalid("material", format!("parallax fade {}..{} needs finite 0 <= start < end", f.start, f.end)));
+            }
         }
         Ok(())
     }

@@ -110,7 +110,8 @@ impl Resources {
                 texture_entry(3, false, D2),
                 texture_entry(4, false, D2),
                 texture_entry(5, false, D2),
-                texture_entry(6, false, D2Array),
+                // Horizon maps are sampled with the filtering sampler (their formats all filter).
+                texture_entry(6, true, D2Array),
                 wgpu::BindGroupLayoutEntry {
                     binding: 7,
                     visibility: wgpu::ShaderStages::FRAGMENT,
@@ -137,7 +138,7 @@ impl Resources {
         Self {
             dummy_filterable: view(create_texture(device, queue, "dummy", wgpu::TextureFormat::Rgba8Unorm, 1, &one(&white)), D2),
             dummy_float: view(create_texture(device, queue, "dummy", wgpu::TextureFormat::Rgba32Float, 1, &one(&zero)), D2),
-            dummy_array: view(create_texture(device, queue, "dummy", wgpu::TextureFormat::Rgba32Float, 1, &one(&zero)), D2Array),
+            dummy_array: view(create_texture(device, queue, "dummy", wgpu::TextureFormat::Rgba8Unorm, 1, &one(&white)), D2Array),
             layout,
             pipeline_layout,
             module,

@@ -218,6 +218,12 @@ pub struct ParallaxParams {
     pub depth_offset: bool,
     /// Discard fragments whose hit leaves the unit UV square (for materials that do not tile).
     pub silhouette: bool,
+    /// Fade the parallax shift out with the distance to the eye (world units): full nearer than
+    /// `start`, none (and no samples) beyond `end` (relief-parallax's `Options::fade`).
+    pub fade: Option<relief_parallax::Fade>,
+    /// Halve the layer count per mip level of the height map at the pixel, chosen before the
+    /// march (relief-parallax's `Options::mip_steps`).
+    pub mip_steps: bool,
 }
 
 impl Default for ParallaxParams {
@@ -233,6 +239,8 @@ impl Default for ParallaxParams {
             shadow_hardness: 8.0,
             depth_offset: false,
             silhouette: false,
+            fade: None,
+            mip_steps: false,
         }
     }
 }

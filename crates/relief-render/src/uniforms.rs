@@ -43,6 +43,9 @@ pub(crate) struct Uniforms {
     pub _pad: [u32; 2],
     pub pyramid_rows: [[u32; 4]; 4],
     pub lights: [GpuLight; 8],
+    pub fade: [f32; 2],
+    pub mip_steps: u32,
+    pub horizon_encoding: u32,
 }
 
 /// The shader's number for an edge rule (its `EDGE_*` constants).
@@ -96,6 +99,9 @@ mod tests {
             ("horizon_directions", offset_of!(Uniforms, horizon_directions)),
             ("pyramid_rows", offset_of!(Uniforms, pyramid_rows)),
             ("lights", offset_of!(Uniforms, lights)),
+            ("fade", offset_of!(Uniforms, fade)),
+            ("mip_steps", offset_of!(Uniforms, mip_steps)),
+            ("horizon_encoding", offset_of!(Uniforms, horizon_encoding)),
         ];
         let (wgsl, span) = wgsl_layout("Uniforms");
         let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| ((*n).to_string(), *o)).collect();

@@ -3,12 +3,12 @@
 use std::sync::Arc;
 
 use crate::gpu::Renderer;
-use crate::material::Material;
+use crate::material::{HorizonFormat, Material};
+use crate::texels::{f16_bits, horizon_mips};
 use crate::mesh::DrawMesh;
 use crate::pipeline::FeatureSet;
 use crate::resources::{Level, create_texture};
 use crate::technique::Technique;
-use relief_horizon::TextureRange;
 use crate::RenderError;
 use relief_field::Edge;
 
@@ -36,8 +36,8 @@ pub(crate) struct MaterialInner {
     pub cone: Option<wgpu::TextureView>,
     /// The pyramid atlas and its level count.
     pub pyramid: Option<(wgpu::TextureView, u32)>,
-    /// The horizon layers and the direction count.
-    pub horizon: Option<(wgpu::TextureView, u32)>,
+    /// The horizon layers, the direction count and the shader's encoding of the format.
+    pub horizon: Option<(wgpu::TextureView, u32, u32)>,
     pub sampler: wgpu::Sampler,
 }
 
@@ -49,35 +49,32 @@ impl GpuMaterial {
     }
 }
 
-/// IEEE half-precision bits of `x` (round to nearest even), for Rgba16Float uploads.
-fn f16_bits(x: f32) -> u16 {
-    let b = x.to_bits();
-    let sign = ((b >> 16) & 0x8000) as u16;
-    let exp = ((b >> 23) & 0xff) as i32;
-    let mant = b & 0x7f_ffff;
-    if exp == 0xff {
-        return sign | 0x7c00 | if mant != 0 { 0x200 } else { 0 };
-    }
-    let e = exp - 127 + 15;
-    if e >= 0x1f {
-        return sign | 0x7c00;
-    }
-    if e <= 0 {
-        if e < -10 {
-            return sign;
+/// The bytes of one mip level of horizon texture layers in `format`: layer `t`, channel `c` of
+/// texel `(i, j)` holds direction `4 t + c`, layers one after the other.
+fn horizon_level_bytes(format: HorizonFormat, w: u32, h: u32, d: usize, values: &[f32]) -> Vec<u8> {
+    let layers = d / 4;
+    let mut out = Vec::new();
+    for t in 0..layers {
+        for texel in 0..(w * h) as usize {
+            for c in 0..4 {
+                let s = values[texel * d + 4 * t + c].clamp(-1.0, 1.0);
+                match format {
+                    HorizonFormat::Unorm8 => out.push(((s + 1.0) * 0.5 * 255.0).round() as u8),
+                    HorizonFormat::Unorm16 => out.extend_from_slice(&(((s + 1.0) * 0.5 * 65535.0).round() as u16).to_ne_bytes()),
+                    HorizonFormat::Float => out.extend_from_slice(&f16_bits(s).to_ne_bytes()),
+                }
+            }
         }
-        let m = mant | 0x80_0000;
-        let shift = (14 - e) as u32;
-        let half = 1u32 << (shift - 1);
-        let r = m >> shift;
-        let rem = m & ((1 << shift) - 1);
-        let r = if rem > half || (rem == half && r & 1 == 1) { r + 1 } else { r };
-        return sign | r as u16;
     }
-    let r = (e as u32) << 10 | (mant >> 13);
-    let rem = mant & 0x1fff;
-    let r = if rem > 0x1000 || (rem == 0x1000 && r & 1 == 1) { r + 1 } else { r };
-    sign | r as u16
+    out
+}
+
+/// The shader's `horizon_encoding` for a format (its `HORIZON_*` constants).
+pub(crate) fn horizon_encoding(format: HorizonFormat) -> u32 {
+    match format {
+        HorizonFormat::Unorm8 | HorizonFormat::Unorm16 => 1,
+        HorizonFormat::Float => 0,
+    }
 }
 
 fn address_mode(edge: Edge) -> wgpu::AddressMode {
@@ -155,19 +152,21 @@ impl Renderer {
         if let Some(p) = &m.min_max_pyramid {
             check_map(self, "min-max pyramid (all levels stacked)", p.levels()[0].width, p.levels().iter().map(|l| l.height).sum())?;
         }
-        // relief-horizon's own RGBA packing, one array layer per texture: layer t, channel c
-        // holds direction 4 t + c.
-        let horizon_layers = match &m.horizon_map {
-            Some(hm) => {
-                let mut data = Vec::new();
-                for k in 0..hm.directions().textures() {
-                    let layer = hm.texture(k, TextureRange::Signed).map_err(|e| RenderError::invalid("horizon map", e.to_string()))?;
-                    data.extend(layer);
-                }
-                Some((hm, data))
-            }
-            None => None,
-        };
+        // relief-horizon's RGBA packing (layer t, channel c holds direction 4 t + c), quantised
+        // into the material's format with sin(alpha)'s sign kept, and a mip chain.
+        let horizon_format = m.horizon_format;
+        if m.horizon_map.is_some() && horizon_format == HorizonFormat::Unorm16 && !dev.features().contains(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM) {
+            return Err(RenderError::invalid("horizon map", "the rgba16 format needs the adapter's TEXTURE_FORMAT_16BIT_NORM feature"));
+        }
+        let horizon_layers = m.horizon_map.as_ref().map(|hm| {
+            let d = hm.directions().count() as usize;
+            let levels: Vec<(u32, u32, Vec<u8>)> =
+                horizon_mips(hm).into_iter().map(|(w, h, v)| (w, h, horizon_level_bytes(horizon_format, w, h, d, &v))).collect();
+            (hm, levels)
+        });
+        if let Some(hm) = &m.horizon_map {
+            check_map(self, "horizon map", hm.width(), hm.height())?;
+        }
         let inner = self.scoped("material upload", || {
             let albedo = m.albedo_map.as_ref().map(|a| {
                 let (w, h) = a.size();
@@ -228,14 +227,21 @@ impl Renderer {
                 let level = Level { width: w0, height: rows, bytes: bytemuck::cast_slice(&data) };
                 (d2(create_texture(dev, q, "pyramid", wgpu::TextureFormat::Rgba32Float, 1, &[level])), p.levels().len() as u32)
             });
-            let horizon = horizon_layers.as_ref().map(|(hm, data)| {
-                let (w, h) = (hm.width(), hm.height());
+            let horizon = horizon_layers.as_ref().map(|(hm, levels)| {
                 let layers = hm.directions().textures() as u32;
-                let tex = create_texture(dev, q, "horizon", wgpu::TextureFormat::Rgba32Float, layers, &[Level { width: w, height: h, bytes: bytemuck::cast_slice(data) }]);
-                (tex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() }), hm.directions().count())
+                let format = match horizon_format {
+                    HorizonFormat::Unorm8 => wgpu::TextureFormat::Rgba8Unorm,
+                    HorizonFormat::Unorm16 => wgpu::TextureFormat::Rgba16Unorm,
+                    HorizonFormat::Float => wgpu::TextureFormat::Rgba16Float,
+                };
+                let levels: Vec<Level<'_>> = levels.iter().map(|(w, h, bytes)| Level { width: *w, height: *h, bytes }).collect();
+                let tex = create_texture(dev, q, "horizon", format, layers, &levels);
+                let view = tex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });
+                (view, hm.directions().count(), horizon_encoding(horizon_format))
             });
             let mode = address_mode(m.effective_edge());
-            let has_mips = normal_map.is_some() && !m.normal_mips.is_empty();
+            // The horizon map always has mips, so a material with one filters between them.
+            let has_mips = (normal_map.is_some() && !m.normal_mips.is_empty()) || m.horizon_map.is_some();
             let sampler = dev.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some("maps"),
                 address_mode_u: mode,
@@ -253,7 +259,41 @@ impl Renderer {
 
 #[cfg(test)]
 mod tests {
-    use super::f16_bits;
+    use super::horizon_level_bytes;
+    use crate::texels::{f16_bits, f16_to_f32, horizon_mips};
+    use crate::material::HorizonFormat;
+    use relief_horizon::{Directions, HorizonMap};
+
+    #[test]
+    fn half_floats_decode_what_they_encode() {
+        for x in [0.0f32, 1.0, -1.0, 0.5, -0.3333, 1e-5, 0.7071] {
+            let y = f16_to_f32(f16_bits(x));
+            assert!((x - y).abs() <= x.abs() * 1e-3 + 1e-7, "{x} -> {y}");
+        }
+    }
+
+    #[test]
+    fn horizon_mips_are_the_means_and_keep_the_sign() {
+        // 3x2 texels, 4 directions: odd width, negative values.
+        let v: Vec<f32> = (0..24).map(|k| (k as f32 - 12.0) / 13.0).collect();
+        let map = HorizonMap::from_sin_alpha(3, 2, Directions::Four, v.clone()).unwrap();
+        let mips = horizon_mips(&map);
+        assert_eq!(mips.iter().map(|(w, h, _)| (*w, *h)).collect::<Vec<_>>(), [(3, 2), (1, 1)]);
+        for k in 0..4 {
+            // Level 1 texel (0, 0) covers texels (0..2, 0..2).
+            let mean = (v[k] + v[4 + k] + v[12 + k] + v[16 + k]) / 4.0;
+            assert!((mips[1].2[k] - mean).abs() < 1e-6);
+        }
+        assert!(mips[0].2[0] < 0.0);
+        // 8-bit: (s + 1) / 2 rounded; the twin's quantise decodes the same code.
+        let bytes = horizon_level_bytes(HorizonFormat::Unorm8, 3, 2, 4, &mips[0].2);
+        assert_eq!(bytes.len(), 24);
+        for (b, s) in bytes.iter().zip(&v) {
+            let back = f32::from(*b) / 255.0 * 2.0 - 1.0;
+            assert!((back - HorizonFormat::Unorm8.quantise(*s)).abs() < 1e-6 && (back - s).abs() <= 1.0 / 255.0 + 1e-6);
+        }
+        assert!(HorizonFormat::Unorm8.quantise(-0.5) < 0.0, "a horizon below the tangent plane stays below it");
+    }
 
     #[test]
     fn half_floats_round_trip_known_values() {

@@ -59,6 +59,7 @@ const NO_TWIN: &[(&str, &str)] = &[
     ("safe_normalize", "plumbing: a zero-length guard; every twin is handed unit vectors"),
     ("vs_main", "entry point: the interpolated UV and tangent frame, held to the camera's own ray by the twin test's plumbing check"),
     ("rem_e", "plumbing: Rust's i64::rem_euclid, which the twins call"),
+    ("height_lod", "plumbing: the pixel's mip level from dpdx/dpdy, which a twin takes as Fragment::lod"),
     ("fs_main", "entry point: shade's colour, held by the shaded-image comparison"),
     ("fs_depth", "entry point: shade's colour and the hit's depth (the golden images)"),
     ("fs_probe", "entry point: writes shade's answers as bits for the twin tests"),

@@ -183,39 +183,83 @@ fn horizon_shadows_match_their_cpu_twin() {
     let surface = Surface::new(field, 0.05, Edge::Wrap).unwrap();
     let map = relief_horizon::bake_sweep(&surface, &relief_horizon::HorizonOptions::new(relief_horizon::Directions::Eight));
     let softness = 0.05;
-    let material = Material {
-        horizon_map: Some(map.clone()),
-        horizon_softness: softness,
-        height: None,
-        edge: Edge::Wrap,
-        ..Material::default()
-    };
-    // Three light elevations (high, low, grazing) from different azimuths.
-    let mut any_shadow = 0;
-    for light in [Vec3::new(0.3, 0.2, 0.9), Vec3::new(-0.8, 0.4, 0.35), Vec3::new(0.2, -0.9, 0.12)] {
-        for eye in eyes() {
-            let s = scene(&r, &material, eye, light);
-            let probe = r.render_probe(&s, SIZE, SIZE).unwrap();
-            let (mut n, mut off, mut worst, mut shadowed) = (0usize, 0usize, 0f32, 0usize);
-            let mut values = [0f32; 8];
-            for p in probe.texels.iter().filter(|p| p.covered) {
-                map.sample_bilinear(p.entry_uv, Edge::Wrap, &mut values);
-                let cpu = relief_horizon::shadow(&values, light.normalize(), softness);
-                let d = (cpu - p.visibility).abs();
-                n += 1;
-                worst = worst.max(d);
-                if d > 0.02 {
-                    off += 1;
-                }
-                if cpu < 0.5 {
-                    shadowed += 1;
-                }
-            }
-            eprintln!("horizon twin light {light:.2} eye {eye:.2}: {n} px, {shadowed} shadowed, {off} off by > 0.02, worst {worst:.4}");
-            assert!(n > 300);
-            assert!(off * 100 <= n, "[{tag}] light {light}: {off} of {n} pixels differ from relief-horizon's shadow (worst {worst})");
-            any_shadow += shadowed;
+    // Every storage format: the twin reads the values the texture holds (quantised as the upload
+    // quantises them) and filters them as the sampler does at level 0.
+    for format in relief_render::HorizonFormat::ALL {
+        let material = Material {
+            horizon_map: Some(map.clone()),
+            horizon_format: format,
+            horizon_softness: softness,
+            height: None,
+            edge: Edge::Wrap,
+            ..Material::default()
+        };
+        if let Err(e) = r.upload_material(&material) {
+            // Rgba16Unorm is an optional feature; the others must upload.
+            assert_eq!(format, relief_render::HorizonFormat::Unorm16, "{e}");
+            eprintln!("horizon twin: {} skipped on [{tag}]: {e}", format.name());
+            continue;
         }
+        let levels = relief_render::twin::horizon_levels(&map, format);
+        // The sampler filters a unorm texture in its own fixed point (lavapipe: the 8-bit result
+        // of an 8-bit texture), so the twin allows one code of the format either way: the
+        // shader's visibility must lie between the twin's with every value one code higher and
+        // one code lower (visibility falls as the horizon rises), give or take 0.02.
+        // (A texture read without the 2 v - 1 decoding, or a lost sign, is off everywhere.)
+        let code = match format {
+            relief_render::HorizonFormat::Unorm8 => 2.0 / 255.0,
+            relief_render::HorizonFormat::Unorm16 => 2.0 / 65535.0,
+            relief_render::HorizonFormat::Float => 1.0 / 2048.0,
+        };
+        // Three light elevations (high, low, grazing) from different azimuths.
+        let mut any_shadow = 0;
+        for light in [Vec3::new(0.3, 0.2, 0.9), Vec3::new(-0.8, 0.4, 0.35), Vec3::new(0.2, -0.9, 0.12)] {
+            for eye in eyes() {
+                let s = scene(&r, &material, eye, light);
+                let probe = r.render_probe(&s, SIZE, SIZE).unwrap();
+                let (mut n, mut off, mut worst, mut shadowed) = (0usize, 0usize, 0f32, 0usize);
+                let mut values = [0f32; 8];
+                // The sampler's level of detail from the pixel quad's UV differences (the shader's
+                // dpdx / dpdy of the entry UV, which the probe returns per pixel).
+                let at = |x: u32, y: u32| &probe.texels[(y * SIZE + x) as usize];
+                for (k, p) in probe.texels.iter().enumerate() {
+                    let (x, y) = (k as u32 % SIZE, k as u32 / SIZE);
+                    let quad = [at(x & !1, y), at(x | 1, y), at(x, y & !1), at(x, y | 1)];
+                    if !p.covered || quad.iter().any(|q| !q.covered) {
+                        continue;
+                    }
+                    let texels = glam::Vec2::new(map.width() as f32, map.height() as f32);
+                    let dx = (quad[1].entry_uv - quad[0].entry_uv) * texels;
+                    let dy = (quad[3].entry_uv - quad[2].entry_uv) * texels;
+                    let lod = 0.5 * dx.length_squared().max(dy.length_squared()).max(1e-30).log2();
+                    relief_render::twin::horizon_sample(&levels, p.entry_uv, Edge::Wrap, lod, &mut values);
+                    let cpu = relief_horizon::shadow(&values, light.normalize(), softness);
+                    // The adapter's level of detail is its own approximation of the same
+                    // quantity (per quad, an approximate log2): allow half a level either way.
+                    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                    for l in [lod - 0.5, lod, lod + 0.5] {
+                        let mut v = [0f32; 8];
+                        relief_render::twin::horizon_sample(&levels, p.entry_uv, Edge::Wrap, l, &mut v);
+                        let shifted = |by: f32| relief_horizon::shadow(&v.map(|x| (x + by).clamp(-1.0, 1.0)), light.normalize(), softness);
+                        lo = lo.min(shifted(code));
+                        hi = hi.max(shifted(-code));
+                    }
+                    let d = (lo - p.visibility).max(p.visibility - hi).max(0.0);
+                    n += 1;
+                    worst = worst.max(d);
+                    if d > 0.02 {
+                        off += 1;
+                    }
+                    if cpu < 0.5 {
+                        shadowed += 1;
+                    }
+                }
+                eprintln!("horizon twin {} light {light:.2} eye {eye:.2}: {n} px, {shadowed} shadowed, {off} off by > 0.02 beyond a code, worst {worst:.4}", format.name());
+                assert!(n > 300);
+                assert!(off * 100 <= n, "[{tag}] {} light {light}: {off} of {n} pixels differ from relief-horizon's shadow (worst {worst})", format.name());
+                any_shadow += shadowed;
+            }
+        }
+        assert!(any_shadow > 100, "the low lights must actually cast horizon shadows ({any_shadow} pixels)");
     }
-    assert!(any_shadow > 100, "the low lights must actually cast horizon shadows ({any_shadow} pixels)");
 }

@@ -31,6 +31,24 @@ pub struct HorizonRow {
     pub mismatch: f64,
 }
 
+/// One GPU storage format of the 8-direction sweep map, measured at level 0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FormatRow {
+    /// The format's name (`rgba8`, `rgba16`, `float`).
+    pub format: &'static str,
+    /// Bytes per texel for 8 directions (two RGBA textures).
+    pub bytes_per_texel: u32,
+    /// Largest |quantised - float| sin(alpha).
+    pub max_sin_err: f64,
+    /// Share of (texel, light) pairs on a grid of lights (64 azimuths x 16 elevations in
+    /// 1.5–46.5°, off the degenerate 0°) whose hard-shadow verdict differs from the float map's.
+    pub mismatch_vs_float: f64,
+    /// Shadow mismatch against the ray-traced lights (as [`HorizonRow::mismatch`]).
+    pub mismatch_vs_rays: f64,
+    /// Mean horizon error against the ray-traced horizons, degrees.
+    pub mean_err_deg: f64,
+}
+
 /// What the section measured.
 #[derive(Debug, Clone)]
 pub struct HorizonStudy {
@@ -42,6 +60,8 @@ pub struct HorizonStudy {
     pub mean_true_deg: f64,
     /// The bakes.
     pub rows: Vec<HorizonRow>,
+    /// The renderer's storage formats of the 8-direction sweep map.
+    pub formats: Vec<FormatRow>,
 }
 
 /// Bakes and scores every direction count with both bakers.
@@ -52,7 +72,7 @@ pub fn measure(cfg: &Config) -> HorizonStudy {
     let surface = Surface::new(field, AMPLITUDE, Edge::Wrap).expect("a positive amplitude is valid");
     let mut rows = Vec::new();
     let Ok(truth) = HorizonTruth::flat(&surface, HALVINGS) else {
-        return HorizonStudy { size: n, samples: 0, mean_true_deg: 0.0, rows };
+        return HorizonStudy { size: n, samples: 0, mean_true_deg: 0.0, rows, formats: Vec::new() };
     };
     // Traced once; every bake is scored at the same samples.
     let samples = truth.samples(cfg.horizon_samples, &mut SplitMix64::new(cfg.seed));
@@ -74,7 +94,40 @@ pub fn measure(cfg: &Config) -> HorizonStudy {
             });
         }
     }
-    HorizonStudy { size: n, samples: samples.len(), mean_true_deg: mean_true_horizon(&samples), rows }
+    let map = bake(&surface, &HorizonOptions::new(Directions::Eight), Method::Sweep);
+    let mut formats = Vec::new();
+    for f in relief_render::HorizonFormat::ALL {
+        let q = f.quantised(&map);
+        let max_sin_err = map.as_slice().iter().zip(q.as_slice()).map(|(a, b)| f64::from((a - b).abs())).fold(0.0, f64::max);
+        let s = score(&samples, |i, j| q.sin_alpha(i, j), |sins, light| shadow(sins, light, 0.0) == 1.0);
+        let (mut differ, mut total) = (0u64, 0u64);
+        for j in 0..map.height() {
+            for i in 0..map.width() {
+                let (a, b) = (map.sin_alpha(i, j), q.sin_alpha(i, j));
+                for az in 0..64 {
+                    for el in 0..16 {
+                        let (phi, theta) = ((az as f32 * 5.625).to_radians(), ((el as f32 + 0.5) * 3.0).to_radians());
+                        let light = glam::Vec3::new(theta.cos() * phi.cos(), theta.cos() * phi.sin(), theta.sin());
+                        total += 1;
+                        differ += u64::from(shadow(a, light, 0.0) != shadow(b, light, 0.0));
+                    }
+                }
+            }
+        }
+        let bytes_per_texel = match f {
+            relief_render::HorizonFormat::Unorm8 => 8,
+            relief_render::HorizonFormat::Unorm16 | relief_render::HorizonFormat::Float => 16,
+        };
+        formats.push(FormatRow {
+            format: f.name(),
+            bytes_per_texel,
+            max_sin_err,
+            mismatch_vs_float: differ as f64 / total.max(1) as f64,
+            mismatch_vs_rays: s.mismatch,
+            mean_err_deg: s.mean_err,
+        });
+    }
+    HorizonStudy { size: n, samples: samples.len(), mean_true_deg: mean_true_horizon(&samples), rows, formats }
 }
 
 /// The chart: bake time against the mean horizon error.
@@ -126,4 +179,26 @@ pub fn write(md: &mut Markdown, study: &HorizonStudy) {
         })
         .collect();
     md.table(&["D", "baker", "bake (ms, one thread)", "mean error (deg)", "p95 error (deg)", "shadow mismatch"], &rows);
+    md.subsection("GPU storage formats (8 directions, sweep)");
+    md.para(
+        "The renderer stores sin(alpha) with its sign: `rgba8` and `rgba16` hold `(sin(alpha) + 1) / 2` in UNORM textures (the \
+         default is `rgba8`), `float` holds it in `Rgba16Float`; the f32 map (32 bytes a texel for 8 directions) is the reference. \
+         Level 0 as the texture holds it (relief-render's `HorizonFormat::quantise`), hard shadows. Mismatch against the float map \
+         is over every texel and a grid of 64 azimuths x 16 elevations (1.5° to 46.5° in steps of 3°); against the rays as in the table above.",
+    );
+    let rows: Vec<Vec<String>> = study
+        .formats
+        .iter()
+        .map(|r| {
+            vec![
+                r.format.into(),
+                r.bytes_per_texel.to_string(),
+                sig(r.max_sin_err, 3),
+                format!("{:.3}%", 100.0 * r.mismatch_vs_float),
+                format!("{:.2}%", 100.0 * r.mismatch_vs_rays),
+                sig(r.mean_err_deg, 3),
+            ]
+        })
+        .collect();
+    md.table(&["format", "bytes/texel", "max sin error", "mismatch vs float map", "mismatch vs rays", "mean error (deg)"], &rows);
 }

@@ -66,6 +66,26 @@ pub struct FileEntry {
     pub level: Option<u32>,
 }
 
+/// The render settings of the scene the maps were baked for ([`crate::RenderOptions`] and the
+/// shadows), so that an engine can draw them as relief does.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RenderSettings {
+    /// `none`, `parallax`, `horizon` or `horizon+parallax` (both multiplied).
+    pub shadows: String,
+    /// The parallax hit's depth is written (pixel depth offset).
+    pub depth_offset: bool,
+    /// Fragments whose hit leaves the unit UV square are discarded.
+    pub silhouette: bool,
+    /// The parallax shift fades out between these distances from the eye (world units).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fade: Option<[f32; 2]>,
+    /// The layer count halves per mip level of the height map.
+    pub mip_steps: bool,
+    /// relief's GPU storage of the horizon map (`rgba8`, `rgba16`, `float`); the files themselves
+    /// are as their entries state.
+    pub horizon_format: String,
+}
+
 /// What `relief bake` writes next to the maps.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
@@ -73,6 +93,9 @@ pub struct Manifest {
     pub generator: String,
     /// The technique the maps serve.
     pub technique: String,
+    /// The scene's render settings (absent in manifests written before they were recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub render: Option<RenderSettings>,
     /// Conventions of every file.
     pub conventions: Conventions,
     /// The files.
@@ -242,6 +265,20 @@ pub fn export(
     let manifest = Manifest {
         generator: format!("relief {}", env!("CARGO_PKG_VERSION")),
         technique: scene.technique.name().into(),
+        render: Some(RenderSettings {
+            shadows: match scene.shadows {
+                crate::Shadows::None => "none",
+                crate::Shadows::Parallax { .. } => "parallax",
+                crate::Shadows::Horizon { .. } if scene.options.parallax_shadows => "horizon+parallax",
+                crate::Shadows::Horizon { .. } => "horizon",
+            }
+            .into(),
+            depth_offset: scene.options.depth_offset,
+            silhouette: scene.options.silhouette,
+            fade: scene.options.fade.map(|(a, b)| [a, b]),
+            mip_steps: scene.options.mip_steps,
+            horizon_format: scene.options.horizon_format.name().into(),
+        }),
         conventions: Conventions {
             rows: "the first row of each image file is v = 1 (the top); v = 0 is the bottom row (OpenGL style)".into(),
             tangent_space: "+x = +u, +y = +v, +z out of the surface, right-handed".into(),

@@ -105,7 +105,7 @@ mod scene;
 pub use bake::{BakeError, Baked, Bakers, Outcome, StageBakers, execute};
 pub use cache::{Cache, Map, MapShapeError};
 pub use error::{Cause, SceneError, error_chain, line_column};
-pub use export::{Manifest, export};
+pub use export::{Manifest, RenderSettings, export};
 pub use plan::{Bake, Features, Plan, Product, Purpose, Recipe, SceneMaps};
 pub use product::{AmbientOcclusionMap, ProductData};
 pub use scene::*;

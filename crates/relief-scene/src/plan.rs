@@ -422,7 +422,8 @@ impl Plan {
                 Shadows::Horizon { directions, .. } => Some(directions),
                 _ => None,
             };
-            let parallax_shadows = matches!(scene.shadows, Shadows::Parallax { .. });
+            let parallax_shadows = matches!(scene.shadows, Shadows::Parallax { .. })
+                || (scene.options.parallax_shadows && matches!(scene.shadows, Shadows::Horizon { .. }));
             let wants_normal = t.uses_normal_map() && m.normal_map.is_none();
             let traces = t.is_parallax() || parallax_shadows;
             let needs_height =

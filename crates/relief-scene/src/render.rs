@@ -207,12 +207,13 @@ pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<Material
         }
         _ => {}
     }
+    // The renderer's hardness is a gain on the deepest blocker: the inverse of a band width.
+    let hardness = |softness: f32| if softness > 1e-3 { (1.0 / softness).min(1e3) } else { 1e3 };
     match scene.shadows {
         Shadows::None => {}
         Shadows::Parallax { softness } => {
             params.self_shadow = true;
-            // The renderer's hardness is a gain on the deepest blocker: the inverse of a band width.
-            params.shadow_hardness = if softness > 1e-3 { (1.0 / softness).min(1e3) } else { 1e3 };
+            params.shadow_hardness = hardness(softness);
         }
         Shadows::Horizon { softness, .. } => {
             let Some(ProductData::HorizonMap(hz)) = baked(run, maps.horizon, "horizon maps")? else {
@@ -220,8 +221,19 @@ pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<Material
             };
             out.horizon_map = Some(hz.clone());
             out.horizon_softness = softness;
+            out.horizon_format = scene.options.horizon_format;
+            // Both shadows at once: the march's band is the horizon's softness in height units.
+            if scene.options.parallax_shadows {
+                params.self_shadow = true;
+                params.shadow_hardness = hardness(softness);
+            }
         }
     }
+    let o = &scene.options;
+    params.depth_offset = o.depth_offset;
+    params.silhouette = o.silhouette;
+    params.mip_steps = o.mip_steps;
+    params.fade = o.fade.map(|(start, end)| relief_parallax::Fade { start, end });
     out.parallax = params;
     out.validate()?;
     Ok(out)

@@ -235,3 +235,51 @@ fn reading_a_scene_that_is_not_there_names_it() {
     assert!(matches!(e, SceneError::Read { .. }));
     assert!(e.to_string().contains("nothing.toml"), "{e}");
 }
+
+const OPTIONS: &str = r#"
+[mesh]
+primitive = "plane"
+
+[material.procedural]
+size = 32
+bricks = {}
+
+[technique]
+name = "pom"
+depth_offset = true
+silhouette = true
+fade = [4.0, 9.5]
+mip_steps = true
+
+[shadows]
+kind = "horizon"
+parallax = true
+format = "rgba16"
+"#;
+
+#[test]
+fn render_options_are_read_and_default_off() {
+    let s = parse(&dir("options"), OPTIONS).unwrap();
+    let o = s.options;
+    assert!(o.depth_offset && o.silhouette && o.mip_steps && o.parallax_shadows);
+    assert_eq!(o.fade, Some((4.0, 9.5)));
+    assert_eq!(o.horizon_format, relief_render::HorizonFormat::Unorm16);
+    let plain = parse(&dir("options-off"), "[mesh]\nprimitive = \"plane\"\n[material.procedural]\nsize = 32\nbricks = {}\n[technique]\nname = \"pom\"\n").unwrap();
+    assert_eq!(plain.options, relief_scene::RenderOptions::default());
+    assert_eq!(plain.options.horizon_format, relief_render::HorizonFormat::Unorm8);
+}
+
+#[test]
+fn render_options_refuse_what_cannot_apply() {
+    let d = dir("options-bad");
+    for (from, to, says) in [
+        ("fade = [4.0, 9.5]", "fade = [9.0, 2.0]", "start < end"),
+        ("kind = \"horizon\"", "kind = \"parallax\"", "shadows.parallax"),
+        ("format = \"rgba16\"", "format = \"rgba4\"", "shadows.format"),
+    ] {
+        let text = OPTIONS.replace(from, to);
+        let e = parse(&d, &text).expect_err(to);
+        let (line, _, message) = position(&e);
+        assert!(message.contains(says) && line > 1, "{to}: {message}");
+    }
+}

@@ -8,11 +8,11 @@ use glam::Vec3;
 use relief_field::Edge;
 use relief_field::procedural::{Bricks, Bumps, Generator, Noise, Rocks, WaveShape, Waves};
 use relief_normal::Filter;
-use relief_render::{Camera, Light, Lights};
+use relief_render::{Camera, HorizonFormat, Light, Lights};
 
 use super::raw::{RawCamera, RawLight, RawMaterial, RawMesh, RawOutput, RawProcedural, RawScene, RawShadows, RawTechnique, S};
 use super::{
-    Albedo, DEFAULT_SIZE, HeightSource, MaterialSource, MeshSource, NormalMapFile, Primitive, Scene, Shadows, Technique,
+    Albedo, DEFAULT_SIZE, HeightSource, MaterialSource, MeshSource, NormalMapFile, Primitive, RenderOptions, Scene, Shadows, Technique,
     TechniqueParams, default_camera, default_light, default_lights,
 };
 use crate::SceneError;
@@ -89,6 +89,7 @@ impl RawScene {
             None => (Shadows::None, at_start()),
             Some(s) => (check_shadows(src, s.get_ref())?, s.get_ref().kind.span()),
         };
+        let options = check_options(src, self.technique.as_ref().map(S::get_ref), self.shadows.as_ref().map(S::get_ref), shadows)?;
         let mut lights = Vec::new();
         for l in &self.light {
             lights.push(check_light(src, l)?);
@@ -109,6 +110,7 @@ impl RawScene {
             technique,
             params,
             shadows,
+            options,
             lights: Lights { lights, ..default_lights() },
             camera,
             size,
@@ -206,6 +208,45 @@ fn check_technique(
         return Err(src.invalid(&span, format!("min_steps ({}) exceeds max_steps ({})", p.min_steps, p.max_steps)));
     }
     Ok((tech, p, raw.name.span()))
+}
+
+/// The renderer switches of `[technique]` and `[shadows]` ([`RenderOptions`]).
+fn check_options(
+    src: &Source<'_>,
+    technique: Option<&RawTechnique>,
+    shadows_raw: Option<&RawShadows>,
+    shadows: Shadows,
+) -> Result<RenderOptions, SceneError> {
+    let mut o = RenderOptions::default();
+    if let Some(t) = technique {
+        o.depth_offset = t.depth_offset.unwrap_or(false);
+        o.silhouette = t.silhouette.unwrap_or(false);
+        o.mip_steps = t.mip_steps.unwrap_or(false);
+        if let Some(f) = &t.fade {
+            let [start, end] = *f.get_ref();
+            if !(start.is_finite() && end.is_finite() && start >= 0.0 && start < end) {
+                return Err(src.invalid(&f.span(), format!("technique.fade = [start, end] needs finite 0 <= start < end, got [{start}, {end}]")));
+            }
+            o.fade = Some((start, end));
+        }
+    }
+    if let Some(raw) = shadows_raw {
+        let horizon = matches!(shadows, Shadows::Horizon { .. });
+        if let Some(p) = &raw.parallax {
+            if !horizon {
+                return Err(src.invalid(&p.span(), "`shadows.parallax` adds parallax self-shadowing to horizon shadows (kind = \"horizon\"); kind = \"parallax\" alone marches already"));
+            }
+            o.parallax_shadows = *p.get_ref();
+        }
+        if let Some(f) = &raw.format {
+            if !horizon {
+                return Err(src.invalid(&f.span(), "`shadows.format` is the horizon map's storage (kind = \"horizon\")"));
+            }
+            let formats: Vec<(&str, HorizonFormat)> = HorizonFormat::ALL.iter().map(|f| (f.name(), *f)).collect();
+            o.horizon_format = choice(src, f, "shadows.format", &formats)?;
+        }
+    }
+    Ok(o)
 }
 
 fn check_shadows(src: &Source<'_>, raw: &RawShadows) -> Result<Shadows, SceneError> {

@@ -41,6 +41,33 @@ impl Default for TechniqueParams {
     }
 }
 
+/// The renderer's switches a scene file sets beside the technique and the shadows. The parallax
+/// ones apply to the techniques that trace the relief; normal mapping ignores them.
+///
+/// | key | meaning |
+/// |---|---|
+/// | `[technique] depth_offset = true` | write the hit's depth (pixel depth offset): the relief occludes and is occluded where it really lies |
+/// | `[technique] silhouette = true` | discard fragments whose hit leaves the unit UV square (a bounded quad's or box's silhouette) |
+/// | `[technique] fade = [start, end]` | fade the parallax shift out between these distances from the eye (world units); none, and no samples, beyond `end` |
+/// | `[technique] mip_steps = true` | halve the layer count per mip level of the height map at the pixel, chosen before the march |
+/// | `[shadows] parallax = true` | with `kind = "horizon"`: parallax self-shadowing as well (the two multiply) |
+/// | `[shadows] format = "rgba8"` | with `kind = "horizon"`: the GPU storage of the horizon map, `rgba8` (default), `rgba16` or `float` |
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RenderOptions {
+    /// Write the hit's depth to the depth buffer.
+    pub depth_offset: bool,
+    /// Discard fragments whose hit leaves the unit UV square.
+    pub silhouette: bool,
+    /// Fade the parallax shift out from `start` to `end` (world units from the eye).
+    pub fade: Option<(f32, f32)>,
+    /// Choose the layer count from the height map's mip level.
+    pub mip_steps: bool,
+    /// Parallax self-shadowing on top of horizon shadows.
+    pub parallax_shadows: bool,
+    /// How horizon maps are stored on the GPU.
+    pub horizon_format: relief_render::HorizonFormat,
+}
+
 /// A built-in mesh.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Primitive {
@@ -216,6 +243,8 @@ pub struct Scene {
     pub params: TechniqueParams,
     /// Self-shadowing.
     pub shadows: Shadows,
+    /// Depth offset, silhouettes, fading, mip-chosen steps, combined shadows, horizon storage.
+    pub options: RenderOptions,
     /// The lights (at least one) and the ambient term.
     pub lights: Lights,
     /// The camera.
@@ -281,6 +310,7 @@ impl Scene {
             technique,
             params: TechniqueParams::default(),
             shadows,
+            options: RenderOptions::default(),
             lights: default_lights(),
             camera: default_camera(),
             size: DEFAULT_SIZE,

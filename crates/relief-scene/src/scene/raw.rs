@@ -112,6 +112,10 @@ pub(super) struct RawTechnique {
     pub(super) min_steps: Option<S<u32>>,
     pub(super) max_steps: Option<S<u32>>,
     pub(super) refine_steps: Option<S<u32>>,
+    pub(super) depth_offset: Option<bool>,
+    pub(super) silhouette: Option<bool>,
+    pub(super) fade: Option<S<[f32; 2]>>,
+    pub(super) mip_steps: Option<bool>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -121,6 +125,8 @@ pub(super) struct RawShadows {
     pub(super) directions: Option<S<u32>>,
     pub(super) softness: Option<S<f32>>,
     pub(super) max_distance: Option<S<f32>>,
+    pub(super) parallax: Option<S<bool>>,
+    pub(super) format: Option<S<String>>,
 }
 
 #[derive(Debug, Deserialize)]

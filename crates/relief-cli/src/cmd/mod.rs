@@ -10,5 +10,6 @@ pub mod normal;
 pub mod parallax;
 pub mod plan;
 pub mod render;
+pub mod render_flags;
 pub mod tangents;
 pub mod view;

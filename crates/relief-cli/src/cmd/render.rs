@@ -1,4 +1,5 @@
-//! `relief render SCENE -o OUT.png [--size WxH] [--technique T]`: plan a scene, bake what the
+//! `relief render SCENE -o OUT.png [--size WxH] [--technique T] [--depth-offset] [--silhouette]
+//! [--fade S,E] [--mip-steps] [--parallax-shadows] [--horizon-format F]`: plan a scene, bake what the
 //! cache lacks, draw it on the GPU (or Mesa's software rasteriser) and write the picture.
 
 use std::io::IsTerminal;
@@ -23,12 +24,16 @@ pub struct Args {
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,
     /// Draw with this technique instead of the scene's (none, normal, offset, offset-limited,
-    /// steep, pom, relief, secant, cone, relaxed-cone, maxmip).
+    /// steep, pom, relief, secant, cone, relaxed-cone, maxmip, slope, slope-limited,
+    /// slope-iterated).
     #[arg(long)]
     pub technique: Option<String>,
     /// The bake cache [default: $RELIEF_CACHE, else the user's cache folder /relief].
     #[arg(long, value_name = "DIR")]
     pub cache: Option<PathBuf>,
+    /// Renderer switches on top of the scene's.
+    #[command(flatten)]
+    pub flags: crate::cmd::render_flags::RenderFlags,
 }
 
 /// Parses `WxH` (both sides 1..=16384), or a usage error.
@@ -116,6 +121,7 @@ pub fn run(args: Args) -> CliResult {
     let technique = args.technique.as_deref().map(technique_arg).transpose()?;
     let size = args.size.as_deref().map(size_arg).transpose()?;
     let scene = with_technique_arg(Scene::load(&args.scene).map_err(CliError::failed)?, technique)?;
+    let scene = args.flags.apply(scene)?;
     let (width, height) = size.unwrap_or(scene.size);
     let inputs = scene_inputs(&scene, &args.scene);
     let refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();

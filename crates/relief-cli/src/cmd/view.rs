@@ -19,7 +19,8 @@ pub struct Args {
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,
     /// Start with this technique instead of the scene's (none, normal, offset, offset-limited,
-    /// steep, pom, relief, secant, cone, relaxed-cone, maxmip).
+    /// steep, pom, relief, secant, cone, relaxed-cone, maxmip, slope, slope-limited,
+    /// slope-iterated).
     #[arg(long)]
     pub technique: Option<String>,
     /// The bake cache [default: $RELIEF_CACHE, else the user's cache folder /relief].

@@ -14,10 +14,13 @@
 //! |---|---|
 //! | left drag, wheel, `z` / `x` | orbit the camera about its target, zoom |
 //! | right drag, arrow keys | move the light (azimuth, elevation) |
-//! | `t` / `T` | next / previous technique: none, normal, offset, offset-limited, steep, POM, relief, secant, cone, relaxed-cone, maxmip |
+//! | `t` / `T` | next / previous technique: none, normal, offset, offset-limited, steep, POM, relief, secant, cone, relaxed-cone, maxmip, slope, slope-limited, slope-iterated |
 //! | `[` `]` / `{` `}` | halve / double the linear-search steps; one refinement step less / more |
 //! | `-` / `=` | amplitude down / up (rebakes the maps that depend on it) |
 //! | `h` / `p` | horizon-map shadows / parallax shadows on or off |
+//! | `b` / `u` | parallax self-shadowing on top of horizon shadows on or off / next horizon storage (rgba8, rgba16, float) |
+//! | `d` / `s` | depth offset (the hit's depth written) / silhouette discard on or off |
+//! | `g` / `m` | distance fading of parallax / layer count by the height map's mip level on or off |
 //! | `c`, `F12` | save a screenshot (`relief-view-NNN.png`, written atomically) |
 //! | `r` | camera and light back to the scene's |
 //! | `f` | redraw continuously, to watch the frame time |

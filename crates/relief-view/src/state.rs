@@ -45,6 +45,19 @@ pub enum Action {
     ToggleHorizon,
     /// Parallax (ray-marched) shadows on or off.
     ToggleParallaxShadows,
+    /// Parallax self-shadowing on top of horizon shadows on or off (turns horizon shadows on).
+    ToggleBothShadows,
+    /// The parallax hit's depth written (depth offset) on or off.
+    ToggleDepthOffset,
+    /// Silhouette discard (hits outside the unit UV square) on or off.
+    ToggleSilhouette,
+    /// Distance fading of the parallax shift on or off ([`FADE_RANGE`] times the scene's camera
+    /// distance).
+    ToggleFade,
+    /// The layer count chosen from the height map's mip level on or off.
+    ToggleMipSteps,
+    /// The next GPU storage of horizon maps (rgba8, rgba16, float).
+    NextHorizonFormat,
     /// Turn the light about the world's up axis by this many degrees.
     LightAzimuth(f32),
     /// Raise the light by this many degrees.
@@ -87,6 +100,10 @@ pub enum Effect {
     Quit,
 }
 
+/// Where [`Action::ToggleFade`] fades parallax out, in multiples of the loaded scene's distance
+/// from the eye to the target.
+pub const FADE_RANGE: (f32, f32) = (1.5, 4.0);
+
 /// The key help, one line per binding, as the overlay shows it.
 pub const HELP: &[&str] = &[
     "left drag: orbit   wheel, z/x: zoom",
@@ -95,6 +112,9 @@ pub const HELP: &[&str] = &[
     "[ ]: fewer / more steps   { }: refine steps",
     "- =: amplitude down / up (rebakes)",
     "h: horizon shadows   p: parallax shadows",
+    "b: both shadows   u: horizon storage",
+    "d: depth offset   s: silhouettes",
+    "g: distance fade   m: steps by mip level",
     "c, f12: screenshot   r: reset view",
     "f: redraw continuously   o: status line",
     "f1, ?: this help   q, esc: quit",
@@ -127,6 +147,12 @@ pub fn action_for_key(key: &Key) -> Option<Action> {
             "=" | "+" => Some(Action::AmplitudeUp),
             "h" | "H" => Some(Action::ToggleHorizon),
             "p" | "P" => Some(Action::ToggleParallaxShadows),
+            "b" | "B" => Some(Action::ToggleBothShadows),
+            "d" | "D" => Some(Action::ToggleDepthOffset),
+            "s" | "S" => Some(Action::ToggleSilhouette),
+            "g" | "G" => Some(Action::ToggleFade),
+            "m" | "M" => Some(Action::ToggleMipSteps),
+            "u" | "U" => Some(Action::NextHorizonFormat),
             "o" | "O" => Some(Action::ToggleOverlay),
             "f" | "F" => Some(Action::ToggleContinuous),
             "c" | "C" => Some(Action::Screenshot),
@@ -244,6 +270,27 @@ impl ViewState {
                 Shadows::Parallax { .. } => Shadows::None,
                 _ => Shadows::Parallax { softness: SHADOW_SOFTNESS },
             }),
+            Action::ToggleBothShadows => {
+                let mut s = self.scene.clone();
+                let both = matches!(s.shadows, Shadows::Horizon { .. }) && s.options.parallax_shadows;
+                if !matches!(s.shadows, Shadows::Horizon { .. }) {
+                    s.shadows = Shadows::Horizon { directions: HORIZON_DIRECTIONS, softness: SHADOW_SOFTNESS, max_distance: None };
+                }
+                s.options.parallax_shadows = !both;
+                self.take(s)
+            }
+            Action::ToggleDepthOffset => self.option(|o| o.depth_offset = !o.depth_offset),
+            Action::ToggleSilhouette => self.option(|o| o.silhouette = !o.silhouette),
+            Action::ToggleMipSteps => self.option(|o| o.mip_steps = !o.mip_steps),
+            Action::ToggleFade => {
+                let base = (self.loaded.camera.eye - self.loaded.camera.target).length().max(1e-3);
+                self.option(|o| o.fade = if o.fade.is_some() { None } else { Some((base * FADE_RANGE.0, base * FADE_RANGE.1)) })
+            }
+            Action::NextHorizonFormat => self.option(|o| {
+                let all = relief_render::HorizonFormat::ALL;
+                let k = all.iter().position(|f| *f == o.horizon_format).unwrap_or(0);
+                o.horizon_format = all[(k + 1) % all.len()];
+            }),
             Action::LightAzimuth(d) => {
                 let (a, e) = azimuth_elevation(self.light);
                 self.light = direction(a + d, e);
@@ -344,6 +391,12 @@ impl ViewState {
         self.take(s)
     }
 
+    fn option(&mut self, change: impl FnOnce(&mut relief_scene::RenderOptions)) -> Effect {
+        let mut s = self.scene.clone();
+        change(&mut s.options);
+        self.take(s)
+    }
+
     fn shadows(&mut self, shadows: Shadows) -> Effect {
         let mut s = self.scene.clone();
         s.shadows = shadows;
@@ -392,10 +445,20 @@ impl ViewState {
         let shadows = match self.scene.shadows {
             Shadows::None => "no shadows".to_string(),
             Shadows::Parallax { .. } => "parallax shadows".to_string(),
-            Shadows::Horizon { directions, .. } => format!("horizon {directions}"),
+            Shadows::Horizon { directions, .. } if self.scene.options.parallax_shadows => {
+                format!("horizon {directions} {}+parallax", self.scene.options.horizon_format.name())
+            }
+            Shadows::Horizon { directions, .. } => format!("horizon {directions} {}", self.scene.options.horizon_format.name()),
         };
+        let o = &self.scene.options;
+        let mut flags = String::new();
+        for (on, name) in [(o.depth_offset, "  depth"), (o.silhouette, "  silhouette"), (o.fade.is_some(), "  fade"), (o.mip_steps, "  mip steps")] {
+            if on {
+                flags += name;
+            }
+        }
         let (a, e) = azimuth_elevation(self.light);
-        format!("amp {:.4}  {shadows}  light {a:.0}/{e:.0}", self.scene.material.amplitude)
+        format!("amp {:.4}  {shadows}  light {a:.0}/{e:.0}{flags}", self.scene.material.amplitude)
     }
 }
 
@@ -479,6 +542,35 @@ mod tests {
         s.apply(Action::ToggleParallaxShadows);
         assert_eq!(s.scene.shadows, Shadows::None);
         assert!(s.technique_line().starts_with("pom "), "{}", s.technique_line());
+    }
+
+    #[test]
+    fn the_option_keys_toggle_the_render_options_and_rebuild() {
+        let ch = |c: &str| action_for_key(&Key::Character(c.into())).unwrap();
+        let mut s = ViewState::new(sphere());
+        assert_eq!(s.apply(ch("d")), Effect::Rebuild);
+        assert!(s.scene.options.depth_offset);
+        s.apply(ch("s"));
+        s.apply(ch("m"));
+        s.apply(ch("g"));
+        let o = s.scene.options;
+        assert!(o.silhouette && o.mip_steps);
+        let (a, b) = o.fade.expect("fade on");
+        assert!((a - 3.0 * FADE_RANGE.0).abs() < 1e-5 && (b - 3.0 * FADE_RANGE.1).abs() < 1e-5, "{a} {b}");
+        assert!(s.params_line().contains("depth  silhouette  fade  mip steps"), "{}", s.params_line());
+        s.apply(ch("g"));
+        assert_eq!(s.scene.options.fade, None);
+        // Both shadows: horizon shadows come on with the march on top; again turns the march off.
+        s.apply(ch("b"));
+        assert!(matches!(s.scene.shadows, Shadows::Horizon { .. }) && s.scene.options.parallax_shadows);
+        assert!(s.params_line().contains("rgba8+parallax"), "{}", s.params_line());
+        s.apply(ch("b"));
+        assert!(matches!(s.scene.shadows, Shadows::Horizon { .. }) && !s.scene.options.parallax_shadows);
+        s.apply(ch("u"));
+        assert_eq!(s.scene.options.horizon_format, relief_render::HorizonFormat::Unorm16);
+        s.apply(ch("u"));
+        s.apply(ch("u"));
+        assert_eq!(s.scene.options.horizon_format, relief_render::HorizonFormat::Unorm8);
     }
 
     #[test]

@@ -230,10 +230,10 @@ impl Material {
         if p.shadow_min_steps == 0 || p.shadow_max_steps > 4096 || !(p.shadow_hardness.is_finite() && p.shadow_hardness >= 0.0) {
             return Err(RenderError::invalid("material", "shadow steps in 1..=4096, hardness finite and >= 0"));
         }
-        if let Some(f) = p.fade {
-            if !(f.start.is_finite() && f.end.is_finite() && f.start >= 0.0 && f.start < f.end) {
-                return Err(RenderError::invalid("material", format!("parallax fade {}..{} needs finite 0 <= start < end", f.start, f.end)));
-            }
+        if let Some(f) = p.fade
+            && !(f.start.is_finite() && f.end.is_finite() && f.start >= 0.0 && f.start < f.end)
+        {
+            return Err(RenderError::invalid("material", format!("parallax fade {}..{} needs finite 0 <= start < end", f.start, f.end)));
         }
         Ok(())
     }

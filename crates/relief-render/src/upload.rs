@@ -266,7 +266,7 @@ mod tests {
 
     #[test]
     fn half_floats_decode_what_they_encode() {
-        for x in [0.0f32, 1.0, -1.0, 0.5, -0.3333, 1e-5, 0.7071] {
+        for x in [0.0f32, 1.0, -1.0, 0.5, -0.3333, 1e-5, 0.7] {
             let y = f16_to_f32(f16_bits(x));
             assert!((x - y).abs() <= x.abs() * 1e-3 + 1e-7, "{x} -> {y}");
         }

@@ -263,3 +263,77 @@ fn horizon_shadows_match_their_cpu_twin() {
         assert!(any_shadow > 100, "the low lights must actually cast horizon shadows ({any_shadow} pixels)");
     }
 }
+
+/// Distance fading and the mip-chosen layer count, held to relief-parallax's `Options::fade` and
+/// `Options::mip_steps`: the twin gets each pixel's distance from the camera to the plane point
+/// and its level of detail from the pixel quad's UV differences (the adapter's own estimate may
+/// differ by a rounding step, so a pixel matches if either neighbouring level's layer count
+/// gives the shader's hit).
+#[test]
+fn fading_and_mip_steps_match_their_cpu_twin() {
+    let Some(r) = common::renderer("fade and mip twin") else { return };
+    if !common::probe_supported(&r) {
+        return;
+    }
+    let tag = r.adapter_info().file_tag();
+    let surface = Surface::new(relief_parallax::test_surfaces::waves(64), 0.06, Edge::Wrap).unwrap();
+    let fade = relief_parallax::Fade { start: 2.4, end: 3.1 };
+    for (fade, mip_steps) in [(Some(fade), false), (None, true)] {
+        let material = Material {
+            height: Some(surface.clone()),
+            technique: Technique::Occlusion,
+            parallax: relief_render::ParallaxParams { fade, mip_steps, ..Default::default() },
+            ..Material::default()
+        };
+        let cpu = material.technique.cpu(&material.parallax).unwrap();
+        let tracer = |lod_shift: bool| {
+            let mut t = relief_parallax::Tracer::new(&surface, relief_parallax::Options { fade, mip_steps: mip_steps && lod_shift, ..Default::default() }).unwrap();
+            t.prepare_all();
+            t
+        };
+        let (with, flat) = (tracer(true), tracer(false));
+        for eye in eyes() {
+            let s = scene(&r, &material, eye, Vec3::new(0.3, 0.5, 0.8));
+            let probe = r.render_probe(&s, SIZE, SIZE).unwrap();
+            let at = |x: u32, y: u32| &probe.texels[(y * SIZE + x) as usize];
+            let (mut n, mut off, mut faded, mut shifted) = (0usize, 0usize, 0usize, 0usize);
+            for (k, p) in probe.texels.iter().enumerate() {
+                let (x, y) = (k as u32 % SIZE, k as u32 / SIZE);
+                let quad = [at(x & !1, y), at(x | 1, y), at(x, y & !1), at(x, y | 1)];
+                if !p.covered || quad.iter().any(|q| !q.covered) {
+                    continue;
+                }
+                // The plane point of the entry UV (the plane spans [-1, 1]^2 at z = 0).
+                let world = Vec3::new(p.entry_uv.x * 2.0 - 1.0, p.entry_uv.y * 2.0 - 1.0, 0.0);
+                let distance = (s.camera.eye - world).length();
+                let size = glam::Vec2::splat(64.0);
+                let (dx, dy) = ((quad[1].entry_uv - quad[0].entry_uv) * size, (quad[3].entry_uv - quad[2].entry_uv) * size);
+                let lod = 0.5 * dx.length_squared().max(dy.length_squared()).max(1e-30).log2();
+                let matches = |lod: f32| {
+                    let h = with.trace(cpu, Fragment { uv: p.entry_uv, eye: p.view, distance, lod }).unwrap();
+                    (h.uv - p.hit_uv).length() * 64.0 <= 0.05
+                };
+                n += 1;
+                if !(matches(lod) || matches(lod - 0.25) || matches(lod + 0.25)) {
+                    off += 1;
+                }
+                // What the options changed here, against the plain technique.
+                let plain = flat.trace(cpu, Fragment { uv: p.entry_uv, eye: p.view, distance: 0.0, lod: 0.0 }).unwrap();
+                if (plain.uv - p.hit_uv).length() * 64.0 > 0.05 {
+                    if fade.is_some() { faded += 1 } else { shifted += 1 }
+                }
+            }
+            eprintln!("fade/mip twin fade {:?} mip {mip_steps} eye {eye:.2}: {n} px, {off} off, {faded} faded, {shifted} on fewer layers", fade.is_some());
+            assert!(n > 300);
+            assert!(off * 100 <= n, "[{tag}] fade {:?} mip {mip_steps} eye {eye}: {off} of {n} pixels differ from the twin", fade.is_some());
+            if eye.z < 2.0 && fade.is_some() {
+                assert!(faded > 50, "the fade must change the far pixels ({faded})");
+            }
+            if eye.z < 1.0 && mip_steps {
+                // At 70 degrees the far rows reach level 1: there the layers halve (and a shader
+                // that ignored mip_steps would be off by these pixels, over the 1% allowed).
+                assert!(shifted > 20, "the mip-chosen count must change the grazing pixels ({shifted})");
+            }
+        }
+    }
+}

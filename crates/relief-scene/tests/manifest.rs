@@ -119,3 +119,21 @@ fn a_y_down_export_flips_green_and_says_so() {
     }
     assert!(differs, "the bricks have slopes along v");
 }
+
+#[test]
+fn the_manifest_records_the_render_settings() {
+    let d = dir("settings");
+    // The keys after `name` belong to [technique] until [shadows] opens.
+    let extra = "depth_offset = true\nfade = [1.0, 2.5]\n[shadows]\nkind = \"horizon\"\ndirections = 4\nparallax = true\nformat = \"float\"\n";
+    let (written, out) = bake(&d, "pom", extra, false);
+    let m = Manifest::read(&out.join("manifest.json")).unwrap();
+    assert_eq!(m, written);
+    let r = m.render.expect("render settings");
+    assert_eq!(r.shadows, "horizon+parallax");
+    assert!(r.depth_offset && !r.silhouette && !r.mip_steps);
+    assert_eq!(r.fade, Some([1.0, 2.5]));
+    assert_eq!(r.horizon_format, "float");
+    let (plain, _) = bake(&d, "normal", "", false);
+    let r = plain.render.expect("render settings");
+    assert_eq!((r.shadows.as_str(), r.depth_offset, r.fade, r.horizon_format.as_str()), ("none", false, None, "rgba8"));
+}

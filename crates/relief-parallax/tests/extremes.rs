@@ -226,7 +226,7 @@ fn bottom_reference_plane_lifts_the_relief_above_the_polygon() {
     let tr = prepared(&s, Options { reference: ReferencePlane::Bottom, ..Options::default() });
     let eye = Fragment::eye_from_angles(45.0, 0.0);
     let o = Vec2::new(0.5, 0.5);
-    // The lecture's full equation: p = o + h * amplitude * e_xy / e_z, toward the eye.
+    // The lecture's full equation with n = +z (Kaneko): p = o + h * amplitude * e_xy / e_z, toward the eye.
     let expect = o + Vec2::new(eye.x, eye.y) * (0.1 * c / eye.z);
     for t in [Technique::Offset, Technique::OCCLUSION, Technique::MAX_MIP, Technique::CONE, Technique::Exact] {
         let hit = tr.trace(t, Fragment::new(o, eye)).unwrap();

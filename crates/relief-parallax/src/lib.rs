@@ -10,8 +10,11 @@
 //!
 //! | [`Technique`] | source | samples |
 //! |---|---|---|
-//! | [`Offset`](Technique::Offset) | Kaneko 2001, the lecture's `p = o + (n_z h / n.v) v` | 1 |
-//! | [`OffsetLimited`](Technique::OffsetLimited) | Welsh 2004, the lecture's `p_xy = n_z h v_xy` | 1 |
+//! | [`Offset`](Technique::Offset) | Kaneko 2001: the lecture's `p = o + (n_z h / n.v) v` with `n = +z` | 1 |
+//! | [`OffsetLimited`](Technique::OffsetLimited) | Welsh 2004: the lecture's `p_xy = n_z h v_xy` with `n = +z` | 1 |
+//! | [`Slope`](Technique::Slope) | the lecture's `p = o + (n_z h / n.v) v`, `n` from the normal map at `o` (Premecz 2006) | 2 |
+//! | [`SlopeLimited`](Technique::SlopeLimited) | the lecture's practical `p_xy = n_z h v_xy`, `n` from the normal map | 2 |
+//! | [`SlopeIterated`](Technique::SlopeIterated) | Premecz 2006: the slope step repeated from the point found | 2 S |
 //! | [`Steep`](Technique::Steep) | McGuire & McGuire 2005: N equal layers | <= N + 1 |
 //! | [`Occlusion`](Technique::Occlusion) | Tatarchuk 2006: layers by view angle + segment intersection | <= N + 1 |
 //! | [`Relief`](Technique::Relief) | Policarpo, Oliveira & Comba 2005: layers + binary search | <= N + 1 + B |
@@ -74,6 +77,7 @@ pub mod curved;
 pub mod measure;
 pub mod pyramid;
 pub mod shadow;
+pub mod slope;
 mod techniques;
 pub mod test_surfaces;
 mod truth;
@@ -86,6 +90,7 @@ pub use curved::{CurvedRelief, Quadric};
 pub use measure::{Score, SweepRow, score, sweep, format_table};
 pub use pyramid::MinMaxPyramid;
 pub use shadow::{Shadow, ShadowParams};
+pub use slope::SlopeMap;
 
 /// The default lower bound on the view direction's `z` (see [`Options::min_view_z`]).
 pub const DEFAULT_MIN_VIEW_Z: f32 = 1e-3;
@@ -166,6 +171,10 @@ pub struct Options {
     /// Lower bound on the view direction's `z`, in `(0, 1]`: grazing (`e_z` near 0) and backfacing
     /// (`e_z <= 0`) views are traced as if `e_z` were this.
     pub min_view_z: f32,
+    /// Choose the layer count from the height map's mip level before the march (as PlayCanvas
+    /// and HDRP do, so far surfaces cost little): the layered techniques take
+    /// [`mip_layers`]`(n, floor(lod))` layers for a fragment at [`Fragment::lod`].
+    pub mip_steps: bool,
 }
 
 impl Default for Options {
@@ -176,6 +185,7 @@ impl Default for Options {
             discard_outside: false,
             fade: None,
             min_view_z: DEFAULT_MIN_VIEW_Z,
+            mip_steps: false,
         }
     }
 }
@@ -207,13 +217,16 @@ pub struct Fragment {
     pub eye: Vec3,
     /// Distance to the eye, used only by [`Options::fade`].
     pub distance: f32,
+    /// The height map's mip level at the fragment (`log2` of the texels one pixel spans), used
+    /// only by [`Options::mip_steps`].
+    pub lod: f32,
 }
 
 impl Fragment {
     /// A fragment at `uv` seen from direction `eye`, at distance 0.
     #[must_use]
     pub fn new(uv: Vec2, eye: Vec3) -> Self {
-        Self { uv, eye, distance: 0.0 }
+        Self { uv, eye, distance: 0.0, lod: 0.0 }
     }
 
     /// The tangent-space direction toward the eye for polar angle `theta` from the normal and
@@ -252,19 +265,41 @@ pub struct Hit {
 ///
 /// Layered techniques pick their layer count by view angle, cos-linear as in Tatarchuk's sample:
 /// `n = floor(max + (min - max) * e_z' + 0.5)`, clamped into `[min, max]` after
-/// `min, max` are sorted, raised to at least 1 and capped at [`MAX_LAYERS`]. Layer `i` (0..=n) is
+/// `min, max` are sorted, raised to at least 1 and capped at [`MAX_LAYERS`] (then, with
+/// [`Options::mip_steps`], halved per mip level: [`mip_layers`]; steep's fixed count too). Layer `i` (0..=n) is
 /// at `t_i = i / n` (computed as `f32(i) / f32(n)`, never accumulated). The linear search samples
 /// `h_i = h(start - delta * t_i)` for `i = 0, 1, ...` and stops at the first `i` with
 /// `g_i = (1 - t_i) - h_i <= 0` (ray at or under the surface); it always stops by `i = n`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Technique {
     /// Kaneko 2001, one sample: `h0 = h(o)`, then `uv = start - delta * (1 - h0)` (top plane:
-    /// `o - delta (1 - h0)`; bottom plane: `o + delta h0`, the lecture's full equation).
+    /// `o - delta (1 - h0)`; bottom plane: `o + delta h0`: the lecture's full equation with the
+    /// normal fixed at `+z`; [`Technique::Slope`] reads it from the normal map).
     Offset,
     /// Welsh 2004, one sample, no division by `e_z`: `h0 = h(o)`, then top plane
     /// `uv = o - amplitude (1 - h0) e_xy`, bottom plane `uv = o + amplitude h0 e_xy` (the
-    /// lecture's `p_xy = n_z h v_xy`). Height reported: `h0`.
+    /// lecture's `p_xy = n_z h v_xy` with `n = +z`; [`Technique::SlopeLimited`] reads `n`).
+    /// Height reported: `h0`.
     OffsetLimited,
+    /// Parallax mapping with slope information (Premecz 2006, in Szirmay-Kalos and Umenhoffer's
+    /// 2008 survey): the lecture's `p = o + (n_z h / (n . v)) v`, the view ray cut with the
+    /// tangent plane at `(o, h(o))` whose normal `n` is read from the [`SlopeMap`] at `o`. In the
+    /// ray parameter: `t = t0 + g0 w`, `w = n_z e_z' / max(n . e', min_view_z)`, `g0 = (1 - t0) -
+    /// h(o)`, `t0` = 0 (top plane) or 1 (bottom plane); see [`slope`](crate::slope). With a flat
+    /// map it is [`Technique::Offset`]. Two samples (height, normal).
+    Slope,
+    /// The lecture's practical form `p_xy = n_z h v_xy` with `n` read from the [`SlopeMap`] at
+    /// `o`: top plane `uv = o - amplitude (1 - h0) n_z e_xy`, bottom plane
+    /// `uv = o + amplitude h0 n_z e_xy`. With a flat map it is [`Technique::OffsetLimited`].
+    /// Height reported: `h0`. Two samples.
+    SlopeLimited,
+    /// Premecz's iterative parallax mapping with slope information: [`Technique::Slope`]'s plane
+    /// step taken `steps` times (1..=64), each from the ray point the last one found,
+    /// `t <- clamp(t + g w, 0, 1)` with `h` and `n` read there. Two samples a step.
+    SlopeIterated {
+        /// Plane steps (at least 1).
+        steps: u32,
+    },
     /// McGuire & McGuire 2005: the linear search with exactly `layers` layers (no angle
     /// dependence); the hit is the first layer point at or under the surface, `t = t_i`.
     Steep {
@@ -356,6 +391,8 @@ impl Technique {
     pub const RELAXED_CONE: Self = Self::RelaxedCone { cone_steps: 24, binary_steps: 8 };
     /// A 256-iteration max-mip budget.
     pub const MAX_MIP: Self = Self::MaxMip { max_steps: 256 };
+    /// Four slope steps (Premecz's figures show the iteration settled by then).
+    pub const SLOPE_ITERATED: Self = Self::SlopeIterated { steps: 4 };
 
     /// The name used by `relief parallax --technique`.
     #[must_use]
@@ -363,6 +400,9 @@ impl Technique {
         match self {
             Self::Offset => "offset",
             Self::OffsetLimited => "limit",
+            Self::Slope => "slope",
+            Self::SlopeLimited => "slope-limit",
+            Self::SlopeIterated { .. } => "slope-iter",
             Self::Steep { .. } => "steep",
             Self::Occlusion { .. } => "pom",
             Self::Relief { .. } => "relief",
@@ -375,15 +415,20 @@ impl Technique {
     }
 
     /// Every technique name, in the order of the table in the crate docs.
-    pub const NAMES: [&'static str; 10] =
-        ["offset", "limit", "steep", "pom", "relief", "secant", "cone", "relaxed", "maxmip", "exact"];
+    pub const NAMES: [&'static str; 13] = [
+        "offset", "limit", "slope", "slope-limit", "slope-iter", "steep", "pom", "relief", "secant", "cone", "relaxed", "maxmip",
+        "exact",
+    ];
 
     /// Every technique with its default parameters (the constants above), in the order of
     /// [`NAMES`](Self::NAMES): what a table over all of them (the benchmark, the fuzz target, the
     /// extreme-case tests) starts from.
-    pub const ALL: [Self; 10] = [
+    pub const ALL: [Self; 13] = [
         Self::Offset,
         Self::OffsetLimited,
+        Self::Slope,
+        Self::SlopeLimited,
+        Self::SLOPE_ITERATED,
         Self::STEEP,
         Self::OCCLUSION,
         Self::RELIEF,
@@ -396,7 +441,8 @@ impl Technique {
 
     /// The technique called `name` with its main step count set to `steps` (layers for steep;
     /// maximum layers for pom, relief and secant, whose minimum becomes `max(steps / 4, 1)`; the
-    /// budget for cone and maxmip; cone steps for relaxed), or its defaults when `steps` is `None`.
+    /// budget for cone and maxmip; cone steps for relaxed; plane steps for slope-iter), or its
+    /// defaults when `steps` is `None`.
     /// `None` for an unknown name.
     #[must_use]
     pub fn from_name(name: &str, steps: Option<u32>) -> Option<Self> {
@@ -404,6 +450,10 @@ impl Technique {
         Some(match (name, steps) {
             ("offset", _) => Self::Offset,
             ("limit", _) => Self::OffsetLimited,
+            ("slope", _) => Self::Slope,
+            ("slope-limit", _) => Self::SlopeLimited,
+            ("slope-iter", None) => Self::SLOPE_ITERATED,
+            ("slope-iter", Some(n)) => Self::SlopeIterated { steps: n },
             ("steep", None) => Self::STEEP,
             ("steep", Some(n)) => Self::Steep { layers: n },
             ("pom", None) => Self::OCCLUSION,
@@ -441,6 +491,16 @@ pub fn layer_count(min_layers: u32, max_layers: u32, view_z: f32) -> u32 {
     (n as u32).clamp(lo, hi)
 }
 
+/// The most mip levels [`mip_layers`] halves by.
+pub const MAX_LAYER_SHIFT: u32 = 12;
+
+/// The layer count at a mip level: `max(n >> shift, 1)`, the count halved per level the
+/// fragment's footprint spans (`shift = floor(lod)` clamped into `0..=`[`MAX_LAYER_SHIFT`]).
+#[must_use]
+pub fn mip_layers(n: u32, shift: u32) -> u32 {
+    (n >> shift.min(MAX_LAYER_SHIFT)).max(1)
+}
+
 /// The ray of one fragment, as every technique sees it (see the crate docs' geometry).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RaySetup {
@@ -454,6 +514,9 @@ pub struct RaySetup {
     pub delta: Vec2,
     /// The amplitude.
     pub amplitude: f32,
+    /// Mip levels the layer counts are halved by ([`mip_layers`]): `floor(lod)` clamped into
+    /// `0..=`[`MAX_LAYER_SHIFT`] with [`Options::mip_steps`], else 0.
+    pub layer_shift: u32,
 }
 
 impl RaySetup {
@@ -477,7 +540,12 @@ impl RaySetup {
             ReferencePlane::Top => origin,
             ReferencePlane::Bottom => origin + delta,
         };
-        Self { origin, eye, start, delta, amplitude }
+        let layer_shift = if options.mip_steps && frag.lod.is_finite() {
+            frag.lod.floor().clamp(0.0, MAX_LAYER_SHIFT as f32) as u32
+        } else {
+            0
+        };
+        Self { origin, eye, start, delta, amplitude, layer_shift }
     }
 
     /// The ray's UV at `t`.
@@ -518,6 +586,7 @@ pub struct Tracer<'a> {
     pyramid: Option<MinMaxPyramid>,
     cones: Option<ConeMap>,
     relaxed: Option<RelaxedConeMap>,
+    slopes: Option<SlopeMap>,
     /// The highest height of the field as read (for the ground truth's start).
     field_max: f32,
 }
@@ -531,7 +600,7 @@ impl<'a> Tracer<'a> {
         options.validate()?;
         let (lo, hi) = surface.field.min_max();
         let field_max = if options.map == MapKind::Depth { 1.0 - lo } else { hi };
-        Ok(Self { surface, options, pyramid: None, cones: None, relaxed: None, field_max })
+        Ok(Self { surface, options, pyramid: None, cones: None, relaxed: None, slopes: None, field_max })
     }
 
     /// Bakes whatever map `technique` needs (idempotent).
@@ -550,6 +619,9 @@ impl<'a> Tracer<'a> {
             Technique::RelaxedCone { .. } if self.relaxed.is_none() => {
                 self.relaxed = Some(RelaxedConeMap::bake(&self.surface.field, self.surface.edge, self.map_kind()));
             }
+            Technique::Slope | Technique::SlopeLimited | Technique::SlopeIterated { .. } if self.slopes.is_none() => {
+                self.slopes = Some(SlopeMap::from_surface(self.surface, self.map_kind()));
+            }
             _ => {}
         }
     }
@@ -559,6 +631,23 @@ impl<'a> Tracer<'a> {
         self.prepare(Technique::MAX_MIP);
         self.prepare(Technique::CONE);
         self.prepare(Technique::RELAXED_CONE);
+        self.prepare(Technique::Slope);
+    }
+
+    /// Uses `map` as the normal map the slope techniques read (a renderer's own normal map, say),
+    /// in place of the one [`Tracer::prepare`] bakes ([`SlopeMap::from_surface`]).
+    pub fn set_slope_map(&mut self, map: SlopeMap) {
+        self.slopes = Some(map);
+    }
+
+    fn slope_map_or_err(&self) -> Result<&SlopeMap, ParallaxError> {
+        self.slopes.as_ref().ok_or(ParallaxError::MissingMap("parallax with slope information"))
+    }
+
+    /// The slope techniques' normal map, once prepared or set.
+    #[must_use]
+    pub fn slope_map(&self) -> Option<&SlopeMap> {
+        self.slopes.as_ref()
     }
 
     /// The surface traced.
@@ -617,6 +706,9 @@ impl<'a> Tracer<'a> {
         let est = match technique {
             Technique::Offset => techniques::offset(&s, &ray, &self.options),
             Technique::OffsetLimited => techniques::offset_limited(&s, &ray, &self.options),
+            Technique::Slope => slope::slope(&s, Some(self.slope_map_or_err()?), &ray, &self.options),
+            Technique::SlopeLimited => slope::slope_limited(&s, Some(self.slope_map_or_err()?), &ray, &self.options),
+            Technique::SlopeIterated { steps } => slope::iterated(&s, Some(self.slope_map_or_err()?), &ray, &self.options, steps),
             Technique::Steep { layers } => techniques::steep(&s, &ray, layers),
             Technique::Occlusion { min_layers, max_layers } => {
                 techniques::occlusion(&s, &ray, min_layers, max_layers)

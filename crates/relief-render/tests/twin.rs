@@ -53,7 +53,13 @@ fn compare(
     light: Vec3,
     tol: f32,
 ) -> (Agreement, RgbaImage) {
-    let tracer = twin::tracer(surface);
+    let mut tracer = twin::tracer(surface);
+    // The slope techniques read the material's normal map (mip 0, filtered as the heights are):
+    // the twin reads the same normals, and shades with them as the shader does.
+    let slopes = m.normal_map.as_ref().map(|n| relief_parallax::SlopeMap::new(n.width(), n.height(), n.as_slice().to_vec()).unwrap());
+    if let Some(map) = &slopes {
+        tracer.set_slope_map(map.clone());
+    }
     let cpu = tech.cpu(&m.parallax).expect("a parallax technique");
     let probe = r.render_probe(s, SIZE, SIZE).unwrap();
     let mut a = Agreement { pixels: 0, off: 0, worst: 0.0, vis_off: 0, plumbing: 0.0 };
@@ -93,7 +99,8 @@ fn compare(
             }
         }
         let albedo = m.albedo_map.as_ref().map_or(m.albedo, |c| m.albedo * twin::sample_color(c, h.uv, surface.edge));
-        let shade = twin::blinn_phong(m, albedo, Vec3::splat(0.1), Vec3::Z, light, p.view, Vec3::ONE, visibility);
+        let n = slopes.as_ref().map_or(Vec3::Z, |map| map.sample(h.uv, surface.edge));
+        let shade = twin::blinn_phong(m, albedo, Vec3::splat(0.1), n, light, p.view, Vec3::ONE, visibility);
         px.copy_from_slice(&shade);
     }
     (a, RgbaImage::new(SIZE, SIZE, cpu_image).unwrap())
@@ -123,8 +130,12 @@ fn every_parallax_technique_matches_its_cpu_twin() {
         let surface = Surface::new(field, 0.06, edge).unwrap();
         let tracer = twin::tracer(&surface);
         for tech in twin::techniques() {
+            let slope = matches!(tech, Technique::Slope | Technique::SlopeLimited | Technique::SlopeIterated);
             let base = Material {
                 height: Some(surface.clone()),
+                // The slope techniques are held to their twin with a relief's own normal map (the
+                // rest without one, shading with the polygon's normal).
+                normal_map: slope.then(|| common::scenes::lecture_normals(&surface.field, surface.amplitude())),
                 albedo: Vec3::ONE,
                 albedo_map: Some(twin::height_colors(&surface.field)),
                 technique: tech,
@@ -172,41 +183,159 @@ fn horizon_shadows_match_their_cpu_twin() {
     let surface = Surface::new(field, 0.05, Edge::Wrap).unwrap();
     let map = relief_horizon::bake_sweep(&surface, &relief_horizon::HorizonOptions::new(relief_horizon::Directions::Eight));
     let softness = 0.05;
-    let material = Material {
-        horizon_map: Some(map.clone()),
-        horizon_softness: softness,
-        height: None,
-        edge: Edge::Wrap,
-        ..Material::default()
-    };
-    // Three light elevations (high, low, grazing) from different azimuths.
-    let mut any_shadow = 0;
-    for light in [Vec3::new(0.3, 0.2, 0.9), Vec3::new(-0.8, 0.4, 0.35), Vec3::new(0.2, -0.9, 0.12)] {
+    // Every storage format: the twin reads the values the texture holds (quantised as the upload
+    // quantises them) and filters them as the sampler does at level 0.
+    for format in relief_render::HorizonFormat::ALL {
+        let material = Material {
+            horizon_map: Some(map.clone()),
+            horizon_format: format,
+            horizon_softness: softness,
+            height: None,
+            edge: Edge::Wrap,
+            ..Material::default()
+        };
+        if let Err(e) = r.upload_material(&material) {
+            // Rgba16Unorm is an optional feature; the others must upload.
+            assert_eq!(format, relief_render::HorizonFormat::Unorm16, "{e}");
+            eprintln!("horizon twin: {} skipped on [{tag}]: {e}", format.name());
+            continue;
+        }
+        let levels = relief_render::twin::horizon_levels(&map, format);
+        // The sampler filters a unorm texture in its own fixed point (lavapipe: the 8-bit result
+        // of an 8-bit texture), so the twin allows one code of the format either way: the
+        // shader's visibility must lie between the twin's with every value one code higher and
+        // one code lower (visibility falls as the horizon rises), give or take 0.02.
+        // (A texture read without the 2 v - 1 decoding, or a lost sign, is off everywhere.)
+        let code = match format {
+            relief_render::HorizonFormat::Unorm8 => 2.0 / 255.0,
+            relief_render::HorizonFormat::Unorm16 => 2.0 / 65535.0,
+            relief_render::HorizonFormat::Float => 1.0 / 2048.0,
+        };
+        // Three light elevations (high, low, grazing) from different azimuths.
+        let mut any_shadow = 0;
+        for light in [Vec3::new(0.3, 0.2, 0.9), Vec3::new(-0.8, 0.4, 0.35), Vec3::new(0.2, -0.9, 0.12)] {
+            for eye in eyes() {
+                let s = scene(&r, &material, eye, light);
+                let probe = r.render_probe(&s, SIZE, SIZE).unwrap();
+                let (mut n, mut off, mut worst, mut shadowed) = (0usize, 0usize, 0f32, 0usize);
+                let mut values = [0f32; 8];
+                // The sampler's level of detail from the pixel quad's UV differences (the shader's
+                // dpdx / dpdy of the entry UV, which the probe returns per pixel).
+                let at = |x: u32, y: u32| &probe.texels[(y * SIZE + x) as usize];
+                for (k, p) in probe.texels.iter().enumerate() {
+                    let (x, y) = (k as u32 % SIZE, k as u32 / SIZE);
+                    let quad = [at(x & !1, y), at(x | 1, y), at(x, y & !1), at(x, y | 1)];
+                    if !p.covered || quad.iter().any(|q| !q.covered) {
+                        continue;
+                    }
+                    let texels = glam::Vec2::new(map.width() as f32, map.height() as f32);
+                    let dx = (quad[1].entry_uv - quad[0].entry_uv) * texels;
+                    let dy = (quad[3].entry_uv - quad[2].entry_uv) * texels;
+                    let lod = 0.5 * dx.length_squared().max(dy.length_squared()).max(1e-30).log2();
+                    relief_render::twin::horizon_sample(&levels, p.entry_uv, Edge::Wrap, lod, &mut values);
+                    let cpu = relief_horizon::shadow(&values, light.normalize(), softness);
+                    // The adapter's level of detail is its own approximation of the same
+                    // quantity (per quad, an approximate log2): allow half a level either way.
+                    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                    for l in [lod - 0.5, lod, lod + 0.5] {
+                        let mut v = [0f32; 8];
+                        relief_render::twin::horizon_sample(&levels, p.entry_uv, Edge::Wrap, l, &mut v);
+                        let shifted = |by: f32| relief_horizon::shadow(&v.map(|x| (x + by).clamp(-1.0, 1.0)), light.normalize(), softness);
+                        lo = lo.min(shifted(code));
+                        hi = hi.max(shifted(-code));
+                    }
+                    let d = (lo - p.visibility).max(p.visibility - hi).max(0.0);
+                    n += 1;
+                    worst = worst.max(d);
+                    if d > 0.02 {
+                        off += 1;
+                    }
+                    if cpu < 0.5 {
+                        shadowed += 1;
+                    }
+                }
+                eprintln!("horizon twin {} light {light:.2} eye {eye:.2}: {n} px, {shadowed} shadowed, {off} off by > 0.02 beyond a code, worst {worst:.4}", format.name());
+                assert!(n > 300);
+                assert!(off * 100 <= n, "[{tag}] {} light {light}: {off} of {n} pixels differ from relief-horizon's shadow (worst {worst})", format.name());
+                any_shadow += shadowed;
+            }
+        }
+        assert!(any_shadow > 100, "the low lights must actually cast horizon shadows ({any_shadow} pixels)");
+    }
+}
+
+/// Distance fading and the mip-chosen layer count, held to relief-parallax's `Options::fade` and
+/// `Options::mip_steps`: the twin gets each pixel's distance from the camera to the plane point
+/// and its level of detail from the pixel quad's UV differences (the adapter's own estimate may
+/// differ by a rounding step, so a pixel matches if either neighbouring level's layer count
+/// gives the shader's hit).
+#[test]
+fn fading_and_mip_steps_match_their_cpu_twin() {
+    let Some(r) = common::renderer("fade and mip twin") else { return };
+    if !common::probe_supported(&r) {
+        return;
+    }
+    let tag = r.adapter_info().file_tag();
+    let surface = Surface::new(relief_parallax::test_surfaces::waves(64), 0.06, Edge::Wrap).unwrap();
+    let fade = relief_parallax::Fade { start: 2.4, end: 3.1 };
+    for (fade, mip_steps) in [(Some(fade), false), (None, true)] {
+        let material = Material {
+            height: Some(surface.clone()),
+            technique: Technique::Occlusion,
+            parallax: relief_render::ParallaxParams { fade, mip_steps, ..Default::default() },
+            ..Material::default()
+        };
+        let cpu = material.technique.cpu(&material.parallax).unwrap();
+        let tracer = |lod_shift: bool| {
+            let mut t = relief_parallax::Tracer::new(&surface, relief_parallax::Options { fade, mip_steps: mip_steps && lod_shift, ..Default::default() }).unwrap();
+            t.prepare_all();
+            t
+        };
+        let (with, flat) = (tracer(true), tracer(false));
         for eye in eyes() {
-            let s = scene(&r, &material, eye, light);
+            let s = scene(&r, &material, eye, Vec3::new(0.3, 0.5, 0.8));
             let probe = r.render_probe(&s, SIZE, SIZE).unwrap();
-            let (mut n, mut off, mut worst, mut shadowed) = (0usize, 0usize, 0f32, 0usize);
-            let mut values = [0f32; 8];
-            for p in probe.texels.iter().filter(|p| p.covered) {
-                map.sample_bilinear(p.entry_uv, Edge::Wrap, &mut values);
-                let cpu = relief_horizon::shadow(&values, light.normalize(), softness);
-                let d = (cpu - p.visibility).abs();
+            let at = |x: u32, y: u32| &probe.texels[(y * SIZE + x) as usize];
+            let (mut n, mut off, mut faded, mut shifted) = (0usize, 0usize, 0usize, 0usize);
+            for (k, p) in probe.texels.iter().enumerate() {
+                let (x, y) = (k as u32 % SIZE, k as u32 / SIZE);
+                let quad = [at(x & !1, y), at(x | 1, y), at(x, y & !1), at(x, y | 1)];
+                if !p.covered || quad.iter().any(|q| !q.covered) {
+                    continue;
+                }
+                // The plane point of the entry UV (the plane spans [-1, 1]^2 at z = 0).
+                let world = Vec3::new(p.entry_uv.x * 2.0 - 1.0, p.entry_uv.y * 2.0 - 1.0, 0.0);
+                let distance = (s.camera.eye - world).length();
+                let size = glam::Vec2::splat(64.0);
+                let (dx, dy) = ((quad[1].entry_uv - quad[0].entry_uv) * size, (quad[3].entry_uv - quad[2].entry_uv) * size);
+                let lod = 0.5 * dx.length_squared().max(dy.length_squared()).max(1e-30).log2();
+                let matches = |lod: f32| {
+                    let h = with.trace(cpu, Fragment { uv: p.entry_uv, eye: p.view, distance, lod }).unwrap();
+                    (h.uv - p.hit_uv).length() * 64.0 <= 0.05
+                };
                 n += 1;
-                worst = worst.max(d);
-                if d > 0.02 {
+                if !(matches(lod) || matches(lod - 0.25) || matches(lod + 0.25)) {
                     off += 1;
                 }
-                if cpu < 0.5 {
-                    shadowed += 1;
+                // What the options changed here, against the plain technique.
+                let plain = flat.trace(cpu, Fragment { uv: p.entry_uv, eye: p.view, distance: 0.0, lod: 0.0 }).unwrap();
+                if (plain.uv - p.hit_uv).length() * 64.0 > 0.05 {
+                    if fade.is_some() { faded += 1 } else { shifted += 1 }
                 }
             }
-            eprintln!("horizon twin light {light:.2} eye {eye:.2}: {n} px, {shadowed} shadowed, {off} off by > 0.02, worst {worst:.4}");
+            eprintln!("fade/mip twin fade {:?} mip {mip_steps} eye {eye:.2}: {n} px, {off} off, {faded} faded, {shifted} on fewer layers", fade.is_some());
             assert!(n > 300);
-            assert!(off * 100 <= n, "[{tag}] light {light}: {off} of {n} pixels differ from relief-horizon's shadow (worst {worst})");
-            any_shadow += shadowed;
+            assert!(off * 100 <= n, "[{tag}] fade {:?} mip {mip_steps} eye {eye}: {off} of {n} pixels differ from the twin", fade.is_some());
+            if eye.z < 2.0 && fade.is_some() {
+                assert!(faded > 50, "the fade must change the far pixels ({faded})");
+            }
+            if eye.z < 1.0 && mip_steps {
+                // At 70 degrees the far rows reach level 1: there the layers halve (and a shader
+                // that ignored mip_steps would be off by these pixels, over the 1% allowed).
+                assert!(shifted > 20, "the mip-chosen count must change the grazing pixels ({shifted})");
+            }
         }
     }
-    assert!(any_shadow > 100, "the low lights must actually cast horizon shadows ({any_shadow} pixels)");
 }
 
 /// One triangle whose vertex normals and tangents the frame test chooses freely (non-unit,

@@ -13,5 +13,6 @@ pub mod normal;
 pub mod parallax;
 pub mod plan;
 pub mod render;
+pub mod render_flags;
 pub mod tangents;
 pub mod view;

@@ -99,6 +99,41 @@ pub fn synced_normal(frame: &PixelFrame, nt: Vec3) -> Vec3 {
     unit(nt.x * frame.t + nt.y * frame.b + nt.z * frame.n, frame.ortho_normal)
 }
 
+/// The horizon map as the GPU holds it in `format`: its mip chain (2x2 means of `sin(alpha)`),
+/// every level quantised as the upload quantises it ([`crate::HorizonFormat::quantise`]), level 0
+/// first.
+#[must_use]
+pub fn horizon_levels(map: &relief_horizon::HorizonMap, format: crate::HorizonFormat) -> Vec<relief_horizon::HorizonMap> {
+    crate::texels::horizon_mips(map)
+        .into_iter()
+        .filter_map(|(w, h, v)| {
+            let q = v.iter().map(|&s| format.quantise(s)).collect();
+            relief_horizon::HorizonMap::from_sin_alpha(w, h, map.directions(), q).ok()
+        })
+        .collect()
+}
+
+/// The sampler's trilinear read of [`horizon_levels`] at `uv` with level of detail `lod` (`log2`
+/// of the level-0 texels a pixel spans): bilinear in level `floor(lod)` and the next, blended by
+/// the fraction; level 0 alone for `lod <= 0`, the last level past it. Writes one value per
+/// direction into `out` (at least that long).
+pub fn horizon_sample(levels: &[relief_horizon::HorizonMap], uv: glam::Vec2, edge: relief_field::Edge, lod: f32, out: &mut [f32]) {
+    let Some(first) = levels.first() else { return };
+    let d = first.directions().count() as usize;
+    let last = (levels.len() - 1) as f32;
+    let lod = if lod.is_finite() { lod.clamp(0.0, last) } else { 0.0 };
+    let l0 = lod.floor();
+    let f = lod - l0;
+    levels[l0 as usize].sample_bilinear(uv, edge, out);
+    if f > 0.0 && (l0 as usize) < levels.len() - 1 {
+        let mut next = vec![0f32; d];
+        levels[l0 as usize + 1].sample_bilinear(uv, edge, &mut next);
+        for (o, n) in out.iter_mut().zip(next) {
+            *o += (n - *o) * f;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use glam::Vec3;
@@ -166,38 +201,5 @@ mod tests {
         // And the recipe's sum can vanish (nt opposite the normal with a zero frame): the unit normal.
         let z = pixel_frame(Vec3::Z, Vec3::X, 1.0);
         assert_eq!(synced_normal(&z, Vec3::ZERO), Vec3::Z);
-
-/// The horizon map as the GPU holds it in `format`: its mip chain (2x2 means of `sin(alpha)`),
-/// every level quantised as the upload quantises it ([`crate::HorizonFormat::quantise`]), level 0
-/// first.
-#[must_use]
-pub fn horizon_levels(map: &relief_horizon::HorizonMap, format: crate::HorizonFormat) -> Vec<relief_horizon::HorizonMap> {
-    crate::texels::horizon_mips(map)
-        .into_iter()
-        .filter_map(|(w, h, v)| {
-            let q = v.iter().map(|&s| format.quantise(s)).collect();
-            relief_horizon::HorizonMap::from_sin_alpha(w, h, map.directions(), q).ok()
-        })
-        .collect()
-}
-
-/// The sampler's trilinear read of [`horizon_levels`] at `uv` with level of detail `lod` (`log2`
-/// of the level-0 texels a pixel spans): bilinear in level `floor(lod)` and the next, blended by
-/// the fraction; level 0 alone for `lod <= 0`, the last level past it. Writes one value per
-/// direction into `out` (at least that long).
-pub fn horizon_sample(levels: &[relief_horizon::HorizonMap], uv: glam::Vec2, edge: relief_field::Edge, lod: f32, out: &mut [f32]) {
-    let Some(first) = levels.first() else { return };
-    let d = first.directions().count() as usize;
-    let last = (levels.len() - 1) as f32;
-    let lod = if lod.is_finite() { lod.clamp(0.0, last) } else { 0.0 };
-    let l0 = lod.floor();
-    let f = lod - l0;
-    levels[l0 as usize].sample_bilinear(uv, edge, out);
-    if f > 0.0 && (l0 as usize) < levels.len() - 1 {
-        let mut next = vec![0f32; d];
-        levels[l0 as usize + 1].sample_bilinear(uv, edge, &mut next);
-        for (o, n) in out.iter_mut().zip(next) {
-            *o += (n - *o) * f;
-        }
     }
 }

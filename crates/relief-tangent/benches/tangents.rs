@@ -1,13 +1,18 @@
-//! Tangent generation speed: this crate's MikkTSpace (all threads and one thread), the fast
-//! method, and bevy_mikktspace 1.0 as the peer, on tori of about 10k, 100k and 1M triangles.
+//! Tangent generation speed against two peers, in one process: bevy_mikktspace 1.0 (the C
+//! original's arithmetic) and meshoptimizer 1.3 (`meshopt_generateTangents` through the `meshopt`
+//! crate). This crate's MikkTSpace runs against meshoptimizer's MikkTSpace-compatible mode (one
+//! thread and all threads), and the fast method against meshoptimizer's default mode, its peer
+//! in quality. Shapes: UV spheres of 10k, 100k and 1M triangles and mirrored tori of 100k and 1M
+//! (triangulated along MikkTSpace's diagonal beforehand, so every peer gets the same triangles).
 //!
-//! Before divan runs, `main` prints one table measured in this run (the best of interleaved runs
-//! per column), with the speed ratio to bevy_mikktspace and the worst angle between this crate's
-//! MikkTSpace and bevy_mikktspace's per corner, and the angular difference of the fast method
-//! from MikkTSpace on the test shapes.
+//! Before divan runs, `main` prints the table measured in this run: the median of interleaved
+//! runs per column, the ratios, and per corner the worst angle of meshoptimizer's compatible mode
+//! from this crate's MikkTSpace and of this crate's from bevy_mikktspace. Then the angular
+//! difference of the fast method from MikkTSpace on small test shapes.
 
 use std::time::Instant;
 
+use meshopt::TangentOptions;
 use relief_tangent::{Faces, Method, Mesh, generate, shapes};
 
 struct Peer<'a> {
@@ -17,38 +22,49 @@ struct Peer<'a> {
 
 impl bevy_mikktspace::Geometry for Peer<'_> {
     fn num_faces(&self) -> usize {
-        self.mesh.indices.len() / 4
+        self.mesh.indices.len() / 3
     }
     fn num_vertices_of_face(&self, _face: usize) -> usize {
-        4
+        3
     }
     fn position(&self, face: usize, vert: usize) -> [f32; 3] {
-        self.mesh.positions[self.mesh.indices[face * 4 + vert] as usize]
+        self.mesh.positions[self.mesh.indices[face * 3 + vert] as usize]
     }
     fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
-        self.mesh.normals[self.mesh.indices[face * 4 + vert] as usize]
+        self.mesh.normals[self.mesh.indices[face * 3 + vert] as usize]
     }
     fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-        self.mesh.uvs[self.mesh.indices[face * 4 + vert] as usize]
+        self.mesh.uvs[self.mesh.indices[face * 3 + vert] as usize]
     }
     fn set_tangent(&mut self, ts: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
-        self.out[face * 4 + vert] = ts.unwrap_or_default().tangent_encoded();
+        self.out[face * 3 + vert] = ts.unwrap_or_default().tangent_encoded();
     }
 }
 
-fn peer(mesh: &Mesh) -> Vec<[f32; 4]> {
-    assert_eq!(mesh.faces, Faces::Quads);
+fn bevy(mesh: &Mesh) -> Vec<[f32; 4]> {
+    assert_eq!(mesh.faces, Faces::Triangles);
     let mut p = Peer { mesh, out: vec![[0.0; 4]; mesh.indices.len()] };
     bevy_mikktspace::generate_tangents(&mut p).unwrap();
     p.out
 }
 
-/// (label, sectors, rings): quads = sectors * rings, triangles twice that.
-const SIZES: [(&str, u32, u32); 3] = [("10k", 100, 50), ("100k", 320, 156), ("1M", 1000, 500)];
+fn meshopt(mesh: &Mesh, options: TangentOptions) -> Vec<[f32; 4]> {
+    meshopt::generate_tangents(Some(&mesh.indices), &mesh.positions, &mesh.normals, &mesh.uvs, options)
+}
 
-fn mesh(i: usize) -> Mesh {
-    let (_, s, r) = SIZES[i];
-    shapes::torus(s, r, true)
+/// (label, mesh) of the timed shapes, all [`Faces::Triangles`].
+fn meshes() -> Vec<(&'static str, Mesh)> {
+    let torus = |s, r| {
+        let m = shapes::torus(s, r, true);
+        Mesh { indices: m.triangulated(), faces: Faces::Triangles, ..m }
+    };
+    vec![
+        ("sphere 10k", shapes::uv_sphere(100, 51)),
+        ("sphere 100k", shapes::uv_sphere(320, 157)),
+        ("sphere 1M", shapes::uv_sphere(1000, 501)),
+        ("torus 100k", torus(320, 156)),
+        ("torus 1M", torus(1000, 500)),
+    ]
 }
 
 fn seconds(f: &dyn Fn()) -> f64 {
@@ -57,63 +73,77 @@ fn seconds(f: &dyn Fn()) -> f64 {
     t.elapsed().as_secs_f64()
 }
 
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
 fn angle_deg(a: [f32; 4], b: [f32; 4]) -> f64 {
     let a = glam::DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
     let b = glam::DVec3::new(b[0] as f64, b[1] as f64, b[2] as f64);
     a.cross(b).length().atan2(a.dot(b)).to_degrees()
 }
 
+/// The worst angle per corner between `a` and `b`, and how many corners differ in handedness.
+fn agreement(a: &[[f32; 4]], b: &[[f32; 4]]) -> (f64, usize) {
+    let worst = a.iter().zip(b).map(|(a, b)| angle_deg(*a, *b)).fold(0.0, f64::max);
+    (worst, a.iter().zip(b).filter(|(a, b)| a[3] != b[3]).count())
+}
+
 fn tables() {
     let threads = rayon::current_num_threads();
-    println!("\nTangent generation, million triangles per second (best of interleaved runs, this run; {threads} threads)");
-    println!("{:>6} {:>12} {:>12} {:>12} {:>12} {:>12} {:>10} {:>10} {:>14}", "tris", "bevy 1.0", "mikk 1 thr", "mikk all", "fast 1 thr", "fast all", "1thr/bevy", "all/bevy", "max ° vs bevy");
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    for (i, (label, _, _)) in SIZES.iter().enumerate() {
-        let m = mesh(i);
-        let tris = (m.indices.len() / 2) as f64;
-        // Interleaved, so a noisy spell on this shared machine hits every column alike; the
-        // best of each column counts.
-        let reps = [15, 7, 3][i];
-        let mut t = [f64::INFINITY; 5];
+    println!("\nTangent generation, million triangles per second (median of interleaved runs, this run; {threads} threads)");
+    println!(
+        "{:>12} {:>6} {:>8} {:>8} {:>8} | {:>8} {:>8} {:>8} | {:>7} {:>7} {:>7} {:>7} {:>7} | {:>9} {:>9}",
+        "shape", "bevy", "mo comp", "mikk 1", "mikk N", "mo def", "fast 1", "fast N",
+        "1/mo", "N/mo", "1/bevy", "f1/mo", "fN/mo", "° mo-mikk", "° mikk-bv"
+    );
+    for (label, m) in meshes() {
+        let tris = (m.indices.len() / 3) as f64;
+        // Interleaved, so a noisy spell on this shared machine hits every column alike; bevy
+        // (ten times slower) runs fewer times.
+        let reps = if tris < 50e3 { 21 } else if tris < 500e3 { 9 } else { 5 };
+        let mut t: [Vec<f64>; 7] = Default::default();
         // One-thread runs are timed inside the one-thread pool, so the hand-over to it is not
-        // counted against them.
+        // counted against them. meshoptimizer runs on the calling thread (it has no threads).
         let single = |f: &(dyn Fn() + Sync)| pool.install(|| seconds(f));
-        for _ in 0..reps {
-            let runs: [&dyn Fn() -> f64; 5] = [
-                &|| seconds(&|| {
-                    std::hint::black_box(peer(&m));
-                }),
-                &|| single(&|| {
-                    std::hint::black_box(generate(&m, Method::MikkTSpace).unwrap());
-                }),
-                &|| seconds(&|| {
-                    std::hint::black_box(generate(&m, Method::MikkTSpace).unwrap());
-                }),
-                &|| single(&|| {
-                    std::hint::black_box(generate(&m, Method::Fast).unwrap());
-                }),
-                &|| seconds(&|| {
-                    std::hint::black_box(generate(&m, Method::Fast).unwrap());
-                }),
+        for rep in 0..reps {
+            let runs: [&dyn Fn() -> f64; 7] = [
+                &|| if rep < reps.min(5) { seconds(&|| { std::hint::black_box(bevy(&m)); }) } else { f64::NAN },
+                &|| seconds(&|| { std::hint::black_box(meshopt(&m, TangentOptions::Compatible)); }),
+                &|| single(&|| { std::hint::black_box(generate(&m, Method::MikkTSpace).unwrap()); }),
+                &|| seconds(&|| { std::hint::black_box(generate(&m, Method::MikkTSpace).unwrap()); }),
+                &|| seconds(&|| { std::hint::black_box(meshopt(&m, TangentOptions::None)); }),
+                &|| single(&|| { std::hint::black_box(generate(&m, Method::Fast).unwrap()); }),
+                &|| seconds(&|| { std::hint::black_box(generate(&m, Method::Fast).unwrap()); }),
             ];
-            for (best, run) in t.iter_mut().zip(runs) {
-                *best = best.min(run());
+            for (times, run) in t.iter_mut().zip(runs) {
+                let s = run();
+                if !s.is_nan() {
+                    times.push(s);
+                }
             }
         }
-        let [bevy, mikk1, mikk, fast1, fast] = t;
+        let [bv, mo, mikk1, mikk, mod_, fast1, fast] = t.map(median);
         let mt = |s: f64| tris / s / 1e6;
-        // What the timed runs computed, compared: the worst angle per corner, both thread
-        // counts, and handedness mismatches (there should be none).
-        let theirs = peer(&m);
-        let ours = [pool.install(|| generate(&m, Method::MikkTSpace).unwrap()), generate(&m, Method::MikkTSpace).unwrap()];
-        let worst = ours.iter().flat_map(|o| o.corners.iter().zip(&theirs)).map(|(a, b)| angle_deg(*a, *b)).fold(0.0, f64::max);
-        let flips = ours.iter().flat_map(|o| o.corners.iter().zip(&theirs)).filter(|(a, b)| a[3] != b[3]).count();
+        // What the timed runs computed, compared per corner.
+        let ours = generate(&m, Method::MikkTSpace).unwrap().corners;
+        let ours1 = pool.install(|| generate(&m, Method::MikkTSpace).unwrap()).corners;
+        assert_eq!(ours, ours1, "the thread count changed the answer");
+        let (mo_deg, mo_flips) = agreement(&meshopt(&m, TangentOptions::Compatible), &ours);
+        let (bv_deg, bv_flips) = agreement(&bevy(&m), &ours);
+        let flips = |n: usize| if n == 0 { String::new() } else { format!(" ({n} w)") };
         println!(
-            "{:>6} {:>12.2} {:>12.2} {:>12.2} {:>12.2} {:>12.2} {:>9.1}x {:>9.1}x {:>10.1e} {}",
-            label, mt(bevy), mt(mikk1), mt(mikk), mt(fast1), mt(fast), bevy / mikk1, bevy / mikk, worst,
-            if flips == 0 { "same w".to_string() } else { format!("{flips} w differ") }
+            "{:>12} {:>6.2} {:>8.2} {:>8.2} {:>8.2} | {:>8.2} {:>8.2} {:>8.2} | {:>6.2}x {:>6.2}x {:>6.1}x {:>6.2}x {:>6.2}x | {:>9.1e}{} {:>9.1e}{}",
+            label, mt(bv), mt(mo), mt(mikk1), mt(mikk), mt(mod_), mt(fast1), mt(fast),
+            mo / mikk1, mo / mikk, bv / mikk1, mod_ / fast1, mod_ / fast,
+            mo_deg, flips(mo_flips), bv_deg, flips(bv_flips)
         );
     }
+    println!("(mo comp / mo def: meshoptimizer's compatible / default mode; mikk, fast: relief on 1 or N threads;");
+    println!(" ratios are speed over the peer; ° = worst angle per corner between the two, degrees)");
 
     println!("\nFast method vs MikkTSpace, angle between tangents per face corner (degrees)");
     println!("{:>18} {:>10} {:>10} {:>10} {:>12}", "shape", "mean", "p99", "max", "w differs");
@@ -137,37 +167,46 @@ fn tables() {
 }
 
 fn main() {
+    // `RELIEF_TANGENT_TABLE_ONLY=1` prints the table and skips divan's own runs.
     tables();
-    divan::main();
+    if std::env::var_os("RELIEF_TANGENT_TABLE_ONLY").is_none() {
+        divan::main();
+    }
 }
 
-#[divan::bench(args = [0, 1, 2], sample_count = 3, sample_size = 1)]
-fn bevy_mikktspace(bencher: divan::Bencher, i: usize) {
+fn mesh(i: usize) -> Mesh {
+    meshes().swap_remove(i).1
+}
+
+#[divan::bench(args = [0, 1, 2, 4], sample_count = 5, sample_size = 1)]
+fn meshopt_compatible(bencher: divan::Bencher, i: usize) {
     let m = mesh(i);
-    bencher.counter(divan::counter::ItemsCount::new(m.indices.len() / 2)).bench(|| peer(&m));
+    bencher
+        .counter(divan::counter::ItemsCount::new(m.indices.len() / 3))
+        .bench(|| meshopt(&m, TangentOptions::Compatible));
 }
 
-#[divan::bench(args = [0, 1, 2], sample_count = 5, sample_size = 1)]
+#[divan::bench(args = [0, 1, 2, 4], sample_count = 5, sample_size = 1)]
 fn mikktspace_one_thread(bencher: divan::Bencher, i: usize) {
     let m = mesh(i);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     bencher
-        .counter(divan::counter::ItemsCount::new(m.indices.len() / 2))
+        .counter(divan::counter::ItemsCount::new(m.indices.len() / 3))
         .bench(|| pool.install(|| generate(&m, Method::MikkTSpace).unwrap()));
 }
 
-#[divan::bench(args = [0, 1, 2], sample_count = 5, sample_size = 1)]
+#[divan::bench(args = [0, 1, 2, 4], sample_count = 5, sample_size = 1)]
 fn mikktspace_all_threads(bencher: divan::Bencher, i: usize) {
     let m = mesh(i);
     bencher
-        .counter(divan::counter::ItemsCount::new(m.indices.len() / 2))
+        .counter(divan::counter::ItemsCount::new(m.indices.len() / 3))
         .bench(|| generate(&m, Method::MikkTSpace).unwrap());
 }
 
-#[divan::bench(args = [0, 1, 2], sample_count = 5, sample_size = 1)]
+#[divan::bench(args = [0, 1, 2, 4], sample_count = 5, sample_size = 1)]
 fn fast(bencher: divan::Bencher, i: usize) {
     let m = mesh(i);
     bencher
-        .counter(divan::counter::ItemsCount::new(m.indices.len() / 2))
+        .counter(divan::counter::ItemsCount::new(m.indices.len() / 3))
         .bench(|| generate(&m, Method::Fast).unwrap());
 }

@@ -42,7 +42,7 @@ mod weld;
 
 use general::{Fan, general_fan, group_with_any};
 use plain::{PlainBatch, plain_umbrella};
-use triangles::{FanSums, Layout, SHARED, Shares, Tris, owners, triangles};
+use triangles::{FanSums, Layout, SHARED, Shares, Tris, avx2, owners, triangles};
 use weld::weld;
 
 const NONE: u32 = u32::MAX;
@@ -254,6 +254,12 @@ pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
 /// pass. `None`: one chunk on one thread or for a small mesh, else a few per thread. For
 /// tests: every choice gives the same bits.
 pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> Vec<[f32; 4]> {
+    generate_simd(mesh, plain, chunk, avx2())
+}
+
+/// [`generate_with`]; `simd` = false keeps the triangle pass on the default x86-64 build even
+/// where the CPU has AVX2 (for tests: the same bits).
+fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> Vec<[f32; 4]> {
     let nv = mesh.positions.len();
     let count = triangle_count(mesh);
     let threads = rayon::current_num_threads();
@@ -271,6 +277,7 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> V
         parallel,
         sums: (chunk > 0).then_some(&sums[..]),
         owner: owner.as_deref(),
+        avx2: simd,
     };
     let mut tris = triangles(mesh, &weld, shares);
     drop(weld);
@@ -433,7 +440,7 @@ mod tests {
     /// (fans that took the plain path, fans that did not).
     fn plain_count(mesh: &Mesh) -> (usize, usize) {
         let weld = weld(mesh);
-        let shares = Shares { chunk: 2, parallel: false, sums: None, owner: None };
+        let shares = Shares { chunk: 2, parallel: false, sums: None, owner: None, avx2: false };
         let mut tris = triangles(mesh, &weld, shares);
         let nv = mesh.positions.len();
         let fans = fans(&tris, nv);
@@ -480,6 +487,25 @@ mod tests {
             general > 0 && plain > 10 * general,
             "{plain} plain, {general} general"
         );
+    }
+
+    #[test]
+    fn the_avx2_pass_gets_the_default_builds_bits() {
+        if !avx2() {
+            eprintln!("no AVX2 on this CPU: only the default build runs");
+            return;
+        }
+        let mut meshes = vec![uv_sphere(24, 12), cube(), torus(15, 7, true), cylinder(12, 3)];
+        meshes.extend((0..40).map(|seed| random_mesh(seed, 9, 7)));
+        for m in &meshes {
+            for chunk in [Some(0), Some(8), None] {
+                assert_eq!(
+                    bits(&generate_simd(m, true, chunk, true)),
+                    bits(&generate_simd(m, true, chunk, false)),
+                    "{chunk:?}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -137,6 +137,8 @@ pub(super) struct Shares<'a> {
     /// Per welded vertex, the one chunk holding all its triangles (or [`SHARED`]); none: one
     /// chunk holds everything.
     pub(super) owner: Option<&'a [u32]>,
+    /// Whether to run the AVX2 build of the pass (only where [`avx2`] says the CPU has it).
+    pub(super) avx2: bool,
 }
 
 /// [`Shares::owner`] of a vertex whose triangles lie in more than one chunk.
@@ -176,98 +178,15 @@ pub(super) fn triangles(mesh: &Mesh, weld: &[u32], shares: Shares) -> Tris {
         _ => Vec::new(),
     };
     let quads = !diag.is_empty();
+    let avx2 = shares.avx2;
+    let pass = Pass { mesh, weld, shares, layout: &layout, quads, keep };
     let per_chunk = |chunk: usize, w: &mut [[u32; 3]], f: &mut [u8], st: &mut [[f32; 6]], diag: &mut [u8]| {
-        let first = chunk * shares.chunk;
-        // Lanes of triangles: gather, compute side by side, store.
-        const L: usize = 8;
-        for g in (0..w.len()).step_by(L) {
-            let m = L.min(w.len() - g);
-            // Per corner k: position, UV and normal, of the welded vertex (as the reference).
-            let mut lane_p = [[[0.0f32; L]; 3]; 3];
-            let mut lane_tx = [[[0.0f32; L]; 2]; 3];
-            let mut lane_n = [[[0.0f32; L]; 3]; 3];
-            let mut code = [WHOLE; L];
-            for i in 0..m {
-                let t = first + g + i;
-                let c = if quads {
-                    let (q, local) = (t / 2, (g + i) / 2);
-                    if t.is_multiple_of(2) {
-                        diag[local] = quad_diagonal(mesh, &mesh.indices[4 * q..4 * q + 4]);
-                    }
-                    code[i] = diag[local] * 2 + (t % 2) as u8;
-                    HALVES[diag[local] as usize][t % 2].map(|k| 4 * q as u32 + k as u32)
-                } else {
-                    code[i] = layout.shape(t).1;
-                    layout.corners(t)
-                };
-                let wt = c.map(|c| weld[mesh.indices[c as usize] as usize]);
-                w[g + i] = wt;
-                for k in 0..3 {
-                    let v = wt[k] as usize;
-                    let (p, tx) = (mesh.positions[v], mesh.uvs[v]);
-                    (lane_p[k][0][i], lane_p[k][1][i], lane_p[k][2][i]) = (p[0], p[1], p[2]);
-                    (lane_tx[k][0][i], lane_tx[k][1][i]) = (tx[0], tx[1]);
-                    if shares.sums.is_some() {
-                        let n = mesh.normals[v];
-                        (lane_n[k][0][i], lane_n[k][1][i], lane_n[k][2][i]) = (n[0], n[1], n[2]);
-                    }
-                }
-            }
-            let mut lane_f = [0u32; L];
-            let mut lane_st = [[0.0f32; L]; 6];
-            let at = |a: &[[f32; L]; 3], i: usize| [a[0][i], a[1][i], a[2][i]];
-            for i in 0..L {
-                let p = [0, 1, 2].map(|k| at(&lane_p[k], i));
-                let tx = [0, 1, 2].map(|k| [lane_tx[k][0][i], lane_tx[k][1][i]]);
-                let (fl, frame) = triangle_frame(p, tx);
-                lane_f[i] = fl;
-                for c in 0..6 {
-                    lane_st[c][i] = frame[c];
-                }
-            }
-            for i in 0..m {
-                let quad = match code[i] {
-                    WHOLE => 0,
-                    c if c & 1 == 0 => QUAD_FIRST,
-                    _ => QUAD_SECOND,
-                };
-                f[g + i] = lane_f[i] as u8 | quad;
-            }
-            if keep {
-                for i in 0..m {
-                    st[g + i] = [0, 1, 2, 3, 4, 5].map(|c| lane_st[c][i]);
-                }
-            }
-            let Some(sums) = shares.sums else {
-                continue;
-            };
-            // Each corner's share, then added to its fan's sums in triangle order, which is the
-            // fan order of `Fans`.
-            let mut share = [[[0.0f32; L]; 7]; 3];
-            for (j, share) in share.iter_mut().enumerate() {
-                for i in 0..L {
-                    let [p1, p0, p2] = [j, (j + 1) % 3, (j + 2) % 3].map(|k| at(&lane_p[k], i));
-                    let sub = |a: [f32; 3], b: [f32; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-                    let s = [lane_st[0][i], lane_st[1][i], lane_st[2][i]];
-                    let t = [lane_st[3][i], lane_st[4][i], lane_st[5][i]];
-                    let (s, t, a) = corner(at(&lane_n[j], i), s, t, sub(p0, p1), sub(p2, p1));
-                    let t = nz_lane(t);
-                    for (c, x) in [s[0], s[1], s[2], t[0], t[1], t[2], a].into_iter().enumerate() {
-                        share[c][i] = x;
-                    }
-                }
-            }
-            for i in (0..m).filter(|&i| lane_f[i] & DEGENERATE as u32 == 0) {
-                for j in 0..3 {
-                    let v = w[g + i][j] as usize;
-                    // Only this chunk adds to a vertex it owns.
-                    if shares.owner.is_none_or(|o| o[v] == chunk as u32) {
-                        let x = |c: usize| share[j][c][i];
-                        sums[v].add([x(0), x(1), x(2)], [x(3), x(4), x(5)], x(6));
-                    }
-                }
-            }
+        #[cfg(target_arch = "x86_64")]
+        if avx2 {
+            // SAFETY: `avx2()` found the CPU has AVX2.
+            return unsafe { pass_chunk_avx2(&pass, chunk, w, f, st, diag) };
         }
+        pass_chunk(&pass, chunk, w, f, st, diag)
     };
     let size = shares.chunk;
     let diag_chunks: Vec<&mut [u8]> = if quads {
@@ -300,6 +219,138 @@ pub(super) fn triangles(mesh: &Mesh, weld: &[u32], shares: Shares) -> Tris {
         orient_quads(mesh, &mut tris);
     }
     tris
+}
+
+/// Whether the triangle pass may take its AVX2 build (see [`pass_chunk_avx2`]).
+pub(super) fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// What every chunk of the triangle pass reads.
+#[derive(Clone, Copy)]
+struct Pass<'a> {
+    mesh: &'a Mesh,
+    weld: &'a [u32],
+    shares: Shares<'a>,
+    layout: &'a Layout,
+    /// Whether the faces are quads (the pass chooses their diagonals).
+    quads: bool,
+    /// Whether to keep the triangle frames (no fan is summed here).
+    keep: bool,
+}
+
+/// [`pass_chunk`] compiled for AVX2: eight lanes where the default x86-64 target has four. Same
+/// operations in the same order (Rust never fuses a multiply and an add on its own), so the same
+/// bits; tested against the default build.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn pass_chunk_avx2(p: &Pass, chunk: usize, w: &mut [[u32; 3]], f: &mut [u8], st: &mut [[f32; 6]], diag: &mut [u8]) {
+    pass_chunk(p, chunk, w, f, st, diag)
+}
+
+/// Chunk `chunk` of the triangle pass: its triangles' welded corners `w`, flags `f`, frames `st`
+/// (when kept) and quad diagonals `diag`, and its corners' shares added to the fans it owns.
+#[inline(always)]
+fn pass_chunk(p: &Pass, chunk: usize, w: &mut [[u32; 3]], f: &mut [u8], st: &mut [[f32; 6]], diag: &mut [u8]) {
+    let Pass { mesh, weld, shares, layout, quads, keep } = *p;
+    let first = chunk * shares.chunk;
+    // Lanes of triangles: gather, compute side by side, store.
+    const L: usize = 8;
+    for g in (0..w.len()).step_by(L) {
+        let m = L.min(w.len() - g);
+        // Per corner k: position, UV and normal, of the welded vertex (as the reference).
+        let mut lane_p = [[[0.0f32; L]; 3]; 3];
+        let mut lane_tx = [[[0.0f32; L]; 2]; 3];
+        let mut lane_n = [[[0.0f32; L]; 3]; 3];
+        let mut code = [WHOLE; L];
+        for i in 0..m {
+            let t = first + g + i;
+            let c = if quads {
+                let (q, local) = (t / 2, (g + i) / 2);
+                if t.is_multiple_of(2) {
+                    diag[local] = quad_diagonal(mesh, &mesh.indices[4 * q..4 * q + 4]);
+                }
+                code[i] = diag[local] * 2 + (t % 2) as u8;
+                HALVES[diag[local] as usize][t % 2].map(|k| 4 * q as u32 + k as u32)
+            } else {
+                code[i] = layout.shape(t).1;
+                layout.corners(t)
+            };
+            let wt = c.map(|c| weld[mesh.indices[c as usize] as usize]);
+            w[g + i] = wt;
+            for k in 0..3 {
+                let v = wt[k] as usize;
+                let (p, tx) = (mesh.positions[v], mesh.uvs[v]);
+                (lane_p[k][0][i], lane_p[k][1][i], lane_p[k][2][i]) = (p[0], p[1], p[2]);
+                (lane_tx[k][0][i], lane_tx[k][1][i]) = (tx[0], tx[1]);
+                if shares.sums.is_some() {
+                    let n = mesh.normals[v];
+                    (lane_n[k][0][i], lane_n[k][1][i], lane_n[k][2][i]) = (n[0], n[1], n[2]);
+                }
+            }
+        }
+        let mut lane_f = [0u32; L];
+        let mut lane_st = [[0.0f32; L]; 6];
+        let at = |a: &[[f32; L]; 3], i: usize| [a[0][i], a[1][i], a[2][i]];
+        for i in 0..L {
+            let p = [0, 1, 2].map(|k| at(&lane_p[k], i));
+            let tx = [0, 1, 2].map(|k| [lane_tx[k][0][i], lane_tx[k][1][i]]);
+            let (fl, frame) = triangle_frame(p, tx);
+            lane_f[i] = fl;
+            for c in 0..6 {
+                lane_st[c][i] = frame[c];
+            }
+        }
+        for i in 0..m {
+            let quad = match code[i] {
+                WHOLE => 0,
+                c if c & 1 == 0 => QUAD_FIRST,
+                _ => QUAD_SECOND,
+            };
+            f[g + i] = lane_f[i] as u8 | quad;
+        }
+        if keep {
+            for i in 0..m {
+                st[g + i] = [0, 1, 2, 3, 4, 5].map(|c| lane_st[c][i]);
+            }
+        }
+        let Some(sums) = shares.sums else {
+            continue;
+        };
+        // Each corner's share, then added to its fan's sums in triangle order, which is the
+        // fan order of `Fans`.
+        let mut share = [[[0.0f32; L]; 7]; 3];
+        for (j, share) in share.iter_mut().enumerate() {
+            for i in 0..L {
+                let [p1, p0, p2] = [j, (j + 1) % 3, (j + 2) % 3].map(|k| at(&lane_p[k], i));
+                let sub = |a: [f32; 3], b: [f32; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+                let s = [lane_st[0][i], lane_st[1][i], lane_st[2][i]];
+                let t = [lane_st[3][i], lane_st[4][i], lane_st[5][i]];
+                let (s, t, a) = corner(at(&lane_n[j], i), s, t, sub(p0, p1), sub(p2, p1));
+                let t = nz_lane(t);
+                for (c, x) in [s[0], s[1], s[2], t[0], t[1], t[2], a].into_iter().enumerate() {
+                    share[c][i] = x;
+                }
+            }
+        }
+        for i in (0..m).filter(|&i| lane_f[i] & DEGENERATE as u32 == 0) {
+            for j in 0..3 {
+                let v = w[g + i][j] as usize;
+                // Only this chunk adds to a vertex it owns.
+                if shares.owner.is_none_or(|o| o[v] == chunk as u32) {
+                    let x = |c: usize| share[j][c][i];
+                    sums[v].add([x(0), x(1), x(2)], [x(3), x(4), x(5)], x(6));
+                }
+            }
+        }
+    }
 }
 
 /// A fan's running sums, added in fan order by the triangle pass: the projected tangents `s`

@@ -8,10 +8,19 @@ use super::*;
 /// Welds vertices with bit-identical position, normal and UV (-0 counts as +0, as `==` does):
 /// `weld[v]` is the lowest vertex index with the same attributes.
 pub(super) fn weld(mesh: &Mesh) -> Vec<u32> {
+    let n = mesh.positions.len();
     let threads = rayon::current_num_threads();
-    let parts = if mesh.positions.len() < PARALLEL_MIN || threads == 1 { 1 } else { 2 * threads };
-    weld_in_parts(mesh, parts.next_power_of_two().trailing_zeros().min(6))
+    // Parts side by side for the threads, and small enough that each part's table stays in a
+    // core's cache (random probes into one large table miss it, and that was most of the time
+    // of one large weld).
+    let parts = if n < PARALLEL_MIN || threads == 1 { 1 } else { 2 * threads };
+    let thread_bits = parts.next_power_of_two().trailing_zeros();
+    let cache_bits = n.div_ceil(PART_VERTICES).next_power_of_two().trailing_zeros();
+    weld_in_parts(mesh, thread_bits.max(cache_bits).min(6))
 }
+
+/// Vertices per weld part at most (as far as 64 parts allow): a table of 2^16 slots, 512 KiB.
+const PART_VERTICES: usize = 1 << 15;
 
 /// [`fn@weld`], in `2^bits` parts side by side (the same result for every `bits`).
 pub(super) fn weld_in_parts(mesh: &Mesh, bits: u32) -> Vec<u32> {

@@ -232,17 +232,25 @@ impl Mesh {
                 expected,
             });
         }
-        if let Some((corner, &index)) = self
-            .indices
-            .iter()
-            .enumerate()
-            .find(|(_, i)| **i as usize >= n)
+        // The fast scan first (a maximum, which vectorises), the position only on failure.
+        let max = self.indices.iter().fold(0u32, |m, &i| m.max(i));
+        if let Some((corner, &index)) = (max as usize >= n)
+            .then(|| self.indices.iter().enumerate().find(|(_, i)| **i as usize >= n))
+            .flatten()
         {
             return Err(TangentError::IndexOutOfRange {
                 corner,
                 index,
                 vertices: n,
             });
+        }
+        // Likewise: whether all are finite, without early exits (so it vectorises), then where.
+        let finite = |a: &[f32]| a.iter().fold(true, |ok, x| ok & x.is_finite());
+        if finite(self.positions.as_flattened())
+            && finite(self.normals.as_flattened())
+            && finite(self.uvs.as_flattened())
+        {
+            return Ok(());
         }
         let bad3 = |v: &[f32; 3]| !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite());
         if let Some(vertex) = self.positions.iter().position(bad3) {
@@ -313,6 +321,10 @@ pub fn generate(mesh: &Mesh, method: Method) -> Result<Tangents, TangentError> {
     };
     // w = 0 marks a corner the algorithm gave no frame.
     let fall_back = |corners: &mut [[f32; 4]], indices: &[u32]| -> usize {
+        // Almost every block is all usable: checked without early exits first (it vectorises).
+        if corners.iter().fold(true, |ok, t| ok & usable(*t)) {
+            return 0;
+        }
         let mut count = 0;
         for (t, &v) in corners.iter_mut().zip(indices) {
             if !usable(*t) {
@@ -347,9 +359,10 @@ pub fn tangent_mesh(mesh: &Mesh, method: Method) -> Result<SplitMesh, TangentErr
 
 /// Whether a produced tangent is usable as it is: finite, unit length, w = ±1 (a NaN or
 /// infinite component fails the length test).
+#[inline(always)]
 fn usable(t: [f32; 4]) -> bool {
     let v = Vec3::new(t[0], t[1], t[2]);
-    (v.length_squared() - 1.0).abs() < 1e-3 && (t[3] == 1.0 || t[3] == -1.0)
+    ((v.length_squared() - 1.0).abs() < 1e-3) & ((t[3] == 1.0) | (t[3] == -1.0))
 }
 
 /// `t` (unit length, or zero) laid on the plane of the normal `n`: returned bit for bit when it

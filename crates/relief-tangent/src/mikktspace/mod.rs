@@ -270,7 +270,14 @@ fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> 
         .next_multiple_of(2);
     let weld = weld(mesh);
     let sums: Vec<FanSums> =
-        if chunk == 0 { Vec::new() } else { (0..nv).map(|_| FanSums::default()).collect() };
+        if chunk == 0 {
+            Vec::new()
+        } else if parallel {
+            // Fresh pages are faulted in by the threads side by side.
+            (0..nv).into_par_iter().with_min_len(1 << 14).map(|_| FanSums::default()).collect()
+        } else {
+            (0..nv).map(|_| FanSums::default()).collect()
+        };
     let owner = (chunk > 0 && count > chunk).then(|| owners(mesh, &weld, chunk));
     let shares = Shares {
         chunk: chunk.max(2),

@@ -147,6 +147,37 @@ pub(super) const SHARED: u32 = NONE - 1;
 /// [`Shares::owner`] for chunks of `chunk` triangles (a quad split over two chunks shares its
 /// vertices).
 pub(super) fn owners(mesh: &Mesh, weld: &[u32], chunk: usize) -> Vec<u32> {
+    // Corners per chunk, where whole chunks are runs of corners (no face straddles two).
+    let corners = match mesh.faces {
+        Faces::Triangles => 3 * chunk,
+        Faces::Quads => 2 * chunk,
+        Faces::Mixed(_) => 0,
+    };
+    if corners > 0 {
+        // Side by side, exactly: each chunk stores its number at its vertices (some chunk's
+        // store stays), then every chunk that finds another's number there marks the vertex
+        // shared. Plain stores; only a vertex that two chunks touch can be marked.
+        let n = mesh.positions.len();
+        let owner: Vec<AtomicU32> =
+            (0..n).into_par_iter().with_min_len(1 << 14).map(|_| AtomicU32::new(NONE)).collect();
+        let at = |i: &u32| &owner[weld[*i as usize] as usize];
+        mesh.indices.par_chunks(corners).enumerate().for_each(|(c, ix)| {
+            ix.iter().for_each(|i| at(i).store(c as u32, Relaxed));
+        });
+        mesh.indices.par_chunks(corners).enumerate().for_each(|(c, ix)| {
+            for o in ix.iter().map(at) {
+                if o.load(Relaxed) != c as u32 {
+                    o.store(SHARED, Relaxed);
+                }
+            }
+        });
+        return owner.into_iter().map(AtomicU32::into_inner).collect();
+    }
+    owners_in_order(mesh, weld, chunk)
+}
+
+/// [`owners`] face by face, for any layout.
+fn owners_in_order(mesh: &Mesh, weld: &[u32], chunk: usize) -> Vec<u32> {
     let mut owner = vec![NONE; mesh.positions.len()];
     let mut t = 0;
     mesh.for_each_face(|_, start, size| {
@@ -424,5 +455,28 @@ fn orient_quads(mesh: &Mesh, tris: &mut Tris) {
             tris.flags[dst] = (tris.flags[dst] & !ORIENT) | o;
         }
         i += 2;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::{torus, uv_sphere};
+    use crate::tests::random_mesh;
+
+    #[test]
+    fn owners_side_by_side_are_the_owners_in_order() {
+        let mut meshes = vec![uv_sphere(24, 12), torus(16, 8, true)];
+        meshes.extend((0..8).map(|seed| random_mesh(seed, 9, 7)));
+        for m in &meshes {
+            let weld = super::super::weld::weld(m);
+            for chunk in [2, 8, 50, 1000] {
+                let order = owners_in_order(m, &weld, chunk);
+                assert_eq!(owners(m, &weld, chunk), order, "{chunk}");
+                if chunk == 8 {
+                    assert!(order.contains(&SHARED));
+                }
+            }
+        }
     }
 }

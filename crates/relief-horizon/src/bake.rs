@@ -37,27 +37,29 @@ pub fn bake_with_progress(
     let (w, h) = surface.field.size();
     let d = options.directions.count();
     let n = w as usize * h as usize * d as usize;
-    let mut sin_alpha = vec![0.0f32; n];
-    match method {
+    let sin_alpha = match method {
         Method::March => {
+            let mut sin_alpha = vec![0.0f32; n];
             for k in 0..d {
                 let dir = Dir::new(surface, options, k);
                 march_direction(surface, &dir, &mut sin_alpha);
                 progress(k + 1, d);
             }
+            sin_alpha
         }
         Method::Sweep => {
-            let out: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+            // Every value is stored by a sweep (each direction's lines cover every texel).
+            let out: Vec<AtomicU32> =
+                (0..n).into_par_iter().with_min_len(1 << 16).map(|_| AtomicU32::new(0)).collect();
             for k in 0..d {
                 let dir = Dir::new(surface, options, k);
                 sweep_direction(surface, &dir, &out);
                 progress(k + 1, d);
             }
-            for (o, a) in sin_alpha.iter_mut().zip(&out) {
-                *o = f32::from_bits(a.load(Ordering::Relaxed));
-            }
+            // In place (the same size and alignment): no second map.
+            out.into_iter().map(|a| f32::from_bits(a.into_inner())).collect()
         }
-    }
+    };
     HorizonMap { width: w, height: h, directions: options.directions, sin_alpha }
 }
 
@@ -124,7 +126,7 @@ impl Dir {
     /// bilinear surface on the texel-centre line `a`.
     #[inline]
     fn sample(&self, surface: &Surface, a: i64, b: f64) -> f64 {
-        let b0 = b.floor();
+        let b0 = floor(b);
         let f = b - b0;
         let bi = b0 as i64;
         let t0 = f64::from(self.texel(surface, a, bi));
@@ -132,13 +134,31 @@ impl Dir {
         self.amplitude * v
     }
 
+    /// The field's texel at major index `a`, minor `b`, as `HeightField::texel` reads it, without
+    /// its divisions in the common cases: inside the field, or one period out under Wrap.
     #[inline]
     fn texel(&self, surface: &Surface, a: i64, b: i64) -> f32 {
-        if self.along_x {
-            surface.field.texel(a, b, self.edge)
-        } else {
-            surface.field.texel(b, a, self.edge)
+        let (i, j, w, h) =
+            if self.along_x { (a, b, self.la, self.lb) } else { (b, a, self.lb, self.la) };
+        let (i, j) = (self.fold(i, w), self.fold(j, h));
+        surface.field.as_slice()[(j * w + i) as usize]
+    }
+
+    /// `x` resolved by the edge rule into `0..n`.
+    #[inline]
+    fn fold(&self, x: i64, n: i64) -> i64 {
+        if (0..n).contains(&x) {
+            return x;
         }
+        if self.edge == Edge::Wrap {
+            if (n..2 * n).contains(&x) {
+                return x - n;
+            }
+            if (-n..0).contains(&x) {
+                return x + n;
+            }
+        }
+        i64::from(self.edge.resolve(x, n as u32))
     }
 
     #[inline]
@@ -187,8 +207,19 @@ impl Dir {
         if slope.is_nan() {
             slope = 0.0;
         }
-        slope.atan().sin() as f32
+        // sin(atan(x)) without either call; past 1e150 x * x would overflow, and the answer
+        // is +-1 in f32 long before that.
+        let s = if slope.abs() < 1e150 { slope / (1.0 + slope * slope).sqrt() } else { slope.signum() };
+        s as f32
     }
+}
+
+/// `x.floor()` for the finite coordinates here (well inside the i64 range), without the library
+/// call the default x86-64 target makes for it (it has no rounding instruction).
+#[inline]
+fn floor(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
 }
 
 fn march_direction(surface: &Surface, dir: &Dir, out: &mut [f32]) {
@@ -262,7 +293,7 @@ struct Buffers {
     best: Vec<f64>,
     beside: Vec<Receiver>,
     best_beside: Vec<f64>,
-    stack: Vec<usize>,
+    stack: Vec<Point>,
     hull: Vec<usize>,
     pending: Vec<(i64, i64, f64)>,
 }
@@ -293,7 +324,7 @@ fn sweep_line(surface: &Surface, dir: &Dir, c: i64, buf: &mut Buffers) {
     for step in 0..dir.la {
         let a = if dir.s > 0 { step } else { dir.la - 1 - step };
         let ma = dir.m_line * a as f64;
-        let shift = (ma + 0.5).floor();
+        let shift = floor(ma + 0.5);
         let b = c + shift as i64;
         if b < 0 || b >= dir.lb {
             continue;
@@ -356,7 +387,7 @@ fn sweep_line(surface: &Surface, dir: &Dir, c: i64, buf: &mut Buffers) {
 
 /// The steepest slope per step from every receiver to the samples in its window: beyond `q`, up
 /// to `q + window` when a window is given.
-fn solve(h: &[f64], recv: &[Receiver], window: Option<i64>, stack: &mut Vec<usize>, hull: &mut Vec<usize>, best: &mut [f64]) {
+fn solve(h: &[f64], recv: &[Receiver], window: Option<i64>, stack: &mut Vec<Point>, hull: &mut Vec<usize>, best: &mut [f64]) {
     if recv.is_empty() {
         return;
     }
@@ -371,41 +402,52 @@ fn solve(h: &[f64], recv: &[Receiver], window: Option<i64>, stack: &mut Vec<usiz
     }
 }
 
-/// `(hb - hp) / (qb - qp)` compared across two points b1, b2 seen from p: is slope to 2 >= slope
-/// to 1? (Both lie ahead of p.)
+/// A sample as the hulls hold it: its position (an integer, exact in f64) and height, side by side
+/// so the hull tests read neither the profile nor convert an index.
+type Point = (f64, f64);
+
+/// The sample at position `q` of `h`.
 #[inline]
-fn at_least_as_steep(h: &[f64], p: usize, hp: f64, q1: usize, q2: usize) -> bool {
-    (h[q2] - hp) * (q1 - p) as f64 >= (h[q1] - hp) * (q2 - p) as f64
+fn point(h: &[f64], q: usize) -> Point {
+    (q as f64, h[q])
+}
+
+/// `(hb - hp) / (qb - qp)` compared across two points b1, b2 seen from p: is slope to 2 >= slope
+/// to 1? (Both lie ahead of p.) Positions are integers, so their differences are exact.
+#[inline]
+fn at_least_as_steep(p: f64, hp: f64, (x1, y1): Point, (x2, y2): Point) -> bool {
+    (y2 - hp) * (x1 - p) >= (y1 - hp) * (x2 - p)
 }
 
 #[inline]
-fn slope(h: &[f64], p: usize, hp: f64, q: usize) -> f64 {
-    (h[q] - hp) / (q - p) as f64
+fn slope(p: f64, hp: f64, (x, y): Point) -> f64 {
+    (y - hp) / (x - p)
 }
 
 /// The steepest slope from `(p, hp)` to the vertices `v(0..len)` of an upper convex hull, listed
 /// from near to far; slopes along the hull rise then fall, so a binary search finds the top.
-fn tangent(h: &[f64], p: usize, hp: f64, len: usize, v: impl Fn(usize) -> usize) -> f64 {
+fn tangent(p: usize, hp: f64, len: usize, v: impl Fn(usize) -> Point) -> f64 {
     if len == 0 {
         return f64::NEG_INFINITY;
     }
+    let p = p as f64;
     let (mut lo, mut hi) = (0, len - 1);
     while lo < hi {
         let mid = (lo + hi) / 2;
-        if !at_least_as_steep(h, p, hp, v(mid + 1), v(mid)) {
+        if !at_least_as_steep(p, hp, v(mid + 1), v(mid)) {
             // Strictly steeper further on: the top is beyond mid.
             lo = mid + 1;
         } else {
             hi = mid;
         }
     }
-    slope(h, p, hp, v(lo))
+    slope(p, hp, v(lo))
 }
 
 /// Timonen's sweep from the far end back: the stack is the upper hull of the samples ahead. With
 /// `block = Some(k)` the hull is restarted at the end of every block of `k` samples, so it only
 /// holds the samples ahead within the receiver's block.
-fn suffix_hulls(h: &[f64], recv: &[Receiver], block: Option<usize>, stack: &mut Vec<usize>, best: &mut [f64]) {
+fn suffix_hulls(h: &[f64], recv: &[Receiver], block: Option<usize>, stack: &mut Vec<Point>, best: &mut [f64]) {
     stack.clear();
     let mut r = recv.len();
     for q in (0..h.len()).rev() {
@@ -421,14 +463,14 @@ fn suffix_hulls(h: &[f64], recv: &[Receiver], block: Option<usize>, stack: &mut 
         let off_line = here.filter(|&i| !recv[i].on_line);
         if let Some(i) = off_line {
             let len = stack.len();
-            let s = tangent(h, recv[i].p, recv[i].h, len, |x| stack[len - 1 - x]);
+            let s = tangent(recv[i].p, recv[i].h, len, |x| stack[len - 1 - x]);
             best[i] = best[i].max(s);
         }
         // Pop what the new sample hides (Timonen's Algorithm 1), then push it.
-        let hp = h[q];
+        let (x, hp) = point(h, q);
         while stack.len() >= 2 {
             let (t1, t2) = (stack[stack.len() - 1], stack[stack.len() - 2]);
-            if at_least_as_steep(h, q, hp, t1, t2) {
+            if at_least_as_steep(x, hp, t1, t2) {
                 stack.pop();
             } else {
                 break;
@@ -436,10 +478,10 @@ fn suffix_hulls(h: &[f64], recv: &[Receiver], block: Option<usize>, stack: &mut 
         }
         if let Some(i) = here.filter(|&i| recv[i].on_line) {
             if let Some(&t) = stack.last() {
-                best[i] = best[i].max(slope(h, q, hp, t));
+                best[i] = best[i].max(slope(x, hp, t));
             }
         }
-        stack.push(q);
+        stack.push((x, hp));
     }
 }
 
@@ -469,7 +511,7 @@ fn prefix_hulls(h: &[f64], recv: &[Receiver], k: usize, hull: &mut Vec<usize>, b
             hull.push(next);
             next += 1;
         }
-        let s = tangent(h, r.p, r.h, hull.len(), |x| hull[x]);
+        let s = tangent(r.p, r.h, hull.len(), |x| point(h, hull[x]));
         best[i] = best[i].max(s);
     }
 }
@@ -484,7 +526,7 @@ mod tests {
         recv.iter()
             .map(|r| {
                 let end = k.map_or(h.len() - 1, |k| (r.q + k).min(h.len() - 1));
-                (r.q + 1..=end).map(|q| slope(h, r.p, r.h, q)).fold(f64::NEG_INFINITY, f64::max)
+                (r.q + 1..=end).map(|q| slope(r.p as f64, r.h, point(h, q))).fold(f64::NEG_INFINITY, f64::max)
             })
             .collect()
     }

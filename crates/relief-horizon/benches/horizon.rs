@@ -162,6 +162,9 @@ fn sweep_vs_plain() {
     println!("| relief sweep, {threads} threads | 8 | {:.1} | {:.2} | {:.2}x |", ms(all8), ms(all8) / 8.0, plain / all8);
     println!("| relief sweep, 1 thread | 16 (8 other azimuths) | {:.1} | {:.2} | {:.2}x per direction |", ms(one16), ms(one16) / 16.0, plain / 8.0 / (one16 / 16.0));
     println!("| relief sweep, {threads} threads | 16 | {:.1} | {:.2} | {:.2}x per direction |", ms(all16), ms(all16) / 16.0, plain / 8.0 / (all16 / 16.0));
+    let (other1, other_all) = ((one16 - one8) / 8.0, (all16 - all8) / 8.0);
+    println!("| relief sweep, 1 thread | the 8 other azimuths alone (16 less 8) | {:.1} | {:.2} | {:.2}x per direction |", ms(one16 - one8), ms(other1), plain / 8.0 / other1);
+    println!("| relief sweep, {threads} threads | the 8 other azimuths alone | {:.1} | {:.2} | {:.2}x per direction |", ms(all16 - all8), ms(other_all), plain / 8.0 / other_all);
     println!("relief's 8-direction map against the plain sweep's: {differ} of {} values differ, worst {:.1e} degrees", theirs.len(), worst.to_degrees());
     println!();
 }

@@ -129,6 +129,15 @@ impl Dir {
         let b0 = floor(b);
         let f = b - b0;
         let bi = b0 as i64;
+        // Both texels inside the field (the common case): one index, the second a stride on.
+        if (0..self.la).contains(&a) && (0..self.lb - 1).contains(&bi) {
+            let (w, stride) = if self.along_x { (self.la, self.la) } else { (self.lb, 1) };
+            let at = if self.along_x { bi * w + a } else { a * w + bi } as usize;
+            let data = surface.field.as_slice();
+            let t0 = f64::from(data[at]);
+            let v = if f == 0.0 { t0 } else { t0 + (f64::from(data[at + stride as usize]) - t0) * f };
+            return self.amplitude * v;
+        }
         let t0 = f64::from(self.texel(surface, a, bi));
         let v = if f == 0.0 { t0 } else { t0 + (f64::from(self.texel(surface, a, bi + 1)) - t0) * f };
         self.amplitude * v

@@ -309,13 +309,20 @@ struct Buffers {
 
 fn sweep_direction(surface: &Surface, dir: &Dir, out: &[AtomicU32]) {
     // Line c holds the texels (a, c + round(m_line a)); c spans every texel.
-    let (lo, hi) = {
+    // A diagonal of a square Wrap field without a distance limit closes on itself after one
+    // period: line c and line c - lb are one cycle, swept once, one period ahead as every ray
+    // looks (the pieces' longer profiles only repeated samples farther away, which are never
+    // steeper than their nearer copies above the base plane, and below it the slope is clamped).
+    let cycle = dir.edge == Edge::Wrap && dir.limit.is_none() && dir.la == dir.lb && dir.m_line.abs() == 1.0;
+    let (lo, hi) = if cycle {
+        (0, dir.lb - 1)
+    } else {
         let ends = [0.0, dir.m_line * (dir.la - 1) as f64];
         let r = |x: f64| (x + 0.5).floor() as i64;
         (-r(ends[0].max(ends[1])), dir.lb - 1 - r(ends[0].min(ends[1])))
     };
     (lo..=hi).into_par_iter().for_each_init(Buffers::default, |buf, c| {
-        sweep_line(surface, dir, c, buf);
+        sweep_line(surface, dir, c, cycle, buf);
         let on = buf.receivers.iter().zip(&buf.best);
         for (r, &best) in on.chain(buf.beside.iter().zip(&buf.best_beside)) {
             out[r.index * dir.d + dir.k].store(dir.finish(best).to_bits(), Ordering::Relaxed);
@@ -323,7 +330,8 @@ fn sweep_direction(surface: &Surface, dir: &Dir, out: &[AtomicU32]) {
     });
 }
 
-fn sweep_line(surface: &Surface, dir: &Dir, c: i64, buf: &mut Buffers) {
+/// Sweeps line `c`; `cycle`: the whole wrapped diagonal through `(0, c)` (see [`sweep_direction`]).
+fn sweep_line(surface: &Surface, dir: &Dir, c: i64, cycle: bool, buf: &mut Buffers) {
     buf.receivers.clear();
     buf.h.clear();
     buf.pending.clear();
@@ -334,8 +342,10 @@ fn sweep_line(surface: &Surface, dir: &Dir, c: i64, buf: &mut Buffers) {
         let a = if dir.s > 0 { step } else { dir.la - 1 - step };
         let ma = dir.m_line * a as f64;
         let shift = floor(ma + 0.5);
-        let b = c + shift as i64;
-        if b < 0 || b >= dir.lb {
+        let mut b = c + shift as i64;
+        if cycle {
+            b = b.rem_euclid(dir.lb);
+        } else if b < 0 || b >= dir.lb {
             continue;
         }
         a_back.get_or_insert(a);

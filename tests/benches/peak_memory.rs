@@ -89,6 +89,9 @@ fn main() {
             (true, Some(kib), Some(secs)) => {
                 let kib: f64 = kib.parse().unwrap_or(f64::NAN);
                 println!("{name:<14} {input:<34} {:>6.0} MiB {secs:>7} s  {what}", kib / 1024.0);
+                if let Some(steps) = field("steps:") {
+                    println!("{:<14} steps: {steps}", "");
+                }
             }
             _ => println!("{name:<14} {input:<34} FAILED ({}): {}", out.status, String::from_utf8_lossy(&out.stderr).trim()),
         }
@@ -140,15 +143,30 @@ fn child(case: &str) {
     match case {
         "baseline" => {}
         "normal-png16" => {
-            // `relief normal height.png -o normal.png` (Sobel 3, clamp, Y+, 8-bit), step by step.
+            // `relief normal height.png -o normal.png` (Sobel 3, clamp, Y+, 8-bit), step by step,
+            // each step timed (as `relief normal --timings` reports them).
+            let mut steps: Vec<(&str, f64)> = Vec::new();
+            let mut clock = Instant::now();
+            let mut step = |name, clock: &mut Instant| {
+                steps.push((name, clock.elapsed().as_secs_f64()));
+                *clock = Instant::now();
+            };
             let field: HeightField = relief_io::read_height(&dir.join("height.png"), &HeightReadOptions::default()).expect("read");
             let surface = Surface::new(field, 0.02, Edge::Clamp).expect("surface");
+            step("decode", &mut clock);
             let map = relief_normal::normal_map(&surface, &NormalOptions { filter: Filter::Sobel3, depth: false, threads: Threads::All });
             drop(surface);
+            step("filter", &mut clock);
             let encoded = map.encode(NormalEncoding::Rgb8, YConvention::Up);
             let raster = Raster::from_data(map.width(), map.height(), encoded.channels(), encoded.to_f32()).expect("raster");
             drop((map, encoded));
+            step("encode", &mut clock);
             relief_io::write_raster(&dir.join("normal.png"), &raster, Encoding::U8).expect("write");
+            step("write", &mut clock);
+            let total: f64 = steps.iter().map(|s| s.1).sum();
+            let parts: Vec<String> =
+                steps.iter().map(|(n, t)| format!("{n} {t:.2} s ({:.0}%)", 100.0 * t / total)).collect();
+            println!("steps: {}", parts.join(", "));
         }
         "mikktspace" => {
             let mesh = grid(cells);

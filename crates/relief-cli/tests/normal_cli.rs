@@ -201,3 +201,25 @@ fn output_equal_to_input_is_refused() {
     assert_eq!(std::fs::read(&input).unwrap(), before);
     assert_eq!(dir.names(), vec!["h.png".to_string()]);
 }
+
+#[test]
+fn timings_name_every_step_with_its_share_on_one_line() {
+    let dir = TempDir::new("timings");
+    let input = dir.join("bump.png");
+    write_raster(&input, &Raster::from_height(&bump(32)), Encoding::U16).unwrap();
+    let (out, mips) = (dir.join("n.png"), dir.join("mips"));
+    let r = relief(&["normal", s(&input), "-o", s(&out), "--timings", "--mips", s(&mips)]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let steps = ["decode", "filter", "mips", "encode", "write"];
+    let at: Vec<usize> = steps.iter().map(|s| err.find(&format!("{s} ")).unwrap_or_else(|| panic!("{s}: {err}"))).collect();
+    assert!(at.windows(2).all(|w| w[0] < w[1]), "in order: {err}");
+    // The shares are whole percents that add up to about 100.
+    let shares: u32 = err.split('(').skip(1).map(|p| p.split('%').next().unwrap().parse::<u32>().unwrap()).sum();
+    assert!((97..=103).contains(&shares), "{shares}: {err}");
+    assert!(err.contains("total "), "{err}");
+    // Without the flag, nothing is printed.
+    let r = relief(&["normal", s(&input), "-o", s(&out)]);
+    assert!(r.status.success() && r.stderr.is_empty(), "{}", String::from_utf8_lossy(&r.stderr));
+}

@@ -54,6 +54,33 @@ pub struct Args {
     /// pixels are the same at every level.
     #[arg(long, value_parser = png_compression_arg, default_value = "fast")]
     pub png_compression: PngCompression,
+    /// Print how long each step took (decode, filter, encode and write; mips when asked) and its
+    /// share of the whole, on one line to stderr.
+    #[arg(long)]
+    pub timings: bool,
+}
+
+/// Wall time per step of one run, for `--timings`.
+#[derive(Default)]
+struct Timings(Vec<(&'static str, f64)>);
+
+impl Timings {
+    /// Records the time since `since` as step `name` and restarts the clock.
+    fn step(&mut self, name: &'static str, since: &mut std::time::Instant) {
+        self.0.push((name, since.elapsed().as_secs_f64()));
+        *since = std::time::Instant::now();
+    }
+
+    /// `decode 12.3 ms (40%), ...; total 30.1 ms`.
+    fn line(&self) -> String {
+        let total: f64 = self.0.iter().map(|s| s.1).sum();
+        let parts: Vec<String> = self
+            .0
+            .iter()
+            .map(|&(name, t)| format!("{name} {:.1} ms ({:.0}%)", t * 1e3, 100.0 * t / total.max(f64::MIN_POSITIVE)))
+            .collect();
+        format!("relief normal: {}; total {:.1} ms", parts.join(", "), total * 1e3)
+    }
 }
 
 /// `--png-compression`: a level by relief-io's name for it.
@@ -179,11 +206,14 @@ pub fn run(args: Args) -> CliResult {
         },
         ..Default::default()
     };
+    let (mut timings, mut clock) = (Timings::default(), std::time::Instant::now());
     let field = relief_io::read_height(&args.input, &opts).map_err(CliError::failed)?;
     let surface = Surface::new(field, args.amplitude, args.edge).map_err(CliError::usage)?;
+    timings.step("decode", &mut clock);
     let filter = args.filter;
     let threads = if args.single_thread { Threads::Single } else { Threads::All };
     let map = relief_normal::normal_map(&surface, &NormalOptions { filter, depth: args.depth, threads });
+    timings.step("filter", &mut clock);
     let y = if args.y_down { YConvention::Down } else { YConvention::Up };
     let write = relief_io::WriteOptions { png: args.png_compression };
 
@@ -204,8 +234,14 @@ pub fn run(args: Args) -> CliResult {
             let len_enc = if ext == "exr" { Encoding::F32 } else { Encoding::U16 };
             relief_io::write_raster_with(&length_path, &lengths, len_enc, &write).map_err(CliError::failed)?;
         }
+        timings.step("mips", &mut clock);
     }
     let (raster, enc) = to_raster(&map, format, y)?;
+    timings.step("encode", &mut clock);
     relief_io::write_raster_with(&args.output, &raster, enc, &write).map_err(CliError::failed)?;
+    timings.step("write", &mut clock);
+    if args.timings {
+        eprintln!("{}", timings.line());
+    }
     Ok(())
 }

@@ -41,8 +41,8 @@ mod raster;
 
 pub use atomic::{ensure_not_input, write_atomic};
 pub use raster::{
-    Encoding, HeightChannel, HeightRange, HeightReadOptions, PngCompression, Raster, WriteOptions, height_from_raster,
-    read_height, read_raster, write_raster, write_raster_with,
+    Encoding, HeightChannel, HeightRange, HeightReadOptions, PngCompression, PngSamples, Raster, WriteOptions,
+    height_from_raster, read_height, read_raster, write_png_samples, write_raster, write_raster_with,
 };
 
 /// Largest image relief will decode. A file over any limit is refused from its header, before its

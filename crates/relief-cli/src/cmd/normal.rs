@@ -183,6 +183,56 @@ fn to_raster(map: &NormalMap, format: FormatArg, y: YConvention) -> Result<(Rast
     Ok((raster, file_enc))
 }
 
+/// A normal map encoded for its file: PNG samples as they are, or an EXR raster.
+enum Encoded {
+    /// 8-bit samples (RGB).
+    Png8(Vec<u8>),
+    /// 16-bit samples (RGB).
+    Png16(Vec<u16>),
+    /// Float RGBA.
+    Exr(Raster),
+}
+
+/// Encodes a normal map for its file; PNG maps stay integers (the float raster would take 12
+/// bytes per texel for 3). Two-channel maps go out as RGB with blue 0.
+fn encode_for_file(map: &NormalMap, format: FormatArg, y: YConvention) -> Result<Encoded, CliError> {
+    Ok(match format {
+        FormatArg::Exr => Encoded::Exr(to_raster(map, format, y)?.0),
+        FormatArg::Png8 | FormatArg::Rg8 => {
+            let enc = if format == FormatArg::Png8 { NormalEncoding::Rgb8 } else { NormalEncoding::Rg8 };
+            match map.encode(enc, y) {
+                relief_normal::EncodedNormals::U8 { channels: 2, data } => {
+                    Encoded::Png8(data.chunks_exact(2).flat_map(|t| [t[0], t[1], 0]).collect())
+                }
+                relief_normal::EncodedNormals::U8 { data, .. } => Encoded::Png8(data),
+                _ => return Err(CliError::failed("an 8-bit normal encoding gave other samples")),
+            }
+        }
+        FormatArg::Png16 | FormatArg::Rg16 => {
+            let enc = if format == FormatArg::Png16 { NormalEncoding::Rgb16 } else { NormalEncoding::Rg16 };
+            match map.encode(enc, y) {
+                relief_normal::EncodedNormals::U16 { channels: 2, data } => {
+                    Encoded::Png16(data.chunks_exact(2).flat_map(|t| [t[0], t[1], 0]).collect())
+                }
+                relief_normal::EncodedNormals::U16 { data, .. } => Encoded::Png16(data),
+                _ => return Err(CliError::failed("a 16-bit normal encoding gave other samples")),
+            }
+        }
+    })
+}
+
+/// Writes what [`encode_for_file`] made.
+fn write_encoded(path: &Path, map: &NormalMap, encoded: &Encoded, write: &relief_io::WriteOptions) -> CliResult {
+    let (w, h) = (map.width(), map.height());
+    let png = |samples| relief_io::write_png_samples(path, w, h, 3, samples, write);
+    match encoded {
+        Encoded::Png8(data) => png(relief_io::PngSamples::U8(data)),
+        Encoded::Png16(data) => png(relief_io::PngSamples::U16(data)),
+        Encoded::Exr(raster) => relief_io::write_raster_with(path, raster, Encoding::F32, write),
+    }
+    .map_err(CliError::failed)
+}
+
 /// Runs `relief normal`.
 pub fn run(args: Args) -> CliResult {
     let format = output_format(&args.output, args.format)?;
@@ -226,8 +276,7 @@ pub fn run(args: Args) -> CliResult {
             let length_path = dir.join(format!("{stem}-mip{k}-length.{ext}"));
             relief_io::ensure_not_input(&normal_path, &[&args.input]).map_err(CliError::failed)?;
             relief_io::ensure_not_input(&length_path, &[&args.input]).map_err(CliError::failed)?;
-            let (raster, enc) = to_raster(&level.normals, format, y)?;
-            relief_io::write_raster_with(&normal_path, &raster, enc, &write).map_err(CliError::failed)?;
+            write_encoded(&normal_path, &level.normals, &encode_for_file(&level.normals, format, y)?, &write)?;
             let lengths =
                 Raster::from_data(level.normals.width(), level.normals.height(), 1, level.length.clone())
                     .map_err(CliError::failed)?;
@@ -236,9 +285,9 @@ pub fn run(args: Args) -> CliResult {
         }
         timings.step("mips", &mut clock);
     }
-    let (raster, enc) = to_raster(&map, format, y)?;
+    let encoded = encode_for_file(&map, format, y)?;
     timings.step("encode", &mut clock);
-    relief_io::write_raster_with(&args.output, &raster, enc, &write).map_err(CliError::failed)?;
+    write_encoded(&args.output, &map, &encoded, &write)?;
     timings.step("write", &mut clock);
     if args.timings {
         eprintln!("{}", timings.line());

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use image::{ExtendedColorType, ImageEncoder};
 
-use super::{Encoding, Format, Raster, flip_rows};
+use super::{Encoding, Format, Raster, flip_rows, shape_len};
 use crate::{IoError, write_atomic};
 
 /// How hard the PNG encoder compresses: the pixels are the same at every level, only the file's
@@ -108,6 +108,74 @@ pub fn write_raster_with(path: &Path, raster: &Raster, encoding: Encoding, optio
     }
 }
 
+/// Integer samples for [`write_png_samples`]: row-major, row 0 at `v = 0` (the bottom of the
+/// picture), channels interleaved.
+#[derive(Debug, Clone, Copy)]
+pub enum PngSamples<'a> {
+    /// 8 bits per sample.
+    U8(&'a [u8]),
+    /// 16 bits per sample.
+    U16(&'a [u16]),
+}
+
+/// Writes integer samples to a PNG file at `path` as they are (atomically, rows flipped so the
+/// file's top row is `v = 1`): the file [`write_raster_with`] writes for a raster of these values
+/// over 255 (or 65535) with [`Encoding::U8`] (or [`Encoding::U16`]), without the float raster in
+/// between (12 bytes per RGB texel instead of 3).
+///
+/// # Errors
+/// [`IoError::BadRaster`] when the sample count does not fit `width x height x channels` (1 to
+/// 4), [`IoError::UnknownExtension`] unless `path` ends in `.png`, [`IoError::Io`].
+pub fn write_png_samples(
+    path: &Path,
+    width: u32,
+    height: u32,
+    channels: u8,
+    samples: PngSamples<'_>,
+    options: &WriteOptions,
+) -> Result<(), IoError> {
+    let n = shape_len(width, height, channels)?;
+    let got = match samples {
+        PngSamples::U8(s) => s.len(),
+        PngSamples::U16(s) => s.len(),
+    };
+    if got != n {
+        return Err(IoError::BadRaster(format!(
+            "a {width}x{height} image with {channels} channels needs {n} samples, got {got}"
+        )));
+    }
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if ext.as_deref() != Some("png") {
+        return Err(IoError::UnknownExtension { path: path.to_path_buf() });
+    }
+    let row = width as usize * usize::from(channels);
+    let c = usize::from(channels) - 1;
+    // The file's rows, top (v = 1) first, as the encoder takes them.
+    let (bytes, color) = match samples {
+        PngSamples::U8(s) => {
+            let b: Vec<u8> = s.rchunks_exact(row).flatten().copied().collect();
+            (b, [ExtendedColorType::L8, ExtendedColorType::La8, ExtendedColorType::Rgb8, ExtendedColorType::Rgba8][c])
+        }
+        PngSamples::U16(s) => {
+            // Native-endian words, as in `write_png`.
+            let b: Vec<u8> = s.rchunks_exact(row).flatten().flat_map(|v| v.to_ne_bytes()).collect();
+            (b, [ExtendedColorType::L16, ExtendedColorType::La16, ExtendedColorType::Rgb16, ExtendedColorType::Rgba16][c])
+        }
+    };
+    encode_png(path, width, height, &bytes, color, options.png)
+}
+
+fn encode_png(path: &Path, width: u32, height: u32, bytes: &[u8], color: ExtendedColorType, level: PngCompression) -> Result<(), IoError> {
+    write_atomic(path, |file| {
+        let mut out = BufWriter::new(file);
+        let filter = image::codecs::png::FilterType::Adaptive;
+        image::codecs::png::PngEncoder::new_with_quality(&mut out, level.image(), filter)
+            .write_image(bytes, width, height, color)
+            .map_err(std::io::Error::other)?;
+        out.flush()
+    })
+}
+
 fn write_png(path: &Path, raster: &Raster, values: &[f32], encoding: Encoding, level: PngCompression) -> Result<(), IoError> {
     let (bytes, color) = match encoding {
         Encoding::U8 => {
@@ -127,14 +195,7 @@ fn write_png(path: &Path, raster: &Raster, values: &[f32], encoding: Encoding, l
             (b, color)
         }
     };
-    write_atomic(path, |file| {
-        let mut out = BufWriter::new(file);
-        let filter = image::codecs::png::FilterType::Adaptive;
-        image::codecs::png::PngEncoder::new_with_quality(&mut out, level.image(), filter)
-            .write_image(&bytes, raster.width, raster.height, color)
-            .map_err(std::io::Error::other)?;
-        out.flush()
-    })
+    encode_png(path, raster.width, raster.height, &bytes, color, level)
 }
 
 fn write_exr(path: &Path, raster: &Raster, values: &[f32]) -> Result<(), IoError> {

@@ -10,7 +10,7 @@ mod encode;
 mod height;
 
 pub use decode::read_raster;
-pub use encode::{PngCompression, WriteOptions, write_raster, write_raster_with};
+pub use encode::{PngCompression, PngSamples, WriteOptions, write_png_samples, write_raster, write_raster_with};
 pub use height::{HeightChannel, HeightRange, HeightReadOptions, height_from_raster, read_height};
 
 #[cfg(test)]

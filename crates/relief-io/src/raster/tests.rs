@@ -353,3 +353,30 @@ fn every_png_compression_level_writes_the_same_pixels() {
     assert_eq!(std::fs::metadata(&path).unwrap().len(), sizes[0]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn png_samples_write_the_file_the_raster_path_writes() {
+    let dir = TempDir::new("samples");
+    let (w, h) = (7u32, 5u32);
+    for channels in 1..=4u8 {
+        let n = (w * h) as usize * usize::from(channels);
+        let bytes: Vec<u8> = (0..n).map(|k| (k * 37 % 256) as u8).collect();
+        let words: Vec<u16> = (0..n).map(|k| (k * 4099 % 65536) as u16).collect();
+        for (samples, encoding, values) in [
+            (PngSamples::U8(&bytes), Encoding::U8, bytes.iter().map(|&b| f32::from(b) / 255.0).collect::<Vec<_>>()),
+            (PngSamples::U16(&words), Encoding::U16, words.iter().map(|&b| f32::from(b) / 65535.0).collect()),
+        ] {
+            let (a, b) = (dir.join("samples.png"), dir.join("raster.png"));
+            write_png_samples(&a, w, h, channels, samples, &WriteOptions::default()).unwrap();
+            let raster = Raster::from_data(w, h, channels, values).unwrap();
+            write_raster(&b, &raster, encoding).unwrap();
+            assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "{channels} {encoding:?}");
+        }
+    }
+    // Wrong counts and extensions are refused, nothing written.
+    let short = write_png_samples(&dir.join("short.png"), w, h, 3, PngSamples::U8(&[0; 4]), &WriteOptions::default());
+    assert!(matches!(short, Err(IoError::BadRaster(_))), "{short:?}");
+    let exr = write_png_samples(&dir.join("x.exr"), 1, 1, 1, PngSamples::U8(&[0]), &WriteOptions::default());
+    assert!(matches!(exr, Err(IoError::UnknownExtension { .. })), "{exr:?}");
+    assert!(!dir.join("short.png").exists() && !dir.join("x.exr").exists());
+}

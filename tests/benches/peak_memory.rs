@@ -18,8 +18,8 @@ use std::time::Instant;
 
 use relief_field::{Edge, HeightField, Surface};
 use relief_io::gltf::{GltfFile, PrimitiveSpec, TangentOptions};
-use relief_io::{Encoding, HeightReadOptions, Raster};
-use relief_normal::{Filter, NormalEncoding, NormalOptions, Threads, YConvention};
+use relief_io::{Encoding, HeightReadOptions, PngSamples, Raster};
+use relief_normal::{EncodedNormals, Filter, NormalEncoding, NormalOptions, Threads, YConvention};
 use relief_tangent::{Faces, Mesh, Method};
 
 const CASES: &[(&str, &str)] = &[
@@ -157,11 +157,13 @@ fn child(case: &str) {
             let map = relief_normal::normal_map(&surface, &NormalOptions { filter: Filter::Sobel3, depth: false, threads: Threads::All });
             drop(surface);
             step("filter", &mut clock);
+            let (w, h) = (map.width(), map.height());
             let encoded = map.encode(NormalEncoding::Rgb8, YConvention::Up);
-            let raster = Raster::from_data(map.width(), map.height(), encoded.channels(), encoded.to_f32()).expect("raster");
-            drop((map, encoded));
+            drop(map);
             step("encode", &mut clock);
-            relief_io::write_raster(&dir.join("normal.png"), &raster, Encoding::U8).expect("write");
+            let EncodedNormals::U8 { data, .. } = &encoded else { panic!("8-bit samples") };
+            let options = relief_io::WriteOptions::default();
+            relief_io::write_png_samples(&dir.join("normal.png"), w, h, 3, PngSamples::U8(data), &options).expect("write");
             step("write", &mut clock);
             let total: f64 = steps.iter().map(|s| s.1).sum();
             let parts: Vec<String> =

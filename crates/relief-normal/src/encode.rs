@@ -117,29 +117,39 @@ impl NormalMap {
         let channels = encoding.channels();
         let comps = |n: &Vec3| [n.x, n.y * sy + 0.0, n.z];
         match encoding {
-            NormalEncoding::Rgb8 | NormalEncoding::Rg8 => EncodedNormals::U8 {
-                channels,
-                data: self
-                    .normals
-                    .iter()
-                    .flat_map(|n| comps(n).into_iter().take(usize::from(channels)).map(|c| quantise(c, 255.0) as u8))
-                    .collect(),
-            },
-            NormalEncoding::Rgb16 | NormalEncoding::Rg16 => EncodedNormals::U16 {
-                channels,
-                data: self
-                    .normals
-                    .iter()
-                    .flat_map(|n| {
-                        comps(n).into_iter().take(usize::from(channels)).map(|c| quantise(c, 65535.0) as u16)
-                    })
-                    .collect(),
-            },
+            NormalEncoding::Rgb8 | NormalEncoding::Rg8 => {
+                EncodedNormals::U8 { channels, data: self.quantised(channels, |c| quantise(c, 255.0) as u8, &comps) }
+            }
+            NormalEncoding::Rgb16 | NormalEncoding::Rg16 => {
+                EncodedNormals::U16 { channels, data: self.quantised(channels, |c| quantise(c, 65535.0) as u16, &comps) }
+            }
             NormalEncoding::Rgba32F => EncodedNormals::F32 {
                 channels,
                 data: self.normals.iter().flat_map(|n| { let [x, y, z] = comps(n); [x, y, z, 1.0] }).collect(),
             },
         }
+    }
+
+    /// The first `channels` components of every normal through `q`, texels side by side on all
+    /// threads (into zeroed memory the threads fault in themselves).
+    fn quantised<T: Copy + Default + Send + Sync>(
+        &self,
+        channels: u8,
+        q: impl Fn(f32) -> T + Sync,
+        comps: &(impl Fn(&Vec3) -> [f32; 3] + Sync),
+    ) -> Vec<T> {
+        use rayon::prelude::*;
+        const TEXELS: usize = 1 << 14;
+        let c = usize::from(channels);
+        let mut data = vec![T::default(); self.normals.len() * c];
+        data.par_chunks_mut(TEXELS * c).zip(self.normals.par_chunks(TEXELS)).for_each(|(out, normals)| {
+            for (o, n) in out.chunks_exact_mut(c).zip(normals) {
+                for (o, v) in o.iter_mut().zip(comps(n)) {
+                    *o = q(v);
+                }
+            }
+        });
+        data
     }
 
     /// Decodes what [`NormalMap::encode`] wrote (or any map in one of those layouts).

@@ -411,3 +411,28 @@ fn a_fresh_map_is_the_reused_one_bit_for_bit() {
         assert_eq!(bits(&fresh), bits(&reused), "{filter:?}");
     }
 }
+
+#[test]
+fn integer_encodings_are_each_normal_quantised_in_order_across_chunks() {
+    // 200 x 100 texels: more than one of the encoder's blocks.
+    let (w, h) = (200u32, 100u32);
+    let normals: Vec<Vec3> = (0..w * h)
+        .map(|k| Vec3::new((k as f32 * 0.37).sin(), (k as f32 * 0.11).cos(), 0.5 + (k % 7) as f32 * 0.1).normalize())
+        .collect();
+    let map = NormalMap::new(w, h, normals).unwrap();
+    let normals = map.as_slice();
+    for y in [YConvention::Up, YConvention::Down] {
+        let s = if y == YConvention::Down { -1.0 } else { 1.0 };
+        let q = |c: f32, max: f32| ((c.clamp(-1.0, 1.0) + 1.0) * 0.5 * max).round();
+        let comps = |n: &Vec3| [n.x, n.y * s + 0.0, n.z];
+        for (enc, c) in [(NormalEncoding::Rgb8, 3), (NormalEncoding::Rg8, 2), (NormalEncoding::Rgb16, 3), (NormalEncoding::Rg16, 2)] {
+            let want8: Vec<u8> = normals.iter().flat_map(|n| comps(n).into_iter().take(c).map(|v| q(v, 255.0) as u8)).collect();
+            let want16: Vec<u16> = normals.iter().flat_map(|n| comps(n).into_iter().take(c).map(|v| q(v, 65535.0) as u16)).collect();
+            match map.encode(enc, y) {
+                EncodedNormals::U8 { channels, data } => assert_eq!((channels as usize, data), (c, want8), "{enc:?}"),
+                EncodedNormals::U16 { channels, data } => assert_eq!((channels as usize, data), (c, want16), "{enc:?}"),
+                other => panic!("{enc:?}: {other:?}"),
+            }
+        }
+    }
+}

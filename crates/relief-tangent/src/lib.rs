@@ -315,9 +315,9 @@ impl Mesh {
 /// Computes tangents per face corner with `method`.
 pub fn generate(mesh: &Mesh, method: Method) -> Result<Tangents, TangentError> {
     mesh.validate()?;
-    let mut corners = match method {
+    let (mut corners, known_usable) = match method {
         Method::MikkTSpace => mikktspace::generate(mesh),
-        Method::Fast => fast::generate(mesh),
+        Method::Fast => (fast::generate(mesh), false),
     };
     // w = 0 marks a corner the algorithm gave no frame.
     let fall_back = |corners: &mut [[f32; 4]], indices: &[u32]| -> usize {
@@ -334,7 +334,9 @@ pub fn generate(mesh: &Mesh, method: Method) -> Result<Tangents, TangentError> {
         }
         count
     };
-    let fallback_corners = if corners.len() >= 1 << 16 {
+    let fallback_corners = if known_usable {
+        0
+    } else if corners.len() >= 1 << 16 {
         use rayon::prelude::*;
         const CHUNK: usize = 1 << 14;
         corners
@@ -360,7 +362,7 @@ pub fn tangent_mesh(mesh: &Mesh, method: Method) -> Result<SplitMesh, TangentErr
 /// Whether a produced tangent is usable as it is: finite, unit length, w = ±1 (a NaN or
 /// infinite component fails the length test).
 #[inline(always)]
-fn usable(t: [f32; 4]) -> bool {
+pub(crate) fn usable(t: [f32; 4]) -> bool {
     let v = Vec3::new(t[0], t[1], t[2]);
     ((v.length_squared() - 1.0).abs() < 1e-3) & ((t[3] == 1.0) | (t[3] == -1.0))
 }

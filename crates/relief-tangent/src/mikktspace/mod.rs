@@ -243,9 +243,11 @@ fn inside(x: Vec3, m: Vec3) -> bool {
     d > 0.0 && d * d > 1e-6 * x.length_squared() * m.length_squared()
 }
 
-/// Runs MikkTSpace; returns per-corner `[x, y, z, w]`, w = 0 where a corner got no frame.
-pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
-    generate_with(mesh, true, None)
+/// Runs MikkTSpace; returns per-corner `[x, y, z, w]`, w = 0 where a corner got no frame, and
+/// whether every corner is known usable as it is (then the caller's fallback scan has nothing
+/// to do; `false` only means it must look).
+pub(crate) fn generate(mesh: &Mesh) -> (Vec<[f32; 4]>, bool) {
+    generate_simd(mesh, true, None, avx2())
 }
 
 /// [`generate`]; `plain` = false sends every fan down the general path, and `chunk` overrides
@@ -253,13 +255,14 @@ pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
 /// [`PlainBatch`]), `Some(n)` chunks of about n triangles, whose own fans are summed in the
 /// pass. `None`: one chunk on one thread or for a small mesh, else a few per thread. For
 /// tests: every choice gives the same bits.
+#[cfg(test)]
 pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> Vec<[f32; 4]> {
-    generate_simd(mesh, plain, chunk, avx2())
+    generate_simd(mesh, plain, chunk, avx2()).0
 }
 
 /// [`generate_with`]; `simd` = false keeps the triangle pass on the default x86-64 build even
 /// where the CPU has AVX2 (for tests: the same bits).
-fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> Vec<[f32; 4]> {
+fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> (Vec<[f32; 4]>, bool) {
     let nv = mesh.positions.len();
     let count = triangle_count(mesh);
     let threads = rayon::current_num_threads();
@@ -295,7 +298,9 @@ fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> 
     // Per vertex: the plain fan's frame, or zero (no fan, or see `general`).
     let mut frame = vec![[0.0f32; 4]; nv];
     // (corner, frame) of the fans that took the general path.
-    let block = |(b, frame): (usize, &mut [[f32; 4]])| -> Vec<(u32, [f32; 4])> {
+    // Also whether every frame it made is usable (a vertex's w is 0 where it has no plain frame:
+    // no fan, or a general one, whose corners are checked as they are listed).
+    let block = |(b, frame): (usize, &mut [[f32; 4]])| -> (Vec<(u32, [f32; 4])>, bool) {
         let first = b * BLOCK;
         let mut plain_fans = Vec::with_capacity(frame.len());
         let mut others = Vec::new();
@@ -330,9 +335,11 @@ fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> 
             general_fan(&ctx, v, fans.of(v), grouped_here[v], a, &mut fan);
             general.extend(fan.corner.iter().copied().zip(fan.out.iter().copied()));
         }
-        general
+        let framed = frame.iter().filter(|f| f[3] != 0.0);
+        let usable = framed.chain(general.iter().map(|g| &g.1)).fold(true, |ok, f| ok & crate::usable(*f));
+        (general, usable)
     };
-    let general: Vec<Vec<(u32, [f32; 4])>> = if parallel {
+    let general: Vec<(Vec<(u32, [f32; 4])>, bool)> = if parallel {
         frame.par_chunks_mut(BLOCK).enumerate().map(block).collect()
     } else {
         frame.chunks_mut(BLOCK).enumerate().map(block).collect()
@@ -381,7 +388,10 @@ fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> 
         }
         _ => write(0, &mut out),
     }
-    for (c, f) in general.into_iter().flatten() {
+    // Every corner of a good triangle was written a usable frame, unless a block says otherwise;
+    // degenerate triangles (below) are not checked here.
+    let mut usable = general.iter().all(|g| g.1);
+    for (c, f) in general.into_iter().flat_map(|g| g.0) {
         out[c as usize] = f;
     }
 
@@ -390,6 +400,7 @@ fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> 
         if tris.flags[t] & (DEGENERATE | QUAD_ONE_DEGENERATE) != DEGENERATE {
             continue;
         }
+        usable = false;
         for (j, c) in tris.layout.corners(t).into_iter().enumerate() {
             if let Some(&e) = fans.of(tris.w[t][j] as usize).first() {
                 let src = tris.layout.corners((e / 3) as usize)[(e % 3) as usize];
@@ -403,6 +414,7 @@ fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> 
         if tris.flags[t] & (DEGENERATE | QUAD_ONE_DEGENERATE) != QUAD_ONE_DEGENERATE {
             continue;
         }
+        usable = false;
         let m = tris.layout.lacks(t);
         let pm = mesh.positions[mesh.indices[m as usize] as usize];
         let corners = tris.layout.corners(t);
@@ -417,7 +429,7 @@ fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> 
             out[m as usize] = [t.x, t.y, t.z, w];
         }
     }
-    out
+    (out, usable)
 }
 
 #[cfg(test)]
@@ -497,6 +509,23 @@ mod tests {
     }
 
     #[test]
+    fn known_usable_is_only_said_of_usable_corners() {
+        let mut meshes = vec![uv_sphere(24, 12), cube(), torus(16, 8, true), cylinder(12, 3), torus(160, 80, true)];
+        meshes.extend((0..40).map(|seed| random_mesh(seed, 9, 7)));
+        meshes.extend([crate::tests::bowtie(), crate::tests::fin()]);
+        let mut said = 0;
+        for m in &meshes {
+            let (corners, usable) = generate(m);
+            if usable {
+                said += 1;
+                assert!(corners.iter().all(|t| crate::usable(*t)));
+            }
+        }
+        // The smooth shapes are known usable, so their fallback scan is skipped.
+        assert!(said >= 5, "{said}");
+    }
+
+    #[test]
     fn the_avx2_pass_gets_the_default_builds_bits() {
         if !avx2() {
             eprintln!("no AVX2 on this CPU: only the default build runs");
@@ -507,8 +536,8 @@ mod tests {
         for m in &meshes {
             for chunk in [Some(0), Some(8), None] {
                 assert_eq!(
-                    bits(&generate_simd(m, true, chunk, true)),
-                    bits(&generate_simd(m, true, chunk, false)),
+                    bits(&generate_simd(m, true, chunk, true).0),
+                    bits(&generate_simd(m, true, chunk, false).0),
                     "{chunk:?}"
                 );
             }

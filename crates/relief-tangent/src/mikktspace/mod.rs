@@ -243,6 +243,9 @@ fn inside(x: Vec3, m: Vec3) -> bool {
     d > 0.0 && d * d > 1e-6 * x.length_squared() * m.length_squared()
 }
 
+/// A corner a general fan gave its frame: (corner, frame).
+type Listed = (u32, [f32; 4]);
+
 /// Runs MikkTSpace; returns per-corner `[x, y, z, w]`, w = 0 where a corner got no frame, and
 /// whether every corner is known usable as it is (then the caller's fallback scan has nothing
 /// to do; `false` only means it must look).
@@ -300,7 +303,7 @@ fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> 
     // (corner, frame) of the fans that took the general path.
     // Also whether every frame it made is usable (a vertex's w is 0 where it has no plain frame:
     // no fan, or a general one, whose corners are checked as they are listed).
-    let block = |(b, frame): (usize, &mut [[f32; 4]])| -> (Vec<(u32, [f32; 4])>, bool) {
+    let block = |(b, frame): (usize, &mut [[f32; 4]])| -> (Vec<Listed>, bool) {
         let first = b * BLOCK;
         let mut plain_fans = Vec::with_capacity(frame.len());
         let mut others = Vec::new();
@@ -339,7 +342,7 @@ fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> 
         let usable = framed.chain(general.iter().map(|g| &g.1)).fold(true, |ok, f| ok & crate::usable(*f));
         (general, usable)
     };
-    let general: Vec<(Vec<(u32, [f32; 4])>, bool)> = if parallel {
+    let general: Vec<(Vec<Listed>, bool)> = if parallel {
         frame.par_chunks_mut(BLOCK).enumerate().map(block).collect()
     } else {
         frame.chunks_mut(BLOCK).enumerate().map(block).collect()

@@ -223,3 +223,20 @@ fn timings_name_every_step_with_its_share_on_one_line() {
     let r = relief(&["normal", s(&input), "-o", s(&out)]);
     assert!(r.status.success() && r.stderr.is_empty(), "{}", String::from_utf8_lossy(&r.stderr));
 }
+
+#[test]
+fn one_thread_writes_the_same_files_as_all() {
+    let dir = TempDir::new("threads");
+    let input = dir.join("bump.png");
+    write_raster(&input, &Raster::from_height(&bump(48)), Encoding::U16).unwrap();
+    for format in ["png8", "rg16"] {
+        let (a, b) = (dir.join(&format!("a-{format}.png")), dir.join(&format!("b-{format}.png")));
+        for (out, extra) in [(&a, None), (&b, Some("--single-thread"))] {
+            let mut args = vec!["normal", s(&input), "-o", s(out), "--format", format];
+            args.extend(extra);
+            let r = relief(&args);
+            assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        }
+        assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "{format}");
+    }
+}

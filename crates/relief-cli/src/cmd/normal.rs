@@ -262,9 +262,19 @@ pub fn run(args: Args) -> CliResult {
     timings.step("decode", &mut clock);
     let filter = args.filter;
     let threads = if args.single_thread { Threads::Single } else { Threads::All };
+    let y = if args.y_down { YConvention::Down } else { YConvention::Up };
+    // The encoders run on rayon's threads: with --single-thread, on a pool of one.
+    let one = args
+        .single_thread
+        .then(|| rayon::ThreadPoolBuilder::new().num_threads(1).build())
+        .transpose()
+        .map_err(CliError::failed)?;
+    let encode = |m: &NormalMap| match &one {
+        Some(pool) => pool.install(|| encode_for_file(m, format, y)),
+        None => encode_for_file(m, format, y),
+    };
     let map = relief_normal::normal_map(&surface, &NormalOptions { filter, depth: args.depth, threads });
     timings.step("filter", &mut clock);
-    let y = if args.y_down { YConvention::Down } else { YConvention::Up };
     let write = relief_io::WriteOptions { png: args.png_compression };
 
     if let Some(dir) = &args.mips {
@@ -276,7 +286,7 @@ pub fn run(args: Args) -> CliResult {
             let length_path = dir.join(format!("{stem}-mip{k}-length.{ext}"));
             relief_io::ensure_not_input(&normal_path, &[&args.input]).map_err(CliError::failed)?;
             relief_io::ensure_not_input(&length_path, &[&args.input]).map_err(CliError::failed)?;
-            write_encoded(&normal_path, &level.normals, &encode_for_file(&level.normals, format, y)?, &write)?;
+            write_encoded(&normal_path, &level.normals, &encode(&level.normals)?, &write)?;
             let lengths =
                 Raster::from_data(level.normals.width(), level.normals.height(), 1, level.length.clone())
                     .map_err(CliError::failed)?;
@@ -285,7 +295,7 @@ pub fn run(args: Args) -> CliResult {
         }
         timings.step("mips", &mut clock);
     }
-    let encoded = encode_for_file(&map, format, y)?;
+    let encoded = encode(&map)?;
     timings.step("encode", &mut clock);
     write_encoded(&args.output, &map, &encoded, &write)?;
     timings.step("write", &mut clock);

@@ -54,6 +54,33 @@ pub struct Args {
     /// pixels are the same at every level.
     #[arg(long, value_parser = png_compression_arg, default_value = "fast")]
     pub png_compression: PngCompression,
+    /// Print how long each step took (decode, filter, encode and write; mips when asked) and its
+    /// share of the whole, on one line to stderr.
+    #[arg(long)]
+    pub timings: bool,
+}
+
+/// Wall time per step of one run, for `--timings`.
+#[derive(Default)]
+struct Timings(Vec<(&'static str, f64)>);
+
+impl Timings {
+    /// Records the time since `since` as step `name` and restarts the clock.
+    fn step(&mut self, name: &'static str, since: &mut std::time::Instant) {
+        self.0.push((name, since.elapsed().as_secs_f64()));
+        *since = std::time::Instant::now();
+    }
+
+    /// `decode 12.3 ms (40%), ...; total 30.1 ms`.
+    fn line(&self) -> String {
+        let total: f64 = self.0.iter().map(|s| s.1).sum();
+        let parts: Vec<String> = self
+            .0
+            .iter()
+            .map(|&(name, t)| format!("{name} {:.1} ms ({:.0}%)", t * 1e3, 100.0 * t / total.max(f64::MIN_POSITIVE)))
+            .collect();
+        format!("relief normal: {}; total {:.1} ms", parts.join(", "), total * 1e3)
+    }
 }
 
 /// `--png-compression`: a level by relief-io's name for it.
@@ -156,6 +183,56 @@ pub(crate) fn to_raster(map: &NormalMap, format: FormatArg, y: YConvention) -> R
     Ok((raster, file_enc))
 }
 
+/// A normal map encoded for its file: PNG samples as they are, or an EXR raster.
+enum Encoded {
+    /// 8-bit samples (RGB).
+    Png8(Vec<u8>),
+    /// 16-bit samples (RGB).
+    Png16(Vec<u16>),
+    /// Float RGBA.
+    Exr(Raster),
+}
+
+/// Encodes a normal map for its file; PNG maps stay integers (the float raster would take 12
+/// bytes per texel for 3). Two-channel maps go out as RGB with blue 0.
+fn encode_for_file(map: &NormalMap, format: FormatArg, y: YConvention) -> Result<Encoded, CliError> {
+    Ok(match format {
+        FormatArg::Exr => Encoded::Exr(to_raster(map, format, y)?.0),
+        FormatArg::Png8 | FormatArg::Rg8 => {
+            let enc = if format == FormatArg::Png8 { NormalEncoding::Rgb8 } else { NormalEncoding::Rg8 };
+            match map.encode(enc, y) {
+                relief_normal::EncodedNormals::U8 { channels: 2, data } => {
+                    Encoded::Png8(data.chunks_exact(2).flat_map(|t| [t[0], t[1], 0]).collect())
+                }
+                relief_normal::EncodedNormals::U8 { data, .. } => Encoded::Png8(data),
+                _ => return Err(CliError::failed("an 8-bit normal encoding gave other samples")),
+            }
+        }
+        FormatArg::Png16 | FormatArg::Rg16 => {
+            let enc = if format == FormatArg::Png16 { NormalEncoding::Rgb16 } else { NormalEncoding::Rg16 };
+            match map.encode(enc, y) {
+                relief_normal::EncodedNormals::U16 { channels: 2, data } => {
+                    Encoded::Png16(data.chunks_exact(2).flat_map(|t| [t[0], t[1], 0]).collect())
+                }
+                relief_normal::EncodedNormals::U16 { data, .. } => Encoded::Png16(data),
+                _ => return Err(CliError::failed("a 16-bit normal encoding gave other samples")),
+            }
+        }
+    })
+}
+
+/// Writes what [`encode_for_file`] made.
+fn write_encoded(path: &Path, map: &NormalMap, encoded: &Encoded, write: &relief_io::WriteOptions) -> CliResult {
+    let (w, h) = (map.width(), map.height());
+    let png = |samples| relief_io::write_png_samples(path, w, h, 3, samples, write);
+    match encoded {
+        Encoded::Png8(data) => png(relief_io::PngSamples::U8(data)),
+        Encoded::Png16(data) => png(relief_io::PngSamples::U16(data)),
+        Encoded::Exr(raster) => relief_io::write_raster_with(path, raster, Encoding::F32, write),
+    }
+    .map_err(CliError::failed)
+}
+
 /// Runs `relief normal`.
 pub fn run(args: Args) -> CliResult {
     let format = output_format(&args.output, args.format)?;
@@ -179,12 +256,25 @@ pub fn run(args: Args) -> CliResult {
         },
         ..Default::default()
     };
+    let (mut timings, mut clock) = (Timings::default(), std::time::Instant::now());
     let field = relief_io::read_height(&args.input, &opts).map_err(CliError::failed)?;
     let surface = Surface::new(field, args.amplitude, args.edge).map_err(CliError::usage)?;
+    timings.step("decode", &mut clock);
     let filter = args.filter;
     let threads = if args.single_thread { Threads::Single } else { Threads::All };
-    let map = relief_normal::normal_map(&surface, &NormalOptions { filter, depth: args.depth, threads });
     let y = if args.y_down { YConvention::Down } else { YConvention::Up };
+    // The encoders run on rayon's threads: with --single-thread, on a pool of one.
+    let one = args
+        .single_thread
+        .then(|| rayon::ThreadPoolBuilder::new().num_threads(1).build())
+        .transpose()
+        .map_err(CliError::failed)?;
+    let encode = |m: &NormalMap| match &one {
+        Some(pool) => pool.install(|| encode_for_file(m, format, y)),
+        None => encode_for_file(m, format, y),
+    };
+    let map = relief_normal::normal_map(&surface, &NormalOptions { filter, depth: args.depth, threads });
+    timings.step("filter", &mut clock);
     let write = relief_io::WriteOptions { png: args.png_compression };
 
     if let Some(dir) = &args.mips {
@@ -196,16 +286,21 @@ pub fn run(args: Args) -> CliResult {
             let length_path = dir.join(format!("{stem}-mip{k}-length.{ext}"));
             relief_io::ensure_not_input(&normal_path, &[&args.input]).map_err(CliError::failed)?;
             relief_io::ensure_not_input(&length_path, &[&args.input]).map_err(CliError::failed)?;
-            let (raster, enc) = to_raster(&level.normals, format, y)?;
-            relief_io::write_raster_with(&normal_path, &raster, enc, &write).map_err(CliError::failed)?;
+            write_encoded(&normal_path, &level.normals, &encode(&level.normals)?, &write)?;
             let lengths =
                 Raster::from_data(level.normals.width(), level.normals.height(), 1, level.length.clone())
                     .map_err(CliError::failed)?;
             let len_enc = if ext == "exr" { Encoding::F32 } else { Encoding::U16 };
             relief_io::write_raster_with(&length_path, &lengths, len_enc, &write).map_err(CliError::failed)?;
         }
+        timings.step("mips", &mut clock);
     }
-    let (raster, enc) = to_raster(&map, format, y)?;
-    relief_io::write_raster_with(&args.output, &raster, enc, &write).map_err(CliError::failed)?;
+    let encoded = encode(&map)?;
+    timings.step("encode", &mut clock);
+    write_encoded(&args.output, &map, &encoded, &write)?;
+    timings.step("write", &mut clock);
+    if args.timings {
+        eprintln!("{}", timings.line());
+    }
     Ok(())
 }

@@ -42,7 +42,7 @@ mod weld;
 
 use general::{Fan, general_fan, group_with_any};
 use plain::{PlainBatch, plain_umbrella};
-use triangles::{FanSums, Layout, SHARED, Shares, Tris, owners, triangles};
+use triangles::{FanSums, Layout, SHARED, Shares, Tris, avx2, owners, triangles};
 use weld::weld;
 
 const NONE: u32 = u32::MAX;
@@ -243,9 +243,14 @@ fn inside(x: Vec3, m: Vec3) -> bool {
     d > 0.0 && d * d > 1e-6 * x.length_squared() * m.length_squared()
 }
 
-/// Runs MikkTSpace; returns per-corner `[x, y, z, w]`, w = 0 where a corner got no frame.
-pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
-    generate_with(mesh, true, None)
+/// A corner a general fan gave its frame: (corner, frame).
+type Listed = (u32, [f32; 4]);
+
+/// Runs MikkTSpace; returns per-corner `[x, y, z, w]`, w = 0 where a corner got no frame, and
+/// whether every corner is known usable as it is (then the caller's fallback scan has nothing
+/// to do; `false` only means it must look).
+pub(crate) fn generate(mesh: &Mesh) -> (Vec<[f32; 4]>, bool) {
+    generate_simd(mesh, true, None, avx2())
 }
 
 /// [`generate`]; `plain` = false sends every fan down the general path, and `chunk` overrides
@@ -253,7 +258,14 @@ pub(crate) fn generate(mesh: &Mesh) -> Vec<[f32; 4]> {
 /// [`PlainBatch`]), `Some(n)` chunks of about n triangles, whose own fans are summed in the
 /// pass. `None`: one chunk on one thread or for a small mesh, else a few per thread. For
 /// tests: every choice gives the same bits.
+#[cfg(test)]
 pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> Vec<[f32; 4]> {
+    generate_simd(mesh, plain, chunk, avx2()).0
+}
+
+/// [`generate_with`]; `simd` = false keeps the triangle pass on the default x86-64 build even
+/// where the CPU has AVX2 (for tests: the same bits).
+fn generate_simd(mesh: &Mesh, plain: bool, chunk: Option<usize>, simd: bool) -> (Vec<[f32; 4]>, bool) {
     let nv = mesh.positions.len();
     let count = triangle_count(mesh);
     let threads = rayon::current_num_threads();
@@ -264,13 +276,21 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> V
         .next_multiple_of(2);
     let weld = weld(mesh);
     let sums: Vec<FanSums> =
-        if chunk == 0 { Vec::new() } else { (0..nv).map(|_| FanSums::default()).collect() };
+        if chunk == 0 {
+            Vec::new()
+        } else if parallel {
+            // Fresh pages are faulted in by the threads side by side.
+            (0..nv).into_par_iter().with_min_len(1 << 14).map(|_| FanSums::default()).collect()
+        } else {
+            (0..nv).map(|_| FanSums::default()).collect()
+        };
     let owner = (chunk > 0 && count > chunk).then(|| owners(mesh, &weld, chunk));
     let shares = Shares {
         chunk: chunk.max(2),
         parallel,
         sums: (chunk > 0).then_some(&sums[..]),
         owner: owner.as_deref(),
+        avx2: simd,
     };
     let mut tris = triangles(mesh, &weld, shares);
     drop(weld);
@@ -281,7 +301,9 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> V
     // Per vertex: the plain fan's frame, or zero (no fan, or see `general`).
     let mut frame = vec![[0.0f32; 4]; nv];
     // (corner, frame) of the fans that took the general path.
-    let block = |(b, frame): (usize, &mut [[f32; 4]])| -> Vec<(u32, [f32; 4])> {
+    // Also whether every frame it made is usable (a vertex's w is 0 where it has no plain frame:
+    // no fan, or a general one, whose corners are checked as they are listed).
+    let block = |(b, frame): (usize, &mut [[f32; 4]])| -> (Vec<Listed>, bool) {
         let first = b * BLOCK;
         let mut plain_fans = Vec::with_capacity(frame.len());
         let mut others = Vec::new();
@@ -316,9 +338,11 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> V
             general_fan(&ctx, v, fans.of(v), grouped_here[v], a, &mut fan);
             general.extend(fan.corner.iter().copied().zip(fan.out.iter().copied()));
         }
-        general
+        let framed = frame.iter().filter(|f| f[3] != 0.0);
+        let usable = framed.chain(general.iter().map(|g| &g.1)).fold(true, |ok, f| ok & crate::usable(*f));
+        (general, usable)
     };
-    let general: Vec<Vec<(u32, [f32; 4])>> = if parallel {
+    let general: Vec<(Vec<Listed>, bool)> = if parallel {
         frame.par_chunks_mut(BLOCK).enumerate().map(block).collect()
     } else {
         frame.chunks_mut(BLOCK).enumerate().map(block).collect()
@@ -367,7 +391,10 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> V
         }
         _ => write(0, &mut out),
     }
-    for (c, f) in general.into_iter().flatten() {
+    // Every corner of a good triangle was written a usable frame, unless a block says otherwise;
+    // degenerate triangles (below) are not checked here.
+    let mut usable = general.iter().all(|g| g.1);
+    for (c, f) in general.into_iter().flat_map(|g| g.0) {
         out[c as usize] = f;
     }
 
@@ -376,6 +403,7 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> V
         if tris.flags[t] & (DEGENERATE | QUAD_ONE_DEGENERATE) != DEGENERATE {
             continue;
         }
+        usable = false;
         for (j, c) in tris.layout.corners(t).into_iter().enumerate() {
             if let Some(&e) = fans.of(tris.w[t][j] as usize).first() {
                 let src = tris.layout.corners((e / 3) as usize)[(e % 3) as usize];
@@ -389,6 +417,7 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> V
         if tris.flags[t] & (DEGENERATE | QUAD_ONE_DEGENERATE) != QUAD_ONE_DEGENERATE {
             continue;
         }
+        usable = false;
         let m = tris.layout.lacks(t);
         let pm = mesh.positions[mesh.indices[m as usize] as usize];
         let corners = tris.layout.corners(t);
@@ -403,7 +432,7 @@ pub(crate) fn generate_with(mesh: &Mesh, plain: bool, chunk: Option<usize>) -> V
             out[m as usize] = [t.x, t.y, t.z, w];
         }
     }
-    out
+    (out, usable)
 }
 
 #[cfg(test)]
@@ -433,7 +462,7 @@ mod tests {
     /// (fans that took the plain path, fans that did not).
     fn plain_count(mesh: &Mesh) -> (usize, usize) {
         let weld = weld(mesh);
-        let shares = Shares { chunk: 2, parallel: false, sums: None, owner: None };
+        let shares = Shares { chunk: 2, parallel: false, sums: None, owner: None, avx2: false };
         let mut tris = triangles(mesh, &weld, shares);
         let nv = mesh.positions.len();
         let fans = fans(&tris, nv);
@@ -480,6 +509,42 @@ mod tests {
             general > 0 && plain > 10 * general,
             "{plain} plain, {general} general"
         );
+    }
+
+    #[test]
+    fn known_usable_is_only_said_of_usable_corners() {
+        let mut meshes = vec![uv_sphere(24, 12), cube(), torus(16, 8, true), cylinder(12, 3), torus(160, 80, true)];
+        meshes.extend((0..40).map(|seed| random_mesh(seed, 9, 7)));
+        meshes.extend([crate::tests::bowtie(), crate::tests::fin()]);
+        let mut said = 0;
+        for m in &meshes {
+            let (corners, usable) = generate(m);
+            if usable {
+                said += 1;
+                assert!(corners.iter().all(|t| crate::usable(*t)));
+            }
+        }
+        // The smooth shapes are known usable, so their fallback scan is skipped.
+        assert!(said >= 5, "{said}");
+    }
+
+    #[test]
+    fn the_avx2_pass_gets_the_default_builds_bits() {
+        if !avx2() {
+            eprintln!("no AVX2 on this CPU: only the default build runs");
+            return;
+        }
+        let mut meshes = vec![uv_sphere(24, 12), cube(), torus(15, 7, true), cylinder(12, 3)];
+        meshes.extend((0..40).map(|seed| random_mesh(seed, 9, 7)));
+        for m in &meshes {
+            for chunk in [Some(0), Some(8), None] {
+                assert_eq!(
+                    bits(&generate_simd(m, true, chunk, true).0),
+                    bits(&generate_simd(m, true, chunk, false).0),
+                    "{chunk:?}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -224,3 +224,122 @@ impl GltfFile {
         })
     }
 }
+
+/// Where an image added by [`GltfFile::add_texture`] is stored.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ImageSource {
+    /// RGBA8 texels (row-major, row 0 at `v = 0`, relief's convention), written as a PNG into a
+    /// buffer view of the file.
+    Embedded {
+        /// Width in texels.
+        width: u32,
+        /// Height in texels.
+        height: u32,
+        /// The texels.
+        texels: Vec<[u8; 4]>,
+    },
+    /// Encoded image bytes (PNG or JPEG, or anything at all, to test a corrupt image) as a
+    /// base64 data URI.
+    DataUri(Vec<u8>),
+    /// An external file, the URI as written (relative to the glTF file's folder).
+    Uri(String),
+}
+
+/// `texels` (row 0 at `v = 0`) as PNG bytes, rows flipped to the image's top-first order.
+///
+/// # Errors
+/// [`IoError::Decode`] naming `(generated image)` when the texel count is not `width * height`.
+pub fn encode_png(width: u32, height: u32, texels: &[[u8; 4]]) -> Result<Vec<u8>, crate::IoError> {
+    let bad = |cause: String| crate::IoError::Decode { path: "(generated image)".into(), cause };
+    if width == 0 || u64::from(width) * u64::from(height) != texels.len() as u64 {
+        return Err(bad(format!("{width}x{height} needs {} texels, got {}", u64::from(width) * u64::from(height), texels.len())));
+    }
+    let rows: Vec<u8> = texels.chunks_exact(width as usize).rev().flatten().flatten().copied().collect();
+    let img = image::RgbaImage::from_raw(width, height, rows).ok_or_else(|| bad("the texels do not fill the image".into()))?;
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png).map_err(|e| bad(e.to_string()))?;
+    Ok(out.into_inner())
+}
+
+impl GltfFile {
+    /// The document, to change (tests and tools that build files: add materials, extensions...).
+    /// Indices into buffers must stay valid; [`GltfFile::write`] does not check them again.
+    pub fn json_mut(&mut self) -> &mut json::Root {
+        &mut self.root
+    }
+
+    /// Adds an image and a texture showing it (with a new sampler when `sampler` is given:
+    /// `(wrapS, wrapT)` as glTF's wrapping modes), and returns the texture's index.
+    ///
+    /// # Errors
+    /// As [`encode_png`], for an embedded image.
+    pub fn add_texture(
+        &mut self,
+        image: ImageSource,
+        sampler: Option<(json::texture::WrappingMode, json::texture::WrappingMode)>,
+    ) -> Result<usize, crate::IoError> {
+        let (uri, buffer_view, mime_type) = match image {
+            ImageSource::Uri(u) => (Some(u), None, None),
+            ImageSource::DataUri(bytes) => (Some(format!("data:image/png;base64,{}", super::write::base64(&bytes))), None, None),
+            ImageSource::Embedded { width, height, texels } => {
+                let png = encode_png(width, height, &texels)?;
+                if self.buffers.is_empty() {
+                    self.buffers.push(Vec::new());
+                    self.root.buffers.push(json::Buffer {
+                        byte_length: USize64(0),
+                        name: None,
+                        uri: None,
+                        extensions: None,
+                        extras: Default::default(),
+                    });
+                }
+                let bin = &mut self.buffers[0];
+                while !bin.len().is_multiple_of(4) {
+                    bin.push(0);
+                }
+                let offset = bin.len();
+                bin.extend_from_slice(&png);
+                let len = bin.len() as u64;
+                self.root.buffers[0].byte_length = USize64(len);
+                let view = self.root.push(json::buffer::View {
+                    buffer: json::Index::new(0),
+                    byte_length: USize64(png.len() as u64),
+                    byte_offset: Some(USize64(offset as u64)),
+                    byte_stride: None,
+                    name: None,
+                    target: None,
+                    extensions: None,
+                    extras: Default::default(),
+                });
+                (None, Some(view), Some(json::image::MimeType("image/png".into())))
+            }
+        };
+        let source = self.root.push(json::Image { buffer_view, mime_type, name: None, uri, extensions: None, extras: Default::default() });
+        let sampler = sampler.map(|(s, t)| {
+            self.root.push(json::texture::Sampler {
+                mag_filter: None,
+                min_filter: None,
+                name: None,
+                wrap_s: Checked::Valid(s),
+                wrap_t: Checked::Valid(t),
+                extensions: None,
+                extras: Default::default(),
+            })
+        });
+        let texture = self.root.push(json::Texture { name: None, sampler, source, extensions: None, extras: Default::default() });
+        Ok(texture.value())
+    }
+
+    /// Adds a material and returns its index.
+    pub fn add_material(&mut self, material: json::Material) -> usize {
+        self.root.push(material).value()
+    }
+
+    /// Draws primitive `primitive` of mesh `mesh` with material `material` (`None`: glTF's
+    /// default material). Does nothing where there is no such primitive.
+    pub fn set_material(&mut self, mesh: usize, primitive: usize, material: Option<usize>) {
+        if let Some(p) = self.root.meshes.get_mut(mesh).and_then(|m| m.primitives.get_mut(primitive)) {
+            p.material = material.map(|m| json::Index::new(m as u32));
+        }
+    }
+}

@@ -1,5 +1,7 @@
 //! glTF 2.0 in and out: read meshes (glTF or GLB) for tangent generation, write them back with
-//! `TANGENT` added, and [`probe`] a file's primitives from its JSON alone, for planning.
+//! `TANGENT` added, and [`probe`] a file's primitives from its JSON alone, for planning; read each
+//! primitive's material ([`GltfFile::primitive_material`], a [`GltfMaterial`]) and decode the
+//! texture images it names ([`GltfFile::texture_image`]).
 //!
 //! # Conventions
 //! * **UVs.** glTF puts the UV origin at the image's top-left; relief's v grows up the picture.
@@ -36,13 +38,17 @@ use crate::IoError;
 
 mod build;
 mod instances;
+mod material;
 mod probe;
 mod read;
 mod tangents;
 mod write;
 
-pub use build::{IndexFormat, PrimitiveSpec};
+pub use build::{ImageSource, IndexFormat, PrimitiveSpec, encode_png};
 pub use instances::MeshInstance;
+pub use material::{
+    AlphaMode, GltfMaterial, SUPPORTED_EXTENSIONS, Sampler, TextureError, TextureImage, TextureRef, TextureTransform,
+};
 pub use probe::{GltfInfo, PrimitiveInfo, probe};
 pub use tangents::{PrimitiveAction, PrimitiveReport, TangentOptions};
 
@@ -104,6 +110,17 @@ pub enum GltfError {
         /// The cause.
         #[source]
         source: TangentError,
+    },
+    /// A texture a material uses cannot be loaded (a missing or corrupt image).
+    #[error("{material}: texture {texture} cannot be loaded")]
+    Texture {
+        /// The material, as `material M ("name")`.
+        material: String,
+        /// The texture's index.
+        texture: usize,
+        /// Why (it names the image file, or the embedded image).
+        #[source]
+        source: TextureError,
     },
     /// The output's extension is neither `.gltf` nor `.glb`.
     #[error("{}: unknown output format (use .gltf or .glb)", path.display())]

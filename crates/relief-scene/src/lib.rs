@@ -20,6 +20,10 @@
 //! plain float [`Map`]s. [`export()`] writes one scene's maps as PNG/EXR files with a JSON
 //! [`Manifest`] that states every file's channels, encoding, range and conventions.
 //!
+//! [`Model`] opens a glTF file with no scene file: a default camera that frames it, two lights,
+//! and every primitive drawn with its own glTF material (base colour factor and texture, normal
+//! map with its scale); [`model`]'s docs list what of a glTF material is read but not drawn yet.
+//!
 //! Conventions (UV origin, tangent frame, height vs depth, amplitude) are relief-field's.
 //!
 //! # Scene file
@@ -97,6 +101,7 @@ pub mod demo;
 mod error;
 pub mod export;
 pub mod hash;
+pub mod model;
 pub mod plan;
 pub mod product;
 pub mod render;
@@ -106,6 +111,7 @@ pub use bake::{BakeError, Baked, Bakers, Outcome, StageBakers, execute};
 pub use cache::{Cache, CacheUsage, Map, MapShapeError, SizeError, parse_size};
 pub use error::{Cause, SceneError, error_chain, line_column};
 pub use export::{Manifest, export};
+pub use model::{Model, ModelPart};
 pub use plan::{Bake, Features, Plan, Product, Purpose, Recipe, SceneMaps};
 pub use product::{AmbientOcclusionMap, ProductData};
 pub use scene::*;

@@ -25,7 +25,8 @@ pub enum IndexFormat {
 pub struct PrimitiveSpec<'a> {
     /// The mesh (relief's UV convention; quads are split as MikkTSpace splits them).
     pub mesh: &'a Mesh,
-    /// Give it a material with a normal texture (image `normal.png`, UV set 0).
+    /// Give it a material with a normal texture (image `normal.png`, UV set 0); a document none of
+    /// whose primitives asks for it has no material, texture or image.
     pub normal_texture: bool,
     /// How to store the indices.
     pub indices: IndexFormat,
@@ -53,30 +54,34 @@ impl GltfFile {
         let mut f = GltfFile { root: json::Root::default(), buffers: vec![Vec::new()] };
         let buffer = json::Index::new(0);
         let mut bin = Vec::new();
-        let image = root.push(json::Image {
-            buffer_view: None,
-            mime_type: None,
-            name: None,
-            uri: Some("normal.png".into()),
-            extensions: None,
-            extras: Default::default(),
-        });
-        let texture = root.push(json::Texture {
-            name: None,
-            sampler: None,
-            source: image,
-            extensions: None,
-            extras: Default::default(),
-        });
-        let material = root.push(json::Material {
-            normal_texture: Some(json::material::NormalTexture {
-                index: texture,
-                scale: 1.0,
-                tex_coord: 0,
+        // The shared normal-mapped material, only when some primitive uses it (so that indices
+        // of textures and materials a caller adds to a plain file start at 0).
+        let material = prims.iter().any(|p| p.normal_texture).then(|| {
+            let image = root.push(json::Image {
+                buffer_view: None,
+                mime_type: None,
+                name: None,
+                uri: Some("normal.png".into()),
                 extensions: None,
                 extras: Default::default(),
-            }),
-            ..Default::default()
+            });
+            let texture = root.push(json::Texture {
+                name: None,
+                sampler: None,
+                source: image,
+                extensions: None,
+                extras: Default::default(),
+            });
+            root.push(json::Material {
+                normal_texture: Some(json::material::NormalTexture {
+                    index: texture,
+                    scale: 1.0,
+                    tex_coord: 0,
+                    extensions: None,
+                    extras: Default::default(),
+                }),
+                ..Default::default()
+            })
         });
         f.root = root;
         let mut primitives = Vec::new();
@@ -135,7 +140,7 @@ impl GltfFile {
                 extensions: None,
                 extras: Default::default(),
                 indices,
-                material: spec.normal_texture.then_some(material),
+                material: material.filter(|_| spec.normal_texture),
                 mode: Checked::Valid(json::mesh::Mode::Triangles),
                 targets: None,
             });

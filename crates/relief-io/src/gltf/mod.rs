@@ -31,7 +31,9 @@
 
 use std::path::{Path, PathBuf};
 
-use ::gltf::json;
+/// The gltf crate's JSON types, which [`GltfFile::json`], [`GltfFile::json_mut`] and the material
+/// builder take (re-exported so that callers name the very same types).
+pub use ::gltf::json;
 use relief_tangent::TangentError;
 
 use crate::IoError;

@@ -1,0 +1,363 @@
+//! A glTF model opened with no scene file: every primitive drawn with its own material, framed
+//! by a default camera and lit by a default rig.
+//!
+//! [`Model::load`] reads a `.glb` or `.gltf` (embedded or external buffers and images) and
+//! builds one [`ModelPart`] per placed primitive: the mesh where the file's node hierarchy puts
+//! it, and the renderer's [`Material`] made from the primitive's glTF material
+//! ([`relief_io::gltf::GltfMaterial`]). [`Scene::from_gltf`] gives the framing alone (camera,
+//! lights, size) as a checked [`Scene`] whose mesh is the file.
+//!
+//! # What is drawn, and what is not yet
+//! relief's renderer is the lecture's Blinn-Phong with one UV set per mesh; from a glTF
+//! material it draws:
+//! * **base colour**: `baseColorFactor` (linear RGB) times `baseColorTexture` (uploaded as an
+//!   sRGB texture, so the GPU decodes it to linear before the multiply);
+//! * **normal map**: `normalTexture`, read as the OpenGL-convention (`+Y`, green up the image)
+//!   map glTF defines, its `scale` applied to each texel's x and y before renormalising (glTF's
+//!   `normalize((2 c - 1) * (scale, scale, 1))`), with the mip chain relief's renderer filters;
+//! * the sampler's wrap mode of the base colour (else normal) texture, as the material's edge
+//!   rule (the renderer has one edge rule for all maps and both directions).
+//!
+//! Read but **not drawn** (the renderer's [`Material`] has no place for them yet; each one a
+//! material uses is listed in [`Model::notes`], never faked): `occlusionTexture`, `emissiveFactor`
+//! and `emissiveTexture`, metallic-roughness (every material is shaded with Blinn-Phong and the
+//! specular strength and exponent a scene without `[material]` gets; not listed per material),
+//! alpha (`MASK` and `BLEND` draw opaque), `doubleSided` (back faces are culled),
+//! `KHR_texture_transform`, vertex colours (`COLOR_0`), and a texture on a UV set other than the
+//! one the mesh is drawn with (the normal texture's `texCoord`, else `TEXCOORD_0`).
+//!
+//! # Default scene
+//! The camera looks at the centre of the model's world-space bounding box along the diagonal
+//! `(1, 0.6, 1)`, far enough for the bounding sphere to fill the vertical field of view (45°)
+//! with a margin; its near and far planes hug that sphere. Two directional lights (a white key
+//! light over the camera's right shoulder, a dimmer cool fill from the other side) and an
+//! ambient term light it.
+
+use std::path::{Path, PathBuf};
+
+use glam::{Mat4, Vec3};
+use relief_field::Edge;
+use relief_io::Limits;
+use relief_io::gltf::{GltfFile, GltfMaterial, TextureImage};
+use relief_normal::NormalMap;
+use relief_render::{Camera, ColorMap, DrawMesh, Light, Lights, Material, RgbaImage, Renderer, Technique};
+
+use crate::render::RenderSceneError;
+use crate::{MaterialSource, MeshSource, Scene, SceneError, Shadows, TechniqueParams};
+
+/// The default scene's vertical field of view.
+const FOV_Y_DEGREES: f32 = 45.0;
+
+/// One placed primitive of a model with the material it is drawn with.
+#[derive(Debug, Clone)]
+pub struct ModelPart {
+    /// The mesh index in the file.
+    pub mesh_index: usize,
+    /// The primitive index in its mesh.
+    pub primitive: usize,
+    /// The mesh, in its object space.
+    pub mesh: DrawMesh,
+    /// Object to world (the node hierarchy's transform).
+    pub transform: Mat4,
+    /// The material as the file states it.
+    pub gltf_material: GltfMaterial,
+    /// The material relief draws it with.
+    pub material: Material,
+}
+
+/// A glTF model ready to draw: its parts, a default scene, and what of its materials relief
+/// reads but does not draw.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// The default scene: camera, lights, output size, the technique (`normal` where some part
+    /// has a normal map, else `none`).
+    pub scene: Scene,
+    /// Every placed primitive.
+    pub parts: Vec<ModelPart>,
+    /// The extensions the file uses that relief does not read.
+    pub unsupported_extensions: Vec<String>,
+    /// What the materials ask for that relief does not draw yet, one line each, each once
+    /// (e.g. `material 1 ("glass"): alphaMode BLEND is drawn opaque`).
+    pub notes: Vec<String>,
+}
+
+fn bad_file(path: &Path, source: impl Into<crate::Cause>) -> SceneError {
+    SceneError::BadFile { file: path.to_path_buf(), source: source.into() }
+}
+
+/// One primitive loaded once: `(mesh, primitive, its mesh, where the nodes place it)`.
+type Placed = (usize, usize, DrawMesh, Vec<Mat4>);
+
+/// The primitives the file's scene places, each loaded once.
+fn geometry(path: &Path, file: &GltfFile) -> Result<Vec<Placed>, SceneError> {
+    let instances = file.mesh_instances().map_err(|e| bad_file(path, e))?;
+    let mut out = Vec::new();
+    for (m, mesh) in file.json().meshes.iter().enumerate() {
+        let placed: Vec<Mat4> = instances.iter().filter(|i| i.mesh == m).map(|i| i.transform).collect();
+        if placed.is_empty() {
+            continue;
+        }
+        for p in 0..mesh.primitives.len() {
+            // The renderer's loader: the same UV set, tangent rule and flat-normal fallback as a
+            // scene file's `[mesh] gltf`.
+            let draw = DrawMesh::from_gltf(path, m, p).map_err(|e| bad_file(path, e))?;
+            out.push((m, p, draw, placed.clone()));
+        }
+    }
+    if out.is_empty() {
+        return Err(bad_file(path, "the file's scene places none of its meshes"));
+    }
+    Ok(out)
+}
+
+/// The world-space bounding box of the placed parts, `(min, max)`; finite for finite input.
+fn bounds<'a>(parts: impl Iterator<Item = (&'a DrawMesh, &'a Mat4)>) -> (Vec3, Vec3) {
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for (mesh, t) in parts {
+        for v in mesh.vertices() {
+            let p = t.transform_point3(Vec3::from(v.position));
+            if p.is_finite() {
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+    }
+    if lo.cmple(hi).all() { (lo, hi) } else { (Vec3::ZERO, Vec3::ZERO) }
+}
+
+/// A camera on the diagonal that frames the bounds, its planes from the bounding sphere.
+#[must_use]
+pub fn framing_camera(min: Vec3, max: Vec3) -> Camera {
+    let centre = (min + max) * 0.5;
+    let radius = ((max - min).length() * 0.5).max(1e-4);
+    let fov = FOV_Y_DEGREES.to_radians();
+    // The sphere fills the vertical field of view with a 10% margin.
+    let distance = 1.1 * radius / (0.5 * fov).sin();
+    let eye = centre + Vec3::new(1.0, 0.6, 1.0).normalize() * distance;
+    Camera { eye, target: centre, up: Vec3::Y, fov_y: fov, near: (distance - radius) * 0.5, far: (distance + radius) * 1.5 }
+}
+
+/// The default rig: a white key light from above the camera's right, a cool fill from its left,
+/// a dim ambient.
+#[must_use]
+pub fn model_lights() -> Lights {
+    Lights {
+        ambient: Vec3::splat(0.12),
+        lights: vec![
+            Light::Directional { towards: Vec3::new(0.8, 1.0, 0.4).normalize(), color: Vec3::splat(0.9) },
+            Light::Directional { towards: Vec3::new(-1.0, 0.3, 0.6).normalize(), color: Vec3::new(0.25, 0.28, 0.35) },
+        ],
+    }
+}
+
+fn default_scene(path: &Path, min: Vec3, max: Vec3, technique: Technique) -> Result<Scene, SceneError> {
+    let info = relief_io::gltf::probe(path).map_err(|e| bad_file(path, e))?;
+    Ok(Scene {
+        path: path.to_path_buf(),
+        mesh: MeshSource::Gltf { path: path.to_path_buf(), info },
+        material: MaterialSource::default(),
+        technique,
+        params: TechniqueParams::default(),
+        shadows: Shadows::None,
+        lights: model_lights(),
+        camera: framing_camera(min, max),
+        size: crate::scene::DEFAULT_SIZE,
+    })
+}
+
+impl Scene {
+    /// The default scene of a glTF file opened with no scene file: the file as the mesh, a camera
+    /// framing its placed primitives' bounds, two directional lights and an ambient term,
+    /// technique `none` (the file's own materials are [`Model::load`]'s).
+    ///
+    /// # Errors
+    /// [`SceneError::BadFile`] naming the file when it cannot be read or drawn.
+    pub fn from_gltf(path: &Path) -> Result<Scene, SceneError> {
+        let file = GltfFile::read(path).map_err(|e| bad_file(path, e))?;
+        let parts = geometry(path, &file)?;
+        let (min, max) = bounds(parts.iter().flat_map(|(_, _, m, ts)| ts.iter().map(move |t| (m, t))));
+        default_scene(path, min, max, Technique::None)
+    }
+}
+
+/// sRGB RGBA8 texels as the renderer's colour map.
+fn color_map(img: TextureImage) -> Result<ColorMap, relief_render::RenderError> {
+    ColorMap::new(img.width, img.height, img.texels)
+}
+
+/// A glTF normal texture (OpenGL convention, `+Y`: relief's own) as unit normals, x and y
+/// scaled by the material's `scale` before renormalising, as glTF's sampling formula does per
+/// texel.
+fn normal_map(img: &TextureImage, scale: f32) -> Result<NormalMap, relief_normal::NormalError> {
+    let n = img
+        .texels
+        .iter()
+        .map(|t| {
+            let c = |b: u8| 2.0 * f32::from(b) / 255.0 - 1.0;
+            Vec3::new(c(t[0]) * scale, c(t[1]) * scale, c(t[2]))
+        })
+        .collect();
+    NormalMap::new(img.width, img.height, n)
+}
+
+impl Model {
+    /// Reads a glTF or GLB file and makes every placed primitive's material.
+    ///
+    /// # Errors
+    /// [`SceneError::BadFile`] naming the file: it cannot be read, a primitive cannot be drawn,
+    /// or a texture a material uses is missing or corrupt (the message names the material and
+    /// the image file).
+    pub fn load(path: &Path) -> Result<Model, SceneError> {
+        let file = GltfFile::read(path).map_err(|e| bad_file(path, e))?;
+        let geometry = geometry(path, &file)?;
+        let base: PathBuf = path.parent().map_or_else(|| PathBuf::from("."), |p| if p.as_os_str().is_empty() { PathBuf::from(".") } else { p.to_path_buf() });
+        let mut notes: Vec<String> = Vec::new();
+        let mut note = |s: String| {
+            if !notes.contains(&s) {
+                notes.push(s);
+            }
+        };
+        let mut parts = Vec::new();
+        // Each material once, however many primitives share it.
+        let mut made: Vec<(Option<usize>, Material)> = Vec::new();
+        let (min, max) = bounds(geometry.iter().flat_map(|(_, _, m, ts)| ts.iter().map(move |t| (m, t))));
+        for (m, p, mesh, transforms) in geometry {
+            let g = file.primitive_material(m, p).map_err(|e| bad_file(path, e))?;
+            if file.primitive_has_colors(m, p) {
+                note(format!("mesh {m} primitive {p}: COLOR_0 (vertex colours) is not drawn"));
+            }
+            let material = match made.iter().find(|(i, _)| *i == g.index) {
+                Some((_, mat)) => mat.clone(),
+                None => {
+                    let mat = Self::material(&file, &g, &base, &mut note).map_err(|e| bad_file(path, e))?;
+                    made.push((g.index, mat.clone()));
+                    mat
+                }
+            };
+            for transform in transforms {
+                parts.push(ModelPart { mesh_index: m, primitive: p, mesh: mesh.clone(), transform, gltf_material: g.clone(), material: material.clone() });
+            }
+        }
+        let technique = if parts.iter().any(|p| p.material.normal_map.is_some()) { Technique::Normal } else { Technique::None };
+        Ok(Model {
+            scene: default_scene(path, min, max, technique)?,
+            parts,
+            unsupported_extensions: file.unsupported_extensions(),
+            notes,
+        })
+    }
+
+    /// The renderer's material for one glTF material.
+    fn material(
+        file: &GltfFile,
+        g: &GltfMaterial,
+        base: &Path,
+        note: &mut impl FnMut(String),
+    ) -> Result<Material, crate::Cause> {
+        let what = g.describe();
+        let defaults = MaterialSource::default();
+        let [r, gr, b, _] = g.base_color_factor;
+        let mut out = Material {
+            albedo: Vec3::new(r, gr, b),
+            specular: Vec3::splat(defaults.specular),
+            shininess: defaults.shininess,
+            technique: Technique::None,
+            ..Material::default()
+        };
+        let limits = Limits::default();
+        // The UV set the mesh is drawn with (relief-io's loader follows the normal texture's).
+        let drawn_set = g.normal_texture.as_ref().map_or(0, |t| t.tex_coord);
+        let mut edge: Option<Edge> = None;
+        let mut check = |slot: &str, t: &relief_io::gltf::TextureRef, note: &mut dyn FnMut(String)| {
+            if t.uv_set() != drawn_set {
+                note(format!("{what}: {slot} uses TEXCOORD_{}, but the mesh is drawn with TEXCOORD_{drawn_set}", t.uv_set()));
+            }
+            if t.transform.is_some() {
+                note(format!("{what}: {slot}'s KHR_texture_transform is not applied"));
+            }
+            if t.sampler.wrap_s != t.sampler.wrap_t {
+                note(format!("{what}: {slot}'s wrap modes differ; both directions use wrapS"));
+            }
+            edge.get_or_insert(t.sampler.wrap_s);
+        };
+        if let Some(t) = &g.base_color_texture {
+            check("baseColorTexture", t, note);
+            out.albedo_map = Some(color_map(file.texture_image(g, t, Some(base), &limits)?)?);
+        }
+        if let Some(t) = &g.normal_texture {
+            check("normalTexture", t, note);
+            let map = normal_map(&file.texture_image(g, t, Some(base), &limits)?, g.normal_scale)?;
+            // Level 0 of the chain is the map itself; the renderer takes the levels below it.
+            out.normal_mips = map.mip_chain().into_iter().skip(1).collect();
+            out.normal_map = Some(map);
+            out.technique = Technique::Normal;
+        }
+        out.edge = edge.unwrap_or(Edge::Wrap);
+        if g.occlusion_texture.is_some() {
+            note(format!("{what}: occlusionTexture is not drawn"));
+        }
+        // The emissive texture multiplies the factor: a zero factor emits nothing.
+        if g.emissive_factor.iter().any(|&e| e > 0.0) {
+            note(format!("{what}: emission is not drawn"));
+        }
+        match g.alpha_mode {
+            relief_io::gltf::AlphaMode::Opaque => {}
+            relief_io::gltf::AlphaMode::Mask { .. } => note(format!("{what}: alphaMode MASK is drawn opaque")),
+            relief_io::gltf::AlphaMode::Blend => note(format!("{what}: alphaMode BLEND is drawn opaque")),
+        }
+        if g.double_sided {
+            note(format!("{what}: doubleSided is not honoured (back faces are culled)"));
+        }
+        out.validate()?;
+        Ok(out)
+    }
+
+    /// The same model drawn with another technique: `none` (vertex normals only) or `normal`
+    /// (each part with its normal map where it has one). The parallax techniques trace a height
+    /// map, which a glTF material does not carry.
+    ///
+    /// # Errors
+    /// [`SceneError::Conflict`] for any other technique.
+    pub fn with_technique(mut self, technique: Technique) -> Result<Model, SceneError> {
+        match technique {
+            Technique::None | Technique::Normal => {}
+            t => {
+                return Err(SceneError::Conflict {
+                    message: format!(
+                        "{}: technique `{t}` traces a height map, but a glTF material has none; use `none` or `normal`",
+                        self.scene.path.display()
+                    ),
+                });
+            }
+        }
+        self.scene.technique = technique;
+        for p in &mut self.parts {
+            p.material.technique = if technique == Technique::Normal && p.material.normal_map.is_some() { Technique::Normal } else { Technique::None };
+        }
+        Ok(self)
+    }
+
+    /// Uploads every part with its material and draws a `width x height` picture from the
+    /// default scene's camera and lights.
+    ///
+    /// # Errors
+    /// [`RenderSceneError::Render`] as the renderer reports it.
+    pub fn render(&self, renderer: &Renderer, width: u32, height: u32) -> Result<RgbaImage, RenderSceneError> {
+        let mut scene = relief_render::Scene::new(self.scene.camera, self.scene.lights.clone());
+        // Parts of one glTF material share one upload.
+        let mut uploaded: Vec<(Option<usize>, relief_render::GpuMaterial)> = Vec::new();
+        for part in &self.parts {
+            let key = part.gltf_material.index;
+            let gpu = match uploaded.iter().find(|(k, _)| *k == key) {
+                Some((_, g)) => g.clone(),
+                None => {
+                    let g = renderer.upload_material(&part.material)?;
+                    uploaded.push((key, g.clone()));
+                    g
+                }
+            };
+            scene.add(renderer.upload_mesh(&part.mesh)?, gpu, part.transform);
+        }
+        Ok(renderer.render(&scene, width, height)?)
+    }
+}

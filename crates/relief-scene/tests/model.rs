@@ -1,0 +1,241 @@
+//! A glTF model with no scene file: the default camera frames it, each primitive gets its own
+//! material (base colour factor and texture, normal map with its scale), a missing texture is an
+//! error naming the file and the material. The GPU tests are skipped, with a message, without an
+//! adapter (a failure under `RELIEF_REQUIRE_GPU=1`).
+
+use std::path::PathBuf;
+
+use glam::{Vec3, Vec4Swizzles};
+use relief_io::gltf::{GltfFile, ImageSource, PrimitiveSpec, json};
+use relief_render::{RenderError, Renderer, RendererOptions, Technique};
+use relief_scene::{Model, Scene, SceneError, error_chain};
+use relief_tangent::shapes;
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("relief-scene-model-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn renderer(test: &str) -> Option<Renderer> {
+    match Renderer::new(&RendererOptions::default()) {
+        Ok(r) => Some(r),
+        Err(e @ RenderError::NoAdapter { .. }) => {
+            relief_testkit::skip(&format!("SKIPPED {test}: no graphics adapter ({e})"));
+            None
+        }
+        Err(e) => panic!("{test}: renderer creation failed: {e}"),
+    }
+}
+
+/// A unit quad in the XY plane facing +Z, moved along x.
+fn quad(dx: f32) -> relief_tangent::Mesh {
+    let mut m = shapes::plane(1, 1);
+    m.positions.iter_mut().for_each(|p| p[0] += dx);
+    m
+}
+
+fn pbr(factor: [f32; 4], texture: Option<usize>) -> json::material::PbrMetallicRoughness {
+    json::material::PbrMetallicRoughness {
+        base_color_factor: json::material::PbrBaseColorFactor(factor),
+        base_color_texture: texture.map(|t| json::texture::Info {
+            index: json::Index::new(t as u32),
+            tex_coord: 0,
+            extensions: None,
+            extras: Default::default(),
+        }),
+        metallic_factor: json::material::StrengthFactor(0.0),
+        ..Default::default()
+    }
+}
+
+/// Two quads side by side: the left one (x < 0) drawn with material `left`, the right one with
+/// `right`.
+fn two_quads(left: json::Material, right: json::Material, textures: Vec<ImageSource>) -> GltfFile {
+    let (a, b) = (quad(-0.6), quad(0.6));
+    let spec = |m| PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(m) };
+    let mut f = GltfFile::from_primitives(&[spec(&a), spec(&b)]);
+    for t in textures {
+        f.add_texture(t, None).unwrap();
+    }
+    let (l, r) = (f.add_material(left), f.add_material(right));
+    f.set_material(0, 0, Some(l));
+    f.set_material(0, 1, Some(r));
+    f
+}
+
+fn named(name: &str, pbr: json::material::PbrMetallicRoughness) -> json::Material {
+    json::Material { name: Some(name.into()), pbr_metallic_roughness: pbr, ..Default::default() }
+}
+
+#[test]
+fn the_default_camera_frames_every_placed_vertex() {
+    let d = dir("frame");
+    let path = d.join("m.glb");
+    let mut f = two_quads(named("a", pbr([1.0; 4], None)), named("b", pbr([1.0; 4], None)), vec![]);
+    // Move the whole model far from the origin and scale it: the framing must follow the bounds.
+    let root = f.json_mut();
+    root.nodes[0].translation = Some([10.0, -4.0, 3.0]);
+    root.nodes[0].scale = Some([5.0, 5.0, 5.0]);
+    f.write(&path).unwrap();
+    let scene = Scene::from_gltf(&path).unwrap();
+    let cam = scene.camera;
+    let (w, h) = scene.size;
+    let vp = cam.view_projection(w, h);
+    let model = Model::load(&path).unwrap();
+    assert_eq!(model.scene.camera, cam);
+    let mut seen = 0;
+    for part in &model.parts {
+        for v in part.mesh.vertices() {
+            let p = part.transform.transform_point3(Vec3::from(v.position));
+            let clip = vp * p.extend(1.0);
+            let ndc = clip.xyz() / clip.w;
+            assert!(clip.w > 0.0 && ndc.x.abs() < 1.0 && ndc.y.abs() < 1.0 && (0.0..1.0).contains(&ndc.z), "{p} -> {ndc}");
+            let dist = (p - cam.eye).length();
+            assert!(cam.near < dist && dist < cam.far);
+            seen += 1;
+        }
+    }
+    assert_eq!(seen, 8);
+    // The view is diagonal: the eye is off every axis through the target.
+    let dir = (cam.eye - cam.target).normalize();
+    assert!(dir.x > 0.3 && dir.y > 0.2 && dir.z > 0.3, "{dir}");
+    assert_eq!(scene.lights.lights.len(), 2);
+    assert!(scene.lights.ambient.max_element() > 0.0);
+}
+
+#[test]
+fn each_primitive_gets_its_own_material() {
+    let d = dir("materials");
+    let path = d.join("m.glb");
+    // The right quad's normal texture is tilted along +x: (255, 128, 255) is about (1, 0, 1).
+    let mut right = named("blue", pbr([0.2, 0.3, 1.0, 1.0], Some(0)));
+    right.normal_texture = Some(json::material::NormalTexture {
+        index: json::Index::new(1),
+        scale: 0.5,
+        tex_coord: 0,
+        extensions: None,
+        extras: Default::default(),
+    });
+    right.occlusion_texture = Some(json::material::OcclusionTexture {
+        index: json::Index::new(1),
+        strength: json::material::StrengthFactor(0.5),
+        tex_coord: 0,
+        extensions: None,
+        extras: Default::default(),
+    });
+    let mut f = two_quads(
+        named("red", pbr([1.0, 0.0, 0.0, 1.0], None)),
+        right,
+        vec![
+            ImageSource::Embedded { width: 1, height: 1, texels: vec![[10, 200, 30, 255]] },
+            ImageSource::Embedded { width: 2, height: 2, texels: vec![[255, 128, 255, 255]; 4] },
+        ],
+    );
+    f.json_mut().extensions_used = vec!["KHR_materials_sheen".into()];
+    f.write(&path).unwrap();
+    let model = Model::load(&path).unwrap();
+    assert_eq!(model.parts.len(), 2);
+    let (l, r) = (&model.parts[0].material, &model.parts[1].material);
+    assert_eq!(l.albedo, Vec3::new(1.0, 0.0, 0.0));
+    assert!(l.albedo_map.is_none() && l.normal_map.is_none());
+    assert_eq!((l.technique, r.technique), (Technique::None, Technique::Normal));
+    assert_eq!(r.albedo, Vec3::new(0.2, 0.3, 1.0));
+    // The texture's bytes stay sRGB: the renderer uploads them as an sRGB texture.
+    assert_eq!(r.albedo_map.as_ref().unwrap().texels(), [[10, 200, 30, 255]]);
+    // scale 0.5 on x and y before renormalising: (0.5, 0.0039 * 0.5, 1) / |..|.
+    let n = r.normal_map.as_ref().unwrap().as_slice()[0];
+    let c = |b: f32| 2.0 * b / 255.0 - 1.0;
+    let want = Vec3::new(c(255.0) * 0.5, c(128.0) * 0.5, c(255.0)).normalize();
+    assert!((n - want).length() < 1e-5, "{n} vs {want}");
+    // A 2x2 map has one mip level below it.
+    assert_eq!(r.normal_mips.len(), 1);
+    assert_eq!(model.scene.technique, Technique::Normal);
+    assert_eq!(model.unsupported_extensions, ["KHR_materials_sheen"]);
+    assert!(model.notes.iter().any(|n| n.contains("\"blue\"") && n.contains("occlusionTexture")), "{:?}", model.notes);
+    // Techniques that trace heights cannot show a glTF material; none and normal can.
+    assert!(matches!(model.clone().with_technique(Technique::Occlusion), Err(SceneError::Conflict { .. })));
+    let flat = model.with_technique(Technique::None).unwrap();
+    assert!(flat.parts.iter().all(|p| p.material.technique == Technique::None));
+}
+
+#[test]
+fn a_missing_texture_names_the_file_and_the_material() {
+    let d = dir("missing");
+    let path = d.join("m.gltf");
+    let f = two_quads(
+        named("red", pbr([1.0, 0.0, 0.0, 1.0], None)),
+        named("painted", pbr([1.0; 4], Some(0))),
+        vec![ImageSource::Uri("paint.png".into())],
+    );
+    f.write(&path).unwrap();
+    let e = Model::load(&path).unwrap_err();
+    let line = error_chain(&e);
+    assert!(matches!(e, SceneError::BadFile { ref file, .. } if file == &path), "{line}");
+    assert!(line.contains("m.gltf") && line.contains("\"painted\"") && line.contains("paint.png"), "{line}");
+    assert!(!line.contains('\n'));
+    // With the file there, it loads.
+    let png = relief_io::gltf::encode_png(1, 1, &[[255, 255, 255, 255]]).unwrap();
+    std::fs::write(d.join("paint.png"), png).unwrap();
+    assert!(Model::load(&path).is_ok());
+}
+
+/// Mean colour of the pixels that differ from the background, over columns `xs`.
+fn mean_lit(image: &relief_render::RgbaImage, xs: std::ops::Range<u32>) -> (Vec3, usize) {
+    let bg = image.pixel(0, 0);
+    let mut sum = Vec3::ZERO;
+    let mut n = 0;
+    for y in 0..image.height() {
+        for x in xs.clone() {
+            let p = image.pixel(x, y);
+            if p != bg {
+                sum += Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
+                n += 1;
+            }
+        }
+    }
+    (sum / n.max(1) as f32, n)
+}
+
+#[test]
+fn a_base_colour_texture_is_decoded_from_srgb() {
+    let Some(renderer) = renderer("a_base_colour_texture_is_decoded_from_srgb") else { return };
+    let d = dir("srgb");
+    // One model whose quads are linear grey 0.5 by factor; one whose quads are white times an
+    // sRGB texture of 188 (linear 0.5029). Decoded as sRGB they draw alike; read as linear
+    // (0.737) the textured one would be far brighter.
+    let grey = pbr([0.5, 0.5, 0.5, 1.0], None);
+    let by_factor = two_quads(named("a", grey.clone()), named("b", grey), vec![]);
+    let tex = pbr([1.0; 4], Some(0));
+    let by_texture = two_quads(
+        named("a", tex.clone()),
+        named("b", tex),
+        vec![ImageSource::Embedded { width: 1, height: 1, texels: vec![[188, 188, 188, 255]] }],
+    );
+    let draw = |f: &GltfFile, name: &str| {
+        let path = d.join(name);
+        f.write(&path).unwrap();
+        Model::load(&path).unwrap().render(&renderer, 96, 64).unwrap()
+    };
+    let (a, b) = (draw(&by_factor, "factor.glb"), draw(&by_texture, "texture.glb"));
+    let (ma, na) = mean_lit(&a, 0..96);
+    let (mb, nb) = mean_lit(&b, 0..96);
+    eprintln!("factor {ma} ({na} px), texture {mb} ({nb} px) on {}", renderer.adapter_info().summary());
+    assert!(na > 500 && na == nb, "{na} vs {nb}");
+    assert!((ma - mb).abs().max_element() < 2.0, "{ma} vs {mb}");
+}
+
+#[test]
+fn the_left_and_right_primitives_show_their_colours() {
+    let Some(renderer) = renderer("the_left_and_right_primitives_show_their_colours") else { return };
+    let d = dir("colours");
+    let path = d.join("m.glb");
+    let f = two_quads(named("red", pbr([1.0, 0.0, 0.0, 1.0], None)), named("blue", pbr([0.0, 0.0, 1.0, 1.0], None)), vec![]);
+    f.write(&path).unwrap();
+    let image = Model::load(&path).unwrap().render(&renderer, 96, 64).unwrap();
+    let (left, nl) = mean_lit(&image, 0..40);
+    let (right, nr) = mean_lit(&image, 56..96);
+    assert!(nl > 100 && nr > 100, "{nl} {nr}");
+    assert!(left.x > 3.0 * left.z.max(1.0) && right.z > 3.0 * right.x.max(1.0), "left {left}, right {right}");
+}

@@ -76,6 +76,9 @@ pub struct Model {
     pub parts: Vec<ModelPart>,
     /// The extensions the file uses that relief does not read.
     pub unsupported_extensions: Vec<String>,
+    /// The files it was read from: the glTF file, its external buffers and the external images
+    /// its materials use (what no output may replace).
+    pub files: Vec<PathBuf>,
     /// What the materials ask for that relief does not draw yet, one line each, each once
     /// (e.g. `material 1 ("glass"): alphaMode BLEND is drawn opaque`).
     pub notes: Vec<String>,
@@ -239,12 +242,22 @@ impl Model {
             }
         }
         let technique = if parts.iter().any(|p| p.material.normal_map.is_some()) { Technique::Normal } else { Technique::None };
-        Ok(Model {
-            scene: default_scene(path, min, max, technique)?,
-            parts,
-            unsupported_extensions: file.unsupported_extensions(),
-            notes,
-        })
+        let scene = default_scene(path, min, max, technique)?;
+        let mut files = match &scene.mesh {
+            MeshSource::Gltf { info, .. } => info.files.clone(),
+            MeshSource::Primitive(_) => vec![path.to_path_buf()],
+        };
+        for part in &parts {
+            let g = &part.gltf_material;
+            for t in [&g.base_color_texture, &g.normal_texture].into_iter().flatten() {
+                if let Some(f) = file.image_path(t.image, Some(&base))
+                    && !files.contains(&f)
+                {
+                    files.push(f);
+                }
+            }
+        }
+        Ok(Model { scene, parts, unsupported_extensions: file.unsupported_extensions(), files, notes })
     }
 
     /// The renderer's material for one glTF material.

@@ -8,6 +8,7 @@ pub mod cache;
 pub mod demo;
 pub mod height;
 pub mod horizon;
+pub mod model;
 pub mod normal;
 pub mod parallax;
 pub mod plan;

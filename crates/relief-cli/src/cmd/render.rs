@@ -1,5 +1,6 @@
 //! `relief render SCENE -o OUT.png [--size WxH] [--technique T]`: plan a scene, bake what the
-//! cache lacks, draw it on the GPU (or Mesa's software rasteriser) and write the picture.
+//! cache lacks, draw it on the GPU (or Mesa's software rasteriser) and write the picture. A
+//! `.glb` or `.gltf` instead of a scene is drawn with its own materials (`cmd::model`).
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -14,7 +15,7 @@ use crate::error::{CliError, CliResult};
 /// Arguments of `relief render`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The scene file (TOML).
+    /// The scene file (TOML), or a glTF model (.glb, .gltf) to draw with its own materials.
     pub scene: PathBuf,
     /// The PNG to write (written whole or not at all).
     #[arg(short = 'o', long = "output", value_name = "OUT.png")]
@@ -113,6 +114,9 @@ pub fn scene_inputs(scene: &Scene, scene_file: &Path) -> Vec<PathBuf> {
 
 /// Runs `relief render`.
 pub fn run(args: Args) -> CliResult {
+    if crate::cmd::model::is_model(&args.scene) {
+        return crate::cmd::model::render(&args.scene, &args.output, args.size.as_deref(), args.technique.as_deref());
+    }
     let technique = args.technique.as_deref().map(technique_arg).transpose()?;
     let size = args.size.as_deref().map(size_arg).transpose()?;
     let scene = with_technique_arg(Scene::load(&args.scene).map_err(CliError::failed)?, technique)?;

@@ -453,6 +453,19 @@ impl GltfFile {
             .map_err(|source| GltfError::Texture { material: material.describe(), texture: texture.texture, source })
     }
 
+    /// The external file image `index` is read from (its relative URI, percent-decoded, resolved
+    /// against `base`); `None` for an embedded image or a bad index.
+    #[must_use]
+    pub fn image_path(&self, index: usize, base: Option<&Path>) -> Option<PathBuf> {
+        let img = self.root.images.get(index)?;
+        if img.buffer_view.is_some() {
+            return None;
+        }
+        let uri = img.uri.as_deref().filter(|u| !u.starts_with("data:"))?;
+        let rel = percent_decode(uri)?;
+        Some(base.map_or_else(|| PathBuf::from(&rel), |b| b.join(&rel)))
+    }
+
     fn image(&self, index: usize, base: Option<&Path>, limits: &Limits) -> Result<TextureImage, TextureError> {
         let img = self
             .root
@@ -476,8 +489,9 @@ impl GltfFile {
             let bytes = base64_decode(data).ok_or_else(|| embedded("its data URI is not valid base64".into()))?;
             return decode_rgba8(&bytes, limits).map_err(embedded);
         }
-        let rel = percent_decode(uri).ok_or_else(|| TextureError::Malformed { cause: format!("image {index}: its URI is not UTF-8 once percent-decoded") })?;
-        let path: PathBuf = base.map_or_else(|| PathBuf::from(&rel), |b| b.join(&rel));
+        let path = self
+            .image_path(index, base)
+            .ok_or_else(|| TextureError::Malformed { cause: format!("image {index}: its URI is not UTF-8 once percent-decoded") })?;
         let bytes = std::fs::read(&path).map_err(|source| TextureError::File(IoError::read(&path, source)))?;
         decode_rgba8(&bytes, limits).map_err(|cause| TextureError::File(IoError::Decode { path, cause }))
     }

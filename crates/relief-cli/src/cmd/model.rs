@@ -33,6 +33,23 @@ pub fn load(path: &Path, technique: Option<&str>) -> Result<Model, CliError> {
     Ok(model)
 }
 
+/// The scene `relief view MODEL` shows: the model framed by the default camera and lights.
+/// relief-view draws one material for the whole scene, so the model's own materials are not
+/// shown there yet; a line on stderr says so (and lists the extensions relief does not read).
+pub fn view_scene(path: &Path) -> Result<relief_scene::Scene, CliError> {
+    let scene = relief_scene::Scene::from_gltf(path).map_err(CliError::failed)?;
+    let file = relief_io::gltf::GltfFile::read(path).map_err(CliError::failed)?;
+    let unsupported = file.unsupported_extensions();
+    if !unsupported.is_empty() {
+        eprintln!("relief: {} uses extensions relief does not read: {}", path.display(), unsupported.join(", "));
+    }
+    eprintln!(
+        "relief: {}: the viewer draws a model with one grey material for now; `relief render` draws its own materials",
+        path.display()
+    );
+    Ok(scene)
+}
+
 /// `relief render MODEL -o OUT.png [--size WxH] [--technique T]`.
 pub fn render(path: &Path, output: &Path, size: Option<&str>, technique: Option<&str>) -> CliResult {
     let size = size.map(size_arg).transpose()?;

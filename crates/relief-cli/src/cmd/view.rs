@@ -13,7 +13,8 @@ use crate::error::{CliError, CliResult};
 /// Arguments of `relief view`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The scene file (TOML) [default: the demo's normal-mapped bumpy sphere].
+    /// The scene file (TOML), or a glTF model (.glb, .gltf) framed by a default camera and
+    /// lights [default: the demo's normal-mapped bumpy sphere].
     pub scene: Option<PathBuf>,
     /// Window size, e.g. 800x600 [default: the scene's].
     #[arg(long, value_name = "WxH")]
@@ -47,7 +48,11 @@ pub fn run(args: Args) -> CliResult {
     let size = args.size.as_deref().map(size_arg).transpose()?;
     let (scene, title) = match &args.scene {
         Some(path) => {
-            let scene = Scene::load(path).map_err(CliError::failed)?;
+            let scene = if crate::cmd::model::is_model(path) {
+                crate::cmd::model::view_scene(path)?
+            } else {
+                Scene::load(path).map_err(CliError::failed)?
+            };
             let name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
             (scene, name)
         }

@@ -239,3 +239,113 @@ fn the_left_and_right_primitives_show_their_colours() {
     assert!(nl > 100 && nr > 100, "{nl} {nr}");
     assert!(left.x > 3.0 * left.z.max(1.0) && right.z > 3.0 * right.x.max(1.0), "left {left}, right {right}");
 }
+
+/// One half of the mirrored-UV square: x in `[x0, x0 + 1]`, y in `[-1, 1]`, facing +z; `u`
+/// grows along +x (`mirrored`: along -x), `v` along +y.
+fn half(x0: f32, mirrored: bool) -> relief_tangent::Mesh {
+    let xs = [x0, x0 + 1.0, x0 + 1.0, x0];
+    let ys = [-1.0, -1.0, 1.0, 1.0];
+    let us = if mirrored { [1.0, 0.0, 0.0, 1.0] } else { [0.0, 1.0, 1.0, 0.0] };
+    let vs = [0.0, 0.0, 1.0, 1.0];
+    relief_tangent::Mesh {
+        positions: (0..4).map(|k| [xs[k], ys[k], 0.0]).collect(),
+        normals: vec![[0.0, 0.0, 1.0]; 4],
+        uvs: (0..4).map(|k| [us[k], vs[k]]).collect(),
+        indices: vec![0, 1, 2, 0, 2, 3],
+        faces: relief_tangent::Faces::Triangles,
+    }
+}
+
+/// How the mirrored-UV asset states its tangents.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Tangents {
+    /// No `TANGENT`: relief computes MikkTSpace.
+    Computed,
+    /// The exact frames: `(1, 0, 0, 1)` on the plain half, `(-1, 0, 0, -1)` on the mirrored one.
+    Given,
+    /// As given, with w negated on both halves.
+    NegatedW,
+    /// As given, with w negated on the mirrored half only.
+    NegatedMirroredW,
+}
+
+/// In the spirit of Khronos's NormalTangentMirrorTest: a square whose right half has mirrored
+/// UVs (u runs right to left), both halves wearing one normal map that tilts every normal up the
+/// image (+v, here world +y). Lit from above, both halves must be equally bright and brighter
+/// than without the map. The left half is red, the right one green, to tell them apart on
+/// screen. Returns (left red, right green, the same without the normal map), 0..255 means.
+fn mirrored_levels(renderer: &Renderer, d: &std::path::Path, tangents: Tangents) -> (f32, f32, f32) {
+    let (a, b) = (half(-1.0, false), half(0.0, true));
+    let (ta, tb): (Vec<[f32; 4]>, Vec<[f32; 4]>) = match tangents {
+        Tangents::Computed | Tangents::Given => (vec![[1.0, 0.0, 0.0, 1.0]; 4], vec![[-1.0, 0.0, 0.0, -1.0]; 4]),
+        Tangents::NegatedW => (vec![[1.0, 0.0, 0.0, -1.0]; 4], vec![[-1.0, 0.0, 0.0, 1.0]; 4]),
+        Tangents::NegatedMirroredW => (vec![[1.0, 0.0, 0.0, 1.0]; 4], vec![[-1.0, 0.0, 0.0, 1.0]; 4]),
+    };
+    let given = tangents != Tangents::Computed;
+    let spec = |m, t| PrimitiveSpec { normal_texture: false, tangents: given.then_some(t), ..PrimitiveSpec::new(m) };
+    let draw = |normal_mapped: bool, name: &str| -> relief_render::RgbaImage {
+        let mut f = GltfFile::from_primitives(&[spec(&a, &ta[..]), spec(&b, &tb[..])]);
+        // (0, 0.5, 0.87): tilted up the image, the same texel everywhere.
+        let tex = f.add_texture(ImageSource::Embedded { width: 2, height: 2, texels: vec![[128, 191, 238, 255]; 4] }, None).unwrap();
+        for (prim, colour) in [(0, [1.0, 0.0, 0.0, 1.0]), (1, [0.0, 1.0, 0.0, 1.0])] {
+            let mut m = named(if prim == 0 { "plain" } else { "mirrored" }, pbr(colour, None));
+            m.normal_texture = normal_mapped.then(|| json::material::NormalTexture {
+                index: json::Index::new(tex as u32),
+                scale: 1.0,
+                tex_coord: 0,
+                extensions: None,
+                extras: Default::default(),
+            });
+            let k = f.add_material(m);
+            f.set_material(0, prim, Some(k));
+        }
+        let path = d.join(name);
+        f.write(&path).unwrap();
+        let mut model = Model::load(&path).unwrap();
+        // Diffuse only, one light from above and in front: every pixel of a half is lit alike.
+        model.scene.lights = relief_render::Lights {
+            ambient: Vec3::ZERO,
+            lights: vec![relief_render::Light::Directional { towards: Vec3::new(0.0, 1.0, 1.0), color: Vec3::ONE }],
+        };
+        model.parts.iter_mut().for_each(|p| p.material.specular = Vec3::ZERO);
+        model.render(renderer, 96, 64).unwrap()
+    };
+    let mean = |img: &relief_render::RgbaImage| {
+        let (mut r, mut nr, mut g, mut ng) = (0.0, 0, 0.0, 0);
+        for y in 0..img.height() {
+            for x in 0..img.width() {
+                let p = img.pixel(x, y);
+                if p[0] > 40 && p[1] < 20 {
+                    r += p[0] as f32;
+                    nr += 1;
+                } else if p[1] > 40 && p[0] < 20 {
+                    g += p[1] as f32;
+                    ng += 1;
+                }
+            }
+        }
+        assert!(nr > 200 && ng > 200, "{tangents:?}: {nr} red and {ng} green pixels");
+        (r / nr as f32, g / ng as f32)
+    };
+    let (left, right) = mean(&draw(true, &format!("mirror-{tangents:?}.glb")));
+    let (flat_l, flat_r) = mean(&draw(false, &format!("flat-{tangents:?}.glb")));
+    assert!((flat_l - flat_r).abs() < 1.5, "{flat_l} {flat_r}");
+    (left, right, flat_l)
+}
+
+/// The lit side is the same on both halves, and it is the side the map tilts toward.
+fn mirror_holds(left: f32, right: f32, flat: f32) -> bool {
+    (left - right).abs() < 2.0 && left > flat + 15.0 && right > flat + 15.0
+}
+
+#[test]
+fn mirrored_uvs_keep_the_normal_map_lit_side() {
+    let Some(renderer) = renderer("mirrored_uvs_keep_the_normal_map_lit_side") else { return };
+    let d = dir("mirror");
+    for t in [Tangents::Computed, Tangents::Given, Tangents::NegatedW, Tangents::NegatedMirroredW] {
+        let (l, r, flat) = mirrored_levels(&renderer, &d, t);
+        eprintln!("{t:?}: left {l:.1}, right {r:.1}, without the map {flat:.1}");
+        let ok = matches!(t, Tangents::Computed | Tangents::Given);
+        assert_eq!(mirror_holds(l, r, flat), ok, "{t:?}: left {l}, right {r}, flat {flat}");
+    }
+}

@@ -34,12 +34,16 @@ pub struct PrimitiveSpec<'a> {
     pub normals: bool,
     /// Write `TEXCOORD_0`.
     pub uvs: bool,
+    /// Write these as `TANGENT` (one per vertex of `mesh`, glTF's convention: the bitangent
+    /// `cross(normal, xyz) * w` points up the image, relief's `+v`); written only with `normals`
+    /// and when there is one per vertex.
+    pub tangents: Option<&'a [[f32; 4]]>,
 }
 
 impl<'a> PrimitiveSpec<'a> {
     /// A normal-mapped primitive with normals, UVs and 32-bit indices.
     pub fn new(mesh: &'a Mesh) -> Self {
-        Self { mesh, normal_texture: true, indices: IndexFormat::U32, normals: true, uvs: true }
+        Self { mesh, normal_texture: true, indices: IndexFormat::U32, normals: true, uvs: true, tangents: None }
     }
 }
 
@@ -114,6 +118,12 @@ impl GltfFile {
                 corners.iter().for_each(|&i| f32s(&mut nb, &m.normals[i as usize]));
                 let na = f.push_accessor(&mut bin, buffer, nb, corners.len(), ComponentType::F32, Type::Vec3, false, Some(34962));
                 attributes.insert(Checked::Valid(json::mesh::Semantic::Normals), na);
+            }
+            if let Some(t) = spec.tangents.filter(|t| spec.normals && t.len() == m.positions.len()) {
+                let mut tb = Vec::new();
+                corners.iter().for_each(|&i| f32s(&mut tb, &t[i as usize]));
+                let ta = f.push_accessor(&mut bin, buffer, tb, corners.len(), ComponentType::F32, Type::Vec4, false, Some(34962));
+                attributes.insert(Checked::Valid(json::mesh::Semantic::Tangents), ta);
             }
             if spec.uvs {
                 let mut ub = Vec::new();

@@ -16,15 +16,21 @@
 //!   map glTF defines, its `scale` applied to each texel's x and y before renormalising (glTF's
 //!   `normalize((2 c - 1) * (scale, scale, 1))`), with the mip chain relief's renderer filters;
 //! * the sampler's wrap mode of the base colour (else normal) texture, as the material's edge
-//!   rule (the renderer has one edge rule for all maps and both directions).
+//!   rule (the renderer has one edge rule for all maps and both directions);
+//! * `KHR_texture_transform`, applied to the mesh's UVs when the textures drawn (base colour and
+//!   normal) share one transform (exact: the transform is affine, and UVs are interpolated
+//!   linearly); the tangents are then MikkTSpace's for the transformed UVs.
+//!
+//! A primitive without texture coordinates is drawn untextured (its factors only).
 //!
 //! Read but **not drawn** (the renderer's [`Material`] has no place for them yet; each one a
 //! material uses is listed in [`Model::notes`], never faked): `occlusionTexture`, `emissiveFactor`
 //! and `emissiveTexture`, metallic-roughness (every material is shaded with Blinn-Phong and the
 //! specular strength and exponent a scene without `[material]` gets; not listed per material),
-//! alpha (`MASK` and `BLEND` draw opaque), `doubleSided` (back faces are culled),
-//! `KHR_texture_transform`, vertex colours (`COLOR_0`), and a texture on a UV set other than the
-//! one the mesh is drawn with (the normal texture's `texCoord`, else `TEXCOORD_0`).
+//! alpha (`MASK` and `BLEND` draw opaque), `doubleSided` (back faces are culled), texture
+//! transforms that differ between a material's drawn textures, vertex colours (`COLOR_0`), and a
+//! texture on a UV set other than the one the mesh is drawn with (the normal texture's
+//! `texCoord`, else `TEXCOORD_0`).
 //!
 //! # Default scene
 //! The camera looks at the centre of the model's world-space bounding box along the diagonal
@@ -38,7 +44,7 @@ use std::path::{Path, PathBuf};
 use glam::{Mat4, Vec3};
 use relief_field::Edge;
 use relief_io::Limits;
-use relief_io::gltf::{GltfFile, GltfMaterial, TextureImage};
+use relief_io::gltf::{GltfFile, GltfMaterial, TextureImage, TextureTransform};
 use relief_normal::NormalMap;
 use relief_render::{Camera, ColorMap, DrawMesh, Light, Lights, Material, RgbaImage, Renderer, Technique};
 
@@ -88,23 +94,17 @@ fn bad_file(path: &Path, source: impl Into<crate::Cause>) -> SceneError {
     SceneError::BadFile { file: path.to_path_buf(), source: source.into() }
 }
 
-/// One primitive loaded once: `(mesh, primitive, its mesh, where the nodes place it)`.
-type Placed = (usize, usize, DrawMesh, Vec<Mat4>);
+/// Where the file's scene places one primitive: `(mesh, primitive, object-to-world transforms)`.
+type Placed = (usize, usize, Vec<Mat4>);
 
-/// The primitives the file's scene places, each loaded once.
-fn geometry(path: &Path, file: &GltfFile) -> Result<Vec<Placed>, SceneError> {
+/// The primitives the file's scene places.
+fn placements(path: &Path, file: &GltfFile) -> Result<Vec<Placed>, SceneError> {
     let instances = file.mesh_instances().map_err(|e| bad_file(path, e))?;
     let mut out = Vec::new();
     for (m, mesh) in file.json().meshes.iter().enumerate() {
         let placed: Vec<Mat4> = instances.iter().filter(|i| i.mesh == m).map(|i| i.transform).collect();
-        if placed.is_empty() {
-            continue;
-        }
-        for p in 0..mesh.primitives.len() {
-            // The renderer's loader: the same UV set, tangent rule and flat-normal fallback as a
-            // scene file's `[mesh] gltf`.
-            let draw = DrawMesh::from_gltf(path, m, p).map_err(|e| bad_file(path, e))?;
-            out.push((m, p, draw, placed.clone()));
+        if !placed.is_empty() {
+            out.extend((0..mesh.primitives.len()).map(|p| (m, p, placed.clone())));
         }
     }
     if out.is_empty() {
@@ -113,19 +113,67 @@ fn geometry(path: &Path, file: &GltfFile) -> Result<Vec<Placed>, SceneError> {
     Ok(out)
 }
 
-/// The world-space bounding box of the placed parts, `(min, max)`; finite for finite input.
-fn bounds<'a>(parts: impl Iterator<Item = (&'a DrawMesh, &'a Mat4)>) -> (Vec3, Vec3) {
-    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for (mesh, t) in parts {
-        for v in mesh.vertices() {
-            let p = t.transform_point3(Vec3::from(v.position));
-            if p.is_finite() {
-                lo = lo.min(p);
-                hi = hi.max(p);
-            }
+/// One primitive as the renderer draws it, from the file parsed once, with the same rules as
+/// relief-render's `DrawMesh::from_gltf` (the UV set of the normal texture, flat normals where
+/// `NORMAL` is missing, the file's `TANGENT`s where it has them, else MikkTSpace), and two
+/// more for models: a primitive without UVs is drawn untextured (UVs all 0), and a texture
+/// transform is applied to the UVs, the tangents then computed for the transformed UVs (the
+/// file's were made for the untransformed ones). Returns the mesh and whether it had UVs.
+fn draw_mesh(
+    path: &Path,
+    file: &GltfFile,
+    m: usize,
+    p: usize,
+    uv_transform: Option<&TextureTransform>,
+) -> Result<(DrawMesh, bool), SceneError> {
+    let bad = |e: relief_io::gltf::GltfError| bad_file(path, e);
+    let (mut mesh, source, has_uv) = file.primitive_mesh_or_blank_uvs(m, p).map_err(bad)?;
+    if let Some(t) = uv_transform.filter(|_| has_uv) {
+        // The transform is stated in glTF's UVs (v down the image): convert there and back.
+        for uv in &mut mesh.uvs {
+            let [u, v] = t.apply([uv[0], 1.0 - uv[1]]);
+            *uv = [u, 1.0 - v];
         }
     }
-    if lo.cmple(hi).all() { (lo, hi) } else { (Vec3::ZERO, Vec3::ZERO) }
+    let given = if has_uv && uv_transform.is_none() { file.primitive_tangents(m, p).map_err(bad)? } else { None };
+    let draw = match given {
+        Some(t) => {
+            let per_vertex: Option<Vec<[f32; 4]>> = source.iter().map(|&k| t.get(k as usize).copied()).collect();
+            let per_vertex = per_vertex.ok_or_else(|| bad_file(path, format!("mesh {m} primitive {p}: TANGENT is shorter than the vertices")))?;
+            DrawMesh::from_tangent_mesh_with_tangents(&mesh, &per_vertex)
+        }
+        None => DrawMesh::from_tangent_mesh(&mesh),
+    };
+    Ok((draw.map_err(|e| bad_file(path, e))?, has_uv))
+}
+
+/// Grows the bounding box `(min, max)` by the finite points of `positions` under `t`.
+fn grow(b: &mut (Vec3, Vec3), positions: impl Iterator<Item = [f32; 3]>, t: &Mat4) {
+    for q in positions {
+        let q = t.transform_point3(Vec3::from(q));
+        if q.is_finite() {
+            b.0 = b.0.min(q);
+            b.1 = b.1.max(q);
+        }
+    }
+}
+
+/// An empty box for [`grow`]; a box still empty afterwards is the origin.
+const EMPTY: (Vec3, Vec3) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+
+fn settled(b: (Vec3, Vec3)) -> (Vec3, Vec3) {
+    if b.0.cmple(b.1).all() { b } else { (Vec3::ZERO, Vec3::ZERO) }
+}
+
+/// The one `KHR_texture_transform` of the textures relief draws (base colour and normal), to
+/// apply to the mesh's UVs; `Err` when they differ (none can then be applied to one UV set).
+fn common_transform(g: &GltfMaterial) -> Result<Option<TextureTransform>, ()> {
+    let drawn: Vec<Option<TextureTransform>> = [&g.base_color_texture, &g.normal_texture].into_iter().flatten().map(|t| t.transform).collect();
+    match drawn.split_first() {
+        None => Ok(None),
+        Some((first, rest)) if rest.iter().all(|t| t == first) => Ok(*first),
+        Some(_) => Err(()),
+    }
 }
 
 /// A camera on the diagonal that frames the bounds, its planes from the bounding sphere.
@@ -177,8 +225,12 @@ impl Scene {
     /// [`SceneError::BadFile`] naming the file when it cannot be read or drawn.
     pub fn from_gltf(path: &Path) -> Result<Scene, SceneError> {
         let file = GltfFile::read(path).map_err(|e| bad_file(path, e))?;
-        let parts = geometry(path, &file)?;
-        let (min, max) = bounds(parts.iter().flat_map(|(_, _, m, ts)| ts.iter().map(move |t| (m, t))));
+        let mut b = EMPTY;
+        for (m, p, transforms) in placements(path, &file)? {
+            let (mesh, _, _) = file.primitive_mesh_or_blank_uvs(m, p).map_err(|e| bad_file(path, e))?;
+            transforms.iter().for_each(|t| grow(&mut b, mesh.positions.iter().copied(), t));
+        }
+        let (min, max) = settled(b);
         default_scene(path, min, max, Technique::None)
     }
 }
@@ -212,7 +264,6 @@ impl Model {
     /// the image file).
     pub fn load(path: &Path) -> Result<Model, SceneError> {
         let file = GltfFile::read(path).map_err(|e| bad_file(path, e))?;
-        let geometry = geometry(path, &file)?;
         let base: PathBuf = path.parent().map_or_else(|| PathBuf::from("."), |p| if p.as_os_str().is_empty() { PathBuf::from(".") } else { p.to_path_buf() });
         let mut notes: Vec<String> = Vec::new();
         let mut note = |s: String| {
@@ -221,26 +272,34 @@ impl Model {
             }
         };
         let mut parts = Vec::new();
-        // Each material once, however many primitives share it.
-        let mut made: Vec<(Option<usize>, Material)> = Vec::new();
-        let (min, max) = bounds(geometry.iter().flat_map(|(_, _, m, ts)| ts.iter().map(move |t| (m, t))));
-        for (m, p, mesh, transforms) in geometry {
+        // Each material once, however many primitives share it (with or without UVs).
+        let mut made: Vec<((Option<usize>, bool), Material)> = Vec::new();
+        let mut b = EMPTY;
+        for (m, p, transforms) in placements(path, &file)? {
             let g = file.primitive_material(m, p).map_err(|e| bad_file(path, e))?;
             if file.primitive_has_colors(m, p) {
                 note(format!("mesh {m} primitive {p}: COLOR_0 (vertex colours) is not drawn"));
             }
-            let material = match made.iter().find(|(i, _)| *i == g.index) {
+            let uv_transform = common_transform(&g);
+            let (mesh, has_uv) = draw_mesh(path, &file, m, p, uv_transform.ok().flatten().as_ref())?;
+            if !has_uv {
+                note(format!("mesh {m} primitive {p}: has no texture coordinates; drawn without textures"));
+            }
+            let key = (g.index, has_uv);
+            let material = match made.iter().find(|(k, _)| *k == key) {
                 Some((_, mat)) => mat.clone(),
                 None => {
-                    let mat = Self::material(&file, &g, &base, &mut note).map_err(|e| bad_file(path, e))?;
-                    made.push((g.index, mat.clone()));
+                    let mat = Self::material(&file, &g, has_uv, uv_transform.is_ok(), &base, &mut note).map_err(|e| bad_file(path, e))?;
+                    made.push((key, mat.clone()));
                     mat
                 }
             };
             for transform in transforms {
+                grow(&mut b, mesh.vertices().iter().map(|v| v.position), &transform);
                 parts.push(ModelPart { mesh_index: m, primitive: p, mesh: mesh.clone(), transform, gltf_material: g.clone(), material: material.clone() });
             }
         }
+        let (min, max) = settled(b);
         let technique = if parts.iter().any(|p| p.material.normal_map.is_some()) { Technique::Normal } else { Technique::None };
         let scene = default_scene(path, min, max, technique)?;
         let mut files = match &scene.mesh {
@@ -264,6 +323,8 @@ impl Model {
     fn material(
         file: &GltfFile,
         g: &GltfMaterial,
+        has_uv: bool,
+        transform_applied: bool,
         base: &Path,
         note: &mut impl FnMut(String),
     ) -> Result<Material, crate::Cause> {
@@ -285,19 +346,19 @@ impl Model {
             if t.uv_set() != drawn_set {
                 note(format!("{what}: {slot} uses TEXCOORD_{}, but the mesh is drawn with TEXCOORD_{drawn_set}", t.uv_set()));
             }
-            if t.transform.is_some() {
-                note(format!("{what}: {slot}'s KHR_texture_transform is not applied"));
+            if t.transform.is_some() && !transform_applied {
+                note(format!("{what}: its textures' KHR_texture_transforms differ; none is applied"));
             }
             if t.sampler.wrap_s != t.sampler.wrap_t {
                 note(format!("{what}: {slot}'s wrap modes differ; both directions use wrapS"));
             }
             edge.get_or_insert(t.sampler.wrap_s);
         };
-        if let Some(t) = &g.base_color_texture {
+        if let Some(t) = g.base_color_texture.as_ref().filter(|_| has_uv) {
             check("baseColorTexture", t, note);
             out.albedo_map = Some(color_map(file.texture_image(g, t, Some(base), &limits)?)?);
         }
-        if let Some(t) = &g.normal_texture {
+        if let Some(t) = g.normal_texture.as_ref().filter(|_| has_uv) {
             check("normalTexture", t, note);
             let map = normal_map(&file.texture_image(g, t, Some(base), &limits)?, g.normal_scale)?;
             // Level 0 of the chain is the map itself; the renderer takes the levels below it.

@@ -349,3 +349,96 @@ fn mirrored_uvs_keep_the_normal_map_lit_side() {
         assert_eq!(mirror_holds(l, r, flat), ok, "{t:?}: left {l}, right {r}, flat {flat}");
     }
 }
+
+#[test]
+fn model_meshes_are_the_renderers_gltf_meshes() {
+    let d = dir("same-mesh");
+    let (a, b) = (half(-1.0, false), half(0.0, true));
+    let (ta, tb) = (vec![[1.0, 0.0, 0.0, 1.0]; 4], vec![[-1.0, 0.0, 0.0, -1.0]; 4]);
+    for given in [false, true] {
+        let spec = |m, t| PrimitiveSpec { tangents: given.then_some(t), ..PrimitiveSpec::new(m) };
+        let path = d.join(format!("m-{given}.glb"));
+        let mut f = GltfFile::from_primitives(&[spec(&a, &ta[..]), spec(&b, &tb[..])]);
+        // No material: the loader's UV set and tangent rule alone.
+        f.set_material(0, 0, None);
+        f.set_material(0, 1, None);
+        f.write(&path).unwrap();
+        let model = Model::load(&path).unwrap();
+        for part in &model.parts {
+            let want = relief_render::DrawMesh::from_gltf(&path, part.mesh_index, part.primitive).unwrap();
+            assert_eq!(part.mesh, want, "given tangents: {given}");
+        }
+    }
+}
+
+/// A square with UVs 0..1 and material `m` using texture 0 as its base colour, `transform` on it.
+fn transformed_square(d: &std::path::Path, name: &str, transform: Option<&str>, texels: Vec<[u8; 4]>, uvs: bool) -> PathBuf {
+    let sq = quad(0.0);
+    let mut f = GltfFile::from_primitives(&[PrimitiveSpec { normal_texture: false, uvs, ..PrimitiveSpec::new(&sq) }]);
+    let width = texels.len() as u32;
+    f.add_texture(ImageSource::Embedded { width, height: 1, texels }, Some((json::texture::WrappingMode::ClampToEdge, json::texture::WrappingMode::ClampToEdge)))
+        .unwrap();
+    let mut p = pbr([1.0; 4], Some(0));
+    if let (Some(t), Some(info)) = (transform, p.base_color_texture.as_mut()) {
+        info.extensions = Some(json::extensions::texture::Info {
+            texture_transform: Some(json::deserialize::from_str(t).unwrap()),
+            others: Default::default(),
+        });
+    }
+    let k = f.add_material(named("moved", p));
+    f.set_material(0, 0, Some(k));
+    f.json_mut().extensions_used = vec!["KHR_texture_transform".into()];
+    let path = d.join(name);
+    f.write(&path).unwrap();
+    path
+}
+
+#[test]
+fn a_texture_transform_moves_the_uvs_as_the_extension_says() {
+    let d = dir("transform-uvs");
+    let t = r#"{"offset":[0.5,0.25],"rotation":0.4,"scale":[0.5,2.0]}"#;
+    let plain = Model::load(&transformed_square(&d, "plain.glb", None, vec![[255; 4]], true)).unwrap();
+    let moved = Model::load(&transformed_square(&d, "moved.glb", Some(t), vec![[255; 4]], true)).unwrap();
+    assert!(moved.unsupported_extensions.is_empty(), "{:?}", moved.unsupported_extensions);
+    let (s, c) = 0.4f32.sin_cos();
+    for (p, m) in plain.parts[0].mesh.vertices().iter().zip(moved.parts[0].mesh.vertices()) {
+        assert_eq!(p.position, m.position);
+        // In glTF's UVs (v down): scale, rotate by the extension's matrix, offset.
+        let (x, y) = (p.uv[0] * 0.5, (1.0 - p.uv[1]) * 2.0);
+        let want = [c * x + s * y + 0.5, 1.0 - (-s * x + c * y + 0.25)];
+        assert!((m.uv[0] - want[0]).abs() < 1e-5 && (m.uv[1] - want[1]).abs() < 1e-5, "{:?} vs {want:?}", m.uv);
+    }
+    assert!(moved.notes.iter().all(|n| !n.contains("texture_transform")), "{:?}", moved.notes);
+}
+
+#[test]
+fn a_primitive_without_uvs_is_drawn_untextured() {
+    let d = dir("no-uvs");
+    let model = Model::load(&transformed_square(&d, "bare.glb", None, vec![[255, 0, 0, 255]], false)).unwrap();
+    assert_eq!(model.parts.len(), 1);
+    assert!(model.parts[0].material.albedo_map.is_none());
+    assert!(model.notes.iter().any(|n| n.contains("no texture coordinates")), "{:?}", model.notes);
+}
+
+#[test]
+fn a_texture_transform_picks_the_part_of_the_texture_it_names() {
+    let Some(renderer) = renderer("a_texture_transform_picks_the_part_of_the_texture_it_names") else { return };
+    let d = dir("transform-gpu");
+    // Red on the left half of the image, blue on the right; the transform maps the square's UVs
+    // onto the right half (u' = 0.5 u + 0.5), so the square shows (almost) only blue.
+    let texels = vec![[255, 0, 0, 255], [255, 0, 0, 255], [0, 0, 255, 255], [0, 0, 255, 255]];
+    // (red-dominant, blue-dominant) pixel counts.
+    let draw = |name: &str, t: Option<&str>| {
+        let model = Model::load(&transformed_square(&d, name, t, texels.clone(), true)).unwrap();
+        let img = model.render(&renderer, 96, 64).unwrap();
+        let px: Vec<[u8; 4]> = (0..96 * 64).map(|k| img.pixel(k % 96, k / 96)).collect();
+        let red = px.iter().filter(|p| p[0] > 60 && u32::from(p[0]) > 2 * u32::from(p[2])).count();
+        let blue = px.iter().filter(|p| p[2] > 60 && u32::from(p[2]) > 2 * u32::from(p[0])).count();
+        (red, blue)
+    };
+    let plain = draw("plain.glb", None);
+    let moved = draw("moved.glb", Some(r#"{"offset":[0.5,0.0],"scale":[0.5,1.0]}"#));
+    eprintln!("(red, blue) pixels: without the transform {plain:?}, with it {moved:?}");
+    assert!(plain.0 > 200 && plain.1 > 200, "{plain:?}");
+    assert!(moved.0 * 20 < moved.1 && moved.1 > plain.1 + plain.0 / 2, "{moved:?}");
+}

@@ -243,6 +243,16 @@ impl GltfFile {
     /// missing, the vertices then split per corner), with the vertex of the file each vertex
     /// comes from. Only triangle-list primitives are supported.
     pub fn primitive_mesh(&self, mesh: usize, primitive: usize) -> Result<(Mesh, Vec<u32>), GltfError> {
+        self.primitive_mesh_with(mesh, primitive, true).map(|(m, s, _)| (m, s))
+    }
+
+    /// As [`GltfFile::primitive_mesh`], but a primitive without the UV set gets `(0, 0)` at every
+    /// vertex instead of an error (for drawing it untextured); the flag says whether it had UVs.
+    pub fn primitive_mesh_or_blank_uvs(&self, mesh: usize, primitive: usize) -> Result<(Mesh, Vec<u32>, bool), GltfError> {
+        self.primitive_mesh_with(mesh, primitive, false)
+    }
+
+    fn primitive_mesh_with(&self, mesh: usize, primitive: usize, need_uv: bool) -> Result<(Mesh, Vec<u32>, bool), GltfError> {
         let name = prim_name(&self.root, mesh, primitive);
         let bad = |cause: &str| GltfError::Malformed { prim: name.clone(), cause: cause.to_string() };
         let p = self.root.meshes.get(mesh).and_then(|m| m.primitives.get(primitive)).ok_or_else(|| bad("no such primitive"))?;
@@ -255,12 +265,19 @@ impl GltfFile {
             return Err(bad("POSITION is not float VEC3"));
         }
         let set = self.normal_uv_set(p).1;
-        let uv = attr(json::mesh::Semantic::TexCoords(set)).ok_or_else(|| GltfError::NoUvs { prim: name.clone(), set })?;
-        let uv = self.raw(&name, uv)?;
         let nv = pos.count;
-        if uv.count != nv || uv.n != 2 {
-            return Err(bad("TEXCOORD does not match POSITION"));
-        }
+        let uv = match attr(json::mesh::Semantic::TexCoords(set)) {
+            Some(uv) => {
+                let uv = self.raw(&name, uv)?;
+                if uv.count != nv || uv.n != 2 {
+                    return Err(bad("TEXCOORD does not match POSITION"));
+                }
+                Some(uv)
+            }
+            None if need_uv => return Err(GltfError::NoUvs { prim: name.clone(), set }),
+            None => None,
+        };
+        let has_uv = uv.is_some();
         let indices: Vec<u32> = match p.indices {
             Some(i) => {
                 let r = self.raw(&name, i)?;
@@ -276,7 +293,10 @@ impl GltfFile {
             return Err(bad(&format!("index {i} is out of range ({nv} vertices)")));
         }
         let positions: Vec<[f32; 3]> = (0..nv).map(|i| [pos.get(i, 0), pos.get(i, 1), pos.get(i, 2)]).collect();
-        let uvs: Vec<[f32; 2]> = (0..nv).map(|i| [uv.get(i, 0), 1.0 - uv.get(i, 1)]).collect();
+        let uvs: Vec<[f32; 2]> = match &uv {
+            Some(uv) => (0..nv).map(|i| [uv.get(i, 0), 1.0 - uv.get(i, 1)]).collect(),
+            None => vec![[0.0, 0.0]; nv],
+        };
         match attr(json::mesh::Semantic::Normals) {
             Some(n) => {
                 let n = self.raw(&name, n)?;
@@ -284,7 +304,7 @@ impl GltfFile {
                     return Err(bad("NORMAL does not match POSITION"));
                 }
                 let normals = (0..nv).map(|i| [n.get(i, 0), n.get(i, 1), n.get(i, 2)]).collect();
-                Ok((Mesh { positions, normals, uvs, indices, faces: Faces::Triangles }, (0..nv as u32).collect()))
+                Ok((Mesh { positions, normals, uvs, indices, faces: Faces::Triangles }, (0..nv as u32).collect(), has_uv))
             }
             None => {
                 // Flat normals: every corner becomes its own vertex.
@@ -299,7 +319,7 @@ impl GltfFile {
                     }
                 }
                 m.indices = (0..indices.len() as u32).collect();
-                Ok((m, indices))
+                Ok((m, indices, has_uv))
             }
         }
     }

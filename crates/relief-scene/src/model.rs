@@ -21,7 +21,8 @@
 //!   normal) share one transform (exact: the transform is affine, and UVs are interpolated
 //!   linearly); the tangents are then MikkTSpace's for the transformed UVs.
 //!
-//! A primitive without texture coordinates is drawn untextured (its factors only).
+//! A primitive without texture coordinates is drawn untextured (its factors only); one that is
+//! not a triangle list (points, lines, strips, fans) is not drawn, and said in [`Model::notes`].
 //!
 //! Read but **not drawn** (the renderer's [`Material`] has no place for them yet; each one a
 //! material uses is listed in [`Model::notes`], never faked): `occlusionTexture`, `emissiveFactor`
@@ -44,7 +45,7 @@ use std::path::{Path, PathBuf};
 use glam::{Mat4, Vec3};
 use relief_field::Edge;
 use relief_io::Limits;
-use relief_io::gltf::{GltfFile, GltfMaterial, TextureImage, TextureTransform};
+use relief_io::gltf::{GltfFile, GltfMaterial, TextureImage, TextureTransform, json};
 use relief_normal::NormalMap;
 use relief_render::{Camera, ColorMap, DrawMesh, Light, Lights, Material, RgbaImage, Renderer, Technique};
 
@@ -97,18 +98,26 @@ fn bad_file(path: &Path, source: impl Into<crate::Cause>) -> SceneError {
 /// Where the file's scene places one primitive: `(mesh, primitive, object-to-world transforms)`.
 type Placed = (usize, usize, Vec<Mat4>);
 
-/// The primitives the file's scene places.
-fn placements(path: &Path, file: &GltfFile) -> Result<Vec<Placed>, SceneError> {
+/// The triangle-list primitives the file's scene places; the others are said in `skipped`.
+fn placements(path: &Path, file: &GltfFile, skipped: &mut Vec<String>) -> Result<Vec<Placed>, SceneError> {
     let instances = file.mesh_instances().map_err(|e| bad_file(path, e))?;
     let mut out = Vec::new();
     for (m, mesh) in file.json().meshes.iter().enumerate() {
         let placed: Vec<Mat4> = instances.iter().filter(|i| i.mesh == m).map(|i| i.transform).collect();
-        if !placed.is_empty() {
-            out.extend((0..mesh.primitives.len()).map(|p| (m, p, placed.clone())));
+        if placed.is_empty() {
+            continue;
+        }
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            // Points and lines have no surface to shade; strips and fans are not read yet.
+            if prim.mode == json::validation::Checked::Valid(json::mesh::Mode::Triangles) {
+                out.push((m, p, placed.clone()));
+            } else {
+                skipped.push(format!("mesh {m} primitive {p}: not a triangle list; not drawn"));
+            }
         }
     }
     if out.is_empty() {
-        return Err(bad_file(path, "the file's scene places none of its meshes"));
+        return Err(bad_file(path, "the file's scene places no triangle-list primitive"));
     }
     Ok(out)
 }
@@ -226,7 +235,7 @@ impl Scene {
     pub fn from_gltf(path: &Path) -> Result<Scene, SceneError> {
         let file = GltfFile::read(path).map_err(|e| bad_file(path, e))?;
         let mut b = EMPTY;
-        for (m, p, transforms) in placements(path, &file)? {
+        for (m, p, transforms) in placements(path, &file, &mut Vec::new())? {
             let (mesh, _, _) = file.primitive_mesh_or_blank_uvs(m, p).map_err(|e| bad_file(path, e))?;
             transforms.iter().for_each(|t| grow(&mut b, mesh.positions.iter().copied(), t));
         }
@@ -275,7 +284,10 @@ impl Model {
         // Each material once, however many primitives share it (with or without UVs).
         let mut made: Vec<((Option<usize>, bool), Material)> = Vec::new();
         let mut b = EMPTY;
-        for (m, p, transforms) in placements(path, &file)? {
+        let mut skipped = Vec::new();
+        let placed = placements(path, &file, &mut skipped)?;
+        skipped.into_iter().for_each(&mut note);
+        for (m, p, transforms) in placed {
             let g = file.primitive_material(m, p).map_err(|e| bad_file(path, e))?;
             if file.primitive_has_colors(m, p) {
                 note(format!("mesh {m} primitive {p}: COLOR_0 (vertex colours) is not drawn"));

@@ -442,3 +442,21 @@ fn a_texture_transform_picks_the_part_of_the_texture_it_names() {
     assert!(plain.0 > 200 && plain.1 > 200, "{plain:?}");
     assert!(moved.0 * 20 < moved.1 && moved.1 > plain.1 + plain.0 / 2, "{moved:?}");
 }
+
+#[test]
+fn a_line_primitive_is_skipped_and_said() {
+    let d = dir("lines");
+    let path = d.join("m.glb");
+    let mut f = two_quads(named("a", pbr([1.0; 4], None)), named("b", pbr([1.0; 4], None)), vec![]);
+    f.json_mut().meshes[0].primitives[1].mode = json::validation::Checked::Valid(json::mesh::Mode::Lines);
+    f.write(&path).unwrap();
+    let model = Model::load(&path).unwrap();
+    assert_eq!(model.parts.len(), 1);
+    assert!(model.notes.iter().any(|n| n.contains("primitive 1: not a triangle list")), "{:?}", model.notes);
+    // Only lines: nothing to draw is an error naming the file.
+    f.json_mut().meshes[0].primitives[0].mode = json::validation::Checked::Valid(json::mesh::Mode::Lines);
+    f.write(&path).unwrap();
+    let e = Model::load(&path).unwrap_err();
+    assert!(error_chain(&e).contains("m.glb") && error_chain(&e).contains("no triangle-list primitive"), "{}", error_chain(&e));
+    assert!(Scene::from_gltf(&path).is_err());
+}

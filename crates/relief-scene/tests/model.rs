@@ -460,3 +460,36 @@ fn a_line_primitive_is_skipped_and_said() {
     assert!(error_chain(&e).contains("m.glb") && error_chain(&e).contains("no triangle-list primitive"), "{}", error_chain(&e));
     assert!(Scene::from_gltf(&path).is_err());
 }
+
+#[test]
+fn the_top_of_the_image_shows_at_the_top_of_the_model() {
+    let Some(renderer) = renderer("the_top_of_the_image_shows_at_the_top_of_the_model") else { return };
+    let d = dir("upright");
+    // Written by relief-io's raster writer (not the glTF builder): the file's top row is red,
+    // its bottom row blue. glTF puts the image's top-left at UV (0, 0), the quad's top edge.
+    let mut r = relief_io::Raster::new(1, 2, 3).unwrap();
+    r.data = vec![0.0, 0.0, 1.0, 1.0, 0.0, 0.0];
+    relief_io::write_raster(&d.join("upright.png"), &r, relief_io::Encoding::U8).unwrap();
+    let sq = quad(0.0);
+    let mut f = GltfFile::from_primitives(&[PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(&sq) }]);
+    let t = f.add_texture(ImageSource::Uri("upright.png".into()), None).unwrap();
+    let k = f.add_material(named("upright", pbr([1.0; 4], Some(t))));
+    f.set_material(0, 0, Some(k));
+    f.write(&d.join("m.gltf")).unwrap();
+    let img = Model::load(&d.join("m.gltf")).unwrap().render(&renderer, 64, 64).unwrap();
+    let (mut red, mut blue) = ((0.0, 0), (0.0, 0));
+    for y in 0..64 {
+        for x in 0..64 {
+            let p = img.pixel(x, y);
+            if p[0] > 60 && u32::from(p[0]) > 2 * u32::from(p[2]) {
+                red = (red.0 + y as f32, red.1 + 1);
+            } else if p[2] > 60 && u32::from(p[2]) > 2 * u32::from(p[0]) {
+                blue = (blue.0 + y as f32, blue.1 + 1);
+            }
+        }
+    }
+    assert!(red.1 > 100 && blue.1 > 100, "{red:?} {blue:?}");
+    let (ry, by) = (red.0 / red.1 as f32, blue.0 / blue.1 as f32);
+    // Picture rows grow downwards: red (the image's top) sits above blue.
+    assert!(ry + 5.0 < by, "red at row {ry}, blue at row {by}");
+}

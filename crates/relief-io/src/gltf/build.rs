@@ -263,7 +263,7 @@ pub enum ImageSource {
 /// `texels` (row 0 at `v = 0`) as PNG bytes, rows flipped to the image's top-first order.
 ///
 /// # Errors
-/// [`IoError::Decode`] naming `(generated image)` when the texel count is not `width * height`.
+/// [`IoError::Decode`](crate::IoError::Decode) naming `(generated image)` when the texel count is not `width * height`.
 pub fn encode_png(width: u32, height: u32, texels: &[[u8; 4]]) -> Result<Vec<u8>, crate::IoError> {
     let bad = |cause: String| crate::IoError::Decode { path: "(generated image)".into(), cause };
     if width == 0 || u64::from(width) * u64::from(height) != texels.len() as u64 {

@@ -9,6 +9,7 @@ pub mod demo;
 pub mod height;
 pub mod horizon;
 pub mod mesh_horizon;
+pub mod model;
 pub mod normal;
 pub mod parallax;
 pub mod plan;

@@ -1,6 +1,7 @@
 //! `relief render SCENE -o OUT.png [--size WxH] [--technique T] [--depth-offset] [--silhouette]
 //! [--fade S,E] [--mip-steps] [--parallax-shadows] [--horizon-format F]`: plan a scene, bake what the
-//! cache lacks, draw it on the GPU (or Mesa's software rasteriser) and write the picture.
+//! cache lacks, draw it on the GPU (or Mesa's software rasteriser) and write the picture. A
+//! `.glb` or `.gltf` instead of a scene is drawn with its own materials (`cmd::model`).
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -15,7 +16,7 @@ use crate::error::{CliError, CliResult};
 /// Arguments of `relief render`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The scene file (TOML).
+    /// The scene file (TOML), or a glTF model (.glb, .gltf) to draw with its own materials.
     pub scene: PathBuf,
     /// The PNG to write (written whole or not at all).
     #[arg(short = 'o', long = "output", value_name = "OUT.png")]
@@ -118,6 +119,15 @@ pub fn scene_inputs(scene: &Scene, scene_file: &Path) -> Vec<PathBuf> {
 
 /// Runs `relief render`.
 pub fn run(args: Args) -> CliResult {
+    if crate::cmd::model::is_model(&args.scene) {
+        let f = &args.flags;
+        if f.depth_offset || f.silhouette || f.fade.is_some() || f.mip_steps || f.parallax_shadows || f.horizon_format.is_some() {
+            return Err(CliError::usage(
+                "the parallax and shadow flags apply to scenes; a glTF model is drawn with its own materials (technique none or normal)",
+            ));
+        }
+        return crate::cmd::model::render(&args.scene, &args.output, args.size.as_deref(), args.technique.as_deref());
+    }
     let technique = args.technique.as_deref().map(technique_arg).transpose()?;
     let size = args.size.as_deref().map(size_arg).transpose()?;
     let scene = with_technique_arg(Scene::load(&args.scene).map_err(CliError::failed)?, technique)?;

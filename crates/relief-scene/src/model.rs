@@ -219,6 +219,7 @@ fn default_scene(path: &Path, min: Vec3, max: Vec3, technique: Technique) -> Res
         technique,
         params: TechniqueParams::default(),
         shadows: Shadows::None,
+        options: crate::RenderOptions::default(),
         lights: model_lights(),
         camera: framing_camera(min, max),
         size: crate::scene::DEFAULT_SIZE,

@@ -33,28 +33,13 @@ impl Renderer {
     /// # Errors
     /// As [`Renderer::render`].
     pub fn render_probe(&self, scene: &Scene, width: u32, height: u32) -> Result<ProbeImage, RenderError> {
-        self.check_size(width, height)?;
-        let a = render_target(&self.device, PROBE_FORMAT, width, height);
-        let b = render_target(&self.device, PROBE_FORMAT, width, height);
-        let (va, vb) = (a.create_view(&Default::default()), b.create_view(&Default::default()));
-        let planes = self.scoped("probe render", || {
-            let mut encoder = self.device.create_command_encoder(&Default::default());
-            self.encode_scene(&mut encoder, scene, Pass::Probe, PROBE_FORMAT, &[&va, &vb], width, height, None)?;
-            self.read_back(encoder, &[&a, &b], 16)
-        })??;
-        let fa: &[f32] = bytemuck::cast_slice(&planes[0]);
-        let fb: &[f32] = bytemuck::cast_slice(&planes[1]);
-        let texels = fa
-            .chunks_exact(4)
-            .zip(fb.chunks_exact(4))
-            .map(|(p, q)| ProbeTexel {
-                covered: q[3] >= 0.0,
-                hit_uv: glam::Vec2::new(p[0], p[1]),
-                entry_uv: glam::Vec2::new(p[2], p[3]),
-                view: glam::Vec3::new(q[0], q[1], q[2]),
-                visibility: q[3],
-            })
-            .collect();
+        let texels = self.render_float_planes(scene, Pass::Probe, "probe render", width, height, |p, q| ProbeTexel {
+            covered: q[3] >= 0.0,
+            hit_uv: glam::Vec2::new(p[0], p[1]),
+            entry_uv: glam::Vec2::new(p[2], p[3]),
+            view: glam::Vec3::new(q[0], q[1], q[2]),
+            visibility: q[3],
+        })?;
         Ok(ProbeImage { width, height, texels })
     }
 
@@ -65,28 +50,38 @@ impl Renderer {
     /// # Errors
     /// As [`Renderer::render`].
     pub fn render_frame(&self, scene: &Scene, width: u32, height: u32) -> Result<FrameImage, RenderError> {
+        let texels = self.render_float_planes(scene, Pass::Frame, "frame render", width, height, |p, q| FrameTexel {
+            covered: q[3] >= 0.0,
+            normal: glam::Vec3::new(p[0], p[1], p[2]),
+            sign: p[3],
+            vertex_normal: glam::Vec3::new(q[0], q[1], q[2]),
+        })?;
+        Ok(FrameImage { width, height, texels })
+    }
+
+    /// Renders `pass` into two `PROBE_FORMAT` targets (four f32 each) and reads them back, one
+    /// texel of each per pixel, turned into `T` by `texel`.
+    fn render_float_planes<T>(
+        &self,
+        scene: &Scene,
+        pass: Pass,
+        label: &'static str,
+        width: u32,
+        height: u32,
+        texel: impl Fn(&[f32], &[f32]) -> T,
+    ) -> Result<Vec<T>, RenderError> {
         self.check_size(width, height)?;
         let a = render_target(&self.device, PROBE_FORMAT, width, height);
         let b = render_target(&self.device, PROBE_FORMAT, width, height);
         let (va, vb) = (a.create_view(&Default::default()), b.create_view(&Default::default()));
-        let planes = self.scoped("frame render", || {
+        let planes = self.scoped(label, || {
             let mut encoder = self.device.create_command_encoder(&Default::default());
-            self.encode_scene(&mut encoder, scene, Pass::Frame, PROBE_FORMAT, &[&va, &vb], width, height, None)?;
+            self.encode_scene(&mut encoder, scene, pass, PROBE_FORMAT, &[&va, &vb], width, height, None)?;
             self.read_back(encoder, &[&a, &b], 16)
         })??;
         let fa: &[f32] = bytemuck::cast_slice(&planes[0]);
         let fb: &[f32] = bytemuck::cast_slice(&planes[1]);
-        let texels = fa
-            .chunks_exact(4)
-            .zip(fb.chunks_exact(4))
-            .map(|(p, q)| FrameTexel {
-                covered: q[3] >= 0.0,
-                normal: glam::Vec3::new(p[0], p[1], p[2]),
-                sign: p[3],
-                vertex_normal: glam::Vec3::new(q[0], q[1], q[2]),
-            })
-            .collect();
-        Ok(FrameImage { width, height, texels })
+        Ok(fa.chunks_exact(4).zip(fb.chunks_exact(4)).map(|(p, q)| texel(p, q)).collect())
     }
 
     /// Copies textures into one mappable buffer each, waits, and returns their rows unpadded.

@@ -137,3 +137,45 @@ fn silhouette_discard_lets_the_background_through_at_a_grazing_edge() {
     let near_top = rows.iter().filter(|&&y| y < top_row + 12).count();
     assert!(near_top * 2 > rows.len(), "{near_top} of {} discarded pixels within 12 rows of the far edge (row {top_row})", rows.len());
 }
+
+/// Parallax self-shadowing and horizon shadows together: the first light's visibility is the
+/// product of the two, pixel by pixel, and each of them darkens pixels the other leaves lit (so
+/// neither is silently dropped when both are on).
+#[test]
+fn parallax_shadows_and_horizon_shadows_combine() {
+    let Some(r) = common::renderer("combined shadows") else { return };
+    if !common::probe_supported(&r) {
+        return;
+    }
+    let surface = Surface::new(relief_parallax::test_surfaces::bricks(32), AMPLITUDE, Edge::Wrap).unwrap();
+    let horizons = relief_horizon::bake_sweep(&surface, &relief_horizon::HorizonOptions::new(relief_horizon::Directions::Eight));
+    let light = Vec3::new(-0.8, 0.4, 0.3);
+    let probe = |self_shadow: bool, horizon: bool| {
+        let m = Material {
+            height: Some(surface.clone()),
+            technique: Technique::Occlusion,
+            parallax: ParallaxParams { self_shadow, ..Default::default() },
+            horizon_map: horizon.then(|| horizons.clone()),
+            ..Material::default()
+        };
+        let lights = Lights { ambient: Vec3::splat(0.1), lights: vec![Light::Directional { towards: light, color: Vec3::ONE }] };
+        let mut s = Scene::new(Camera { up: Vec3::Z, ..Camera::looking_at(Vec3::new(1.2, -1.2, 2.0), Vec3::ZERO) }, lights);
+        s.add(r.upload_mesh(&DrawMesh::plane()).unwrap(), r.upload_material(&m).unwrap(), Mat4::IDENTITY);
+        r.render_probe(&s, SIZE, SIZE).unwrap()
+    };
+    let (parallax, horizon, both) = (probe(true, false), probe(false, true), probe(true, true));
+    let (mut n, mut only_parallax, mut only_horizon, mut off) = (0, 0, 0, 0);
+    for ((a, b), c) in parallax.texels.iter().zip(&horizon.texels).zip(&both.texels) {
+        if !(a.covered && b.covered && c.covered) {
+            continue;
+        }
+        n += 1;
+        only_parallax += usize::from(a.visibility < 0.5 && b.visibility > 0.99);
+        only_horizon += usize::from(b.visibility < 0.5 && a.visibility > 0.99);
+        off += usize::from((c.visibility - a.visibility * b.visibility).abs() > 2e-3);
+    }
+    eprintln!("combined shadows: {n} px; dark by parallax only {only_parallax}, by horizon only {only_horizon}; {off} off the product");
+    assert!(n > 1000, "the plane covers {n} pixels");
+    assert!(only_parallax > 0 && only_horizon > 0, "each shadow must darken pixels the other leaves lit ({only_parallax}, {only_horizon})");
+    assert_eq!(off, 0, "the combined visibility is the product of the two");
+}

@@ -68,6 +68,96 @@ pub struct CurvedStudy {
     pub rows: Vec<CurvedRow>,
     /// Per base and angle: the share of visible samples whose ray leaves the relief unmet.
     pub silhouettes: Vec<(&'static str, f32, f64)>,
+    /// Pictures of the sphere's limb: ray-traced, curved relief, flat relief.
+    pub pictures: Option<Pictures>,
+}
+
+/// A grazing view of the bumpy sphere's limb, coloured by the height each pixel's ray lands on:
+/// the ray-traced truth, curved relief mapping and plain relief mapping (the same setting), with
+/// FLIP against the truth.
+#[derive(Debug, Clone)]
+pub struct Pictures {
+    /// The setting both techniques use.
+    pub label: String,
+    /// Ray-traced through the displaced mesh.
+    pub truth: relief_render::RgbaImage,
+    /// Curved relief mapping (discarded pixels show the background).
+    pub curved: relief_render::RgbaImage,
+    /// Relief mapping as if the surface were flat.
+    pub flat: relief_render::RgbaImage,
+    /// FLIP mean of `curved` and of `flat` against `truth`.
+    pub flip: (f32, f32),
+    /// Share of shell pixels whose true ray shows the background: truth, curved, flat.
+    pub background: (f64, f64, f64),
+}
+
+impl Pictures {
+    /// The file names the report refers to, with their pictures.
+    #[must_use]
+    pub fn files(&self) -> [(&'static str, &relief_render::RgbaImage); 3] {
+        [("curved_truth.png", &self.truth), ("curved_relief.png", &self.curved), ("curved_flat.png", &self.flat)]
+    }
+}
+
+const BACKGROUND: [u8; 4] = [20, 20, 30, 255];
+
+/// The relief's colour at `uv`: the height ramp of relief-testkit's `height_colors`.
+fn color_at(surface: &Surface, uv: glam::Vec2) -> [u8; 4] {
+    let h = surface.field.sample_bilinear(glam::Vec2::new(uv.x.rem_euclid(1.0), uv.y.rem_euclid(1.0)), surface.edge);
+    [(40.0 + 215.0 * h) as u8, (200.0 - 120.0 * h) as u8, (255.0 * (1.0 - h)) as u8, 255]
+}
+
+/// The limb pictures of `surface` on the unit-equator sphere, `size` pixels square.
+fn pictures(surface: &Surface, tracer: &Tracer<'_>, setting: &Entry, size: u32) -> Option<Pictures> {
+    let Method::Curved(params) = setting.method else { return None };
+    let truth = CurvedTruth::new(surface, Curved::Sphere(SphereMapping::UNIT_EQUATOR)).ok()?;
+    // An eye 1.5 from the centre, looking past the sphere's right limb along the equator: the
+    // limb's fragments are seen at up to 90 degrees.
+    let eye = glam::Vec3::new(0.0, -1.5, 0.05);
+    let target = glam::Vec3::new(0.33, 0.0, 0.0);
+    let forward = (target - eye).normalize();
+    let right = forward.cross(glam::Vec3::Z).normalize();
+    let up = right.cross(forward);
+    let half = (12.0f32).to_radians().tan();
+    let flat = Technique::Relief { min_layers: params.min_layers, max_layers: params.max_layers, binary_steps: params.binary_steps };
+    let (mut t_img, mut c_img, mut f_img) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut shell, mut bg) = (0usize, [0usize; 3]);
+    for y in 0..size {
+        for x in 0..size {
+            let sx = (2.0 * (x as f32 + 0.5) / size as f32 - 1.0) * half;
+            let sy = (1.0 - 2.0 * (y as f32 + 0.5) / size as f32) * half;
+            let d = forward + right * sx + up * sy;
+            let Some(v) = truth.pixel(eye, d) else {
+                for img in [&mut t_img, &mut c_img, &mut f_img] {
+                    img.extend_from_slice(&BACKGROUND);
+                }
+                continue;
+            };
+            shell += 1;
+            let uv = glam::Vec2::new(v.uv.x.rem_euclid(1.0), v.uv.y.rem_euclid(1.0));
+            let frag = Fragment::new(uv, v.eye);
+            let t = v.truth.map_or(BACKGROUND, |h| color_at(surface, h));
+            let c = tracer.trace_curved(frag, Quadric::from_curvature(v.curvature, v.stretch), params);
+            let c = if c.discarded { BACKGROUND } else { color_at(surface, c.uv) };
+            let f = tracer.try_trace(flat, frag).map_or(BACKGROUND, |h| color_at(surface, h.uv));
+            for (k, (img, px)) in [(&mut t_img, t), (&mut c_img, c), (&mut f_img, f)].into_iter().enumerate() {
+                bg[k] += usize::from(px == BACKGROUND);
+                img.extend_from_slice(&px);
+            }
+        }
+    }
+    let image = |p: Vec<u8>| relief_render::RgbaImage::new(size, size, p).ok();
+    let (truth_img, curved_img, flat_img) = (image(t_img)?, image(c_img)?, image(f_img)?);
+    let flip = |a: &relief_render::RgbaImage| relief_testkit::Flip::compare(&truth_img, a).map(|f| f.mean()).unwrap_or(f32::NAN);
+    let share = |n: usize| n as f64 / shell.max(1) as f64;
+    Some(Pictures {
+        label: setting.label.clone(),
+        flip: (flip(&curved_img), flip(&flat_img)),
+        background: (share(bg[0]), share(bg[1]), share(bg[2])),
+        truth: truth_img,
+        curved: curved_img,
+        flat: flat_img,
+    })
 }
 
 /// The bases: the unit-equator sphere (samples within 45 degrees of its equator, where the UV
@@ -106,6 +196,7 @@ pub fn measure(cfg: &Config) -> CurvedStudy {
     let size = cfg.parallax_size;
     let samples = cfg.horizon_samples;
     let mut names = Vec::new();
+    let mut pics = None;
     // Per cell: error sum, over-one count, scored samples, agreeing verdicts, visible samples.
     let mut sums: Vec<(f64, f64, usize, usize, usize)> = vec![(0.0, 0.0, 0, 0, 0); 2 * THETAS.len() * settings.len()];
     let mut sil: Vec<(usize, usize)> = vec![(0, 0); 2 * THETAS.len()];
@@ -114,6 +205,10 @@ pub fn measure(cfg: &Config) -> CurvedStudy {
         let Ok(mut tracer) = Tracer::new(&surface, Options::default()) else { continue };
         tracer.prepare_all();
         names.push(name.to_string());
+        if name == "rocks" {
+            let best = settings.iter().rev().find(|s| matches!(s.method, Method::Curved(_)) && !s.label.contains("Bevy"));
+            pics = best.and_then(|s| pictures(&surface, &tracer, s, (if cfg.quick { 128 } else { 256 }).min(cfg.parallax_size * 4)));
+        }
         for (b, (base, band)) in bases().into_iter().enumerate() {
             let Ok(truth) = CurvedTruth::new(&surface, base) else { continue };
             for (a, &theta) in THETAS.iter().enumerate() {
@@ -167,7 +262,7 @@ pub fn measure(cfg: &Config) -> CurvedStudy {
             (name, theta, if all > 0 { miss as f64 / all as f64 } else { 0.0 })
         })
         .collect();
-    CurvedStudy { settings, size, surfaces: names, samples, rows, silhouettes }
+    CurvedStudy { settings, size, surfaces: names, samples, rows, silhouettes, pictures: pics }
 }
 
 /// Traces view `v` with `method`: whether the fragment is drawn (not discarded) and, when it is
@@ -265,6 +360,23 @@ pub fn write(md: &mut Markdown, study: &CurvedStudy, plane: &ParallaxStudy) {
         .iter()
         .map(|(b, th, share)| format!("{b} at {th}°: {:.1}%", 100.0 * share))
         .collect();
+    if let Some(p) = &study.pictures {
+        md.para(&format!(
+            "A grazing view of the rocks sphere's limb, each pixel coloured by the height its ray lands on: ray-traced \
+             (`curved_truth.png`), {0} (`curved_relief.png`) and the same relief mapping as if the surface were flat \
+             (`curved_flat.png`). FLIP mean against the truth: curved {1:.4}, flat {2:.4}. Pixels of the drawn shell \
+             that show the background: {3:.1}% ray-traced, {4:.1}% curved, {5:.1}% flat.",
+            p.label,
+            p.flip.0,
+            p.flip.1,
+            100.0 * p.background.0,
+            100.0 * p.background.1,
+            100.0 * p.background.2
+        ));
+        md.image("ray-traced limb", "curved_truth.png");
+        md.image("curved relief limb", "curved_relief.png");
+        md.image("flat relief limb", "curved_flat.png");
+    }
     md.para(&format!(
         "Silhouettes: the share of visible samples whose ray leaves the relief without meeting it (the background shows \
          there; a per-pixel technique draws relief instead): {}.",
@@ -317,6 +429,10 @@ mod tests {
         );
         assert!(get("sphere", &curved, 70.0) < get("sphere", &flat, 70.0));
         assert!(agree("sphere", &curved, 85.0) > agree("sphere", &flat, 85.0) + 0.3);
+        let p = study.pictures.as_ref().expect("the limb pictures");
+        eprintln!("pictures: FLIP curved {:.4} flat {:.4}; background {:?}", p.flip.0, p.flip.1, p.background);
+        assert!(p.flip.0 < p.flip.1, "curved relief must look more like the ray-traced limb");
+        assert!(p.background.0 > 0.0 && p.background.1 > 0.0 && p.background.2 == 0.0, "{:?}", p.background);
         let sil = |b: &str, th: f32| study.silhouettes.iter().find(|s| s.0 == b && s.1 == th).unwrap().2;
         eprintln!("silhouettes: {:?}", study.silhouettes);
         assert!(sil("sphere", 85.0) > sil("sphere", 45.0));

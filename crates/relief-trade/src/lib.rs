@@ -313,6 +313,12 @@ pub fn run(cfg: &Config, out: &Path, command: &str) -> Result<Study, TradeError>
     for c in charts(&study) {
         chart::draw(&c, out).map_err(|e| TradeError::Chart(c.file.clone(), e))?;
     }
+    if let Some(p) = &study.curved.pictures {
+        for (file, image) in p.files() {
+            let path = out.join(file);
+            image.write_png(&path).map_err(|e| TradeError::Chart(file.to_string(), e.to_string()))?;
+        }
+    }
     let text = report(&study, cfg, command);
     // Written whole to a temporary name and renamed, so no reader sees half a report.
     let tmp = out.join("REPORT.md.tmp");

@@ -248,10 +248,24 @@ impl CurvedTruth {
     #[must_use]
     pub fn sample(&self, uv: Vec2, theta: f32, phi: f32) -> Option<CurvedSample> {
         let (t, b, n) = self.base.frame(uv);
-        let o = self.base.position(uv, self.amplitude);
         let (st, ct) = theta.to_radians().sin_cos();
         let (sp, cp) = phi.to_radians().sin_cos();
-        let toward_eye = (t * (st * cp) + b * (st * sp) + n * ct).normalize();
+        self.sample_toward(uv, (t * (st * cp) + b * (st * sp) + n * ct).normalize())
+    }
+
+    /// The view of the fragment at `uv` from the world direction `toward_eye` (unit, on the
+    /// normal's side); `None` when another part of the surface hides it, or for a direction
+    /// below the tangent plane.
+    #[must_use]
+    pub fn sample_toward(&self, uv: Vec2, toward_eye: Vec3) -> Option<CurvedSample> {
+        let (t, b, n) = self.base.frame(uv);
+        let toward_eye = toward_eye.try_normalize()?;
+        let ct = toward_eye.dot(n);
+        if !(ct > 0.0) {
+            return None;
+        }
+        let theta = ct.min(1.0).acos().to_degrees();
+        let o = self.base.position(uv, self.amplitude);
         let far = 4.0 * self.base.reach(self.amplitude);
         let eye = o + toward_eye * far;
         let texel = 1.0 / self.size.0.max(self.size.1) as f32;
@@ -278,6 +292,28 @@ impl CurvedTruth {
             curvature: self.base.curvature(uv, self.amplitude),
             stretch: s,
         })
+    }
+
+    /// A camera ray: where it first meets the drawn shell (its UV), the view a per-pixel
+    /// technique gets there, and in `truth` the UV of the ray's own first hit on the relief
+    /// (`None`: the ray shows the background); `None` when the ray misses the shell.
+    #[must_use]
+    pub fn pixel(&self, origin: Vec3, direction: Vec3) -> Option<CurvedSample> {
+        let d = direction.try_normalize()?;
+        let hit = self.shell.first_hit(origin, d)?;
+        let uv = hit.uv;
+        let mut s = self.sample_toward(uv, -d).unwrap_or(CurvedSample {
+            uv,
+            eye: Vec3::Z,
+            theta: 90.0,
+            truth: None,
+            curvature: self.base.curvature(uv, self.amplitude),
+            stretch: self.base.stretch(uv, self.amplitude),
+        });
+        // What this very ray shows: its first hit on the relief, wherever that is (past the
+        // fragment's own silhouette it may be another part of the surface, or nothing).
+        s.truth = self.relief.first_hit(origin, d).map(|h| h.uv);
+        Some(s)
     }
 
     /// `count` seeded samples at `theta` degrees, uniform in UV over `v` in `v_range` (fractions of

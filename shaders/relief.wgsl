@@ -26,6 +26,7 @@ const TECHNIQUE_MAX_MIP: u32 = 9u;
 const TECHNIQUE_SLOPE: u32 = 10u;
 const TECHNIQUE_SLOPE_LIMITED: u32 = 11u;
 const TECHNIQUE_SLOPE_ITERATED: u32 = 12u;
+const TECHNIQUE_CURVED_RELIEF: u32 = 13u;
 
 // One of the TECHNIQUE_* constants.
 override TECHNIQUE: u32 = TECHNIQUE_NORMAL;
@@ -111,6 +112,8 @@ struct VsIn {
     @location(1) normal: vec3f,
     @location(2) tangent: vec4f,
     @location(3) uv: vec2f,
+    // The surface's per-vertex quadric (object units per square UV unit), for curved relief.
+    @location(4) quadric: vec2f,
 }
 
 struct VsOut {
@@ -121,6 +124,8 @@ struct VsOut {
     @location(1) normal: vec3f,
     @location(2) tangent: vec4f,
     @location(4) uv: vec2f,
+    // The quadric in world units (the model's uniform scale applied), interpolated.
+    @location(5) quadric: vec2f,
 }
 
 fn safe_normalize(v: vec3f, fallback: vec3f) -> vec3f {
@@ -149,6 +154,7 @@ fn vs_main(v: VsIn) -> VsOut {
     let w = select(1.0, -1.0, v.tangent.w < 0.0) * U.handedness;
     out.tangent = vec4f((U.model * vec4f(v.tangent.xyz, 0.0)).xyz / s, w);
     out.uv = v.uv;
+    out.quadric = v.quadric * s;
     return out;
 }
 
@@ -859,6 +865,94 @@ fn trace_cone(r: Ray) -> Hit {
     return at_t(r, t);
 }
 
+// ---------------------------------------------------------------------------------------------
+// Curved relief mapping (Oliveira & Policarpo 2005): relief mapping against the surface's local
+// quadric. shade() sets curved_quadric before trace(): (a, b), the drop below the tangent plane
+// per square UV unit along +u and +v in height units, and (k_u, k_v), the normal curvatures per
+// height unit (2a, 2b: an isometric UV mapping). trace_curved sets curved_leaves when the ray
+// rises out of the relief unmet: the pixel sees past the object's edge and is discarded.
+var<private> curved_quadric: vec4f;
+var<private> curved_leaves: bool;
+
+// twin: relief_parallax::curved::search_range
+fn curved_range(q: f32) -> vec2f {
+    let disc = 1.0 - 4.0 * q;
+    if disc >= 0.0 {
+        return vec2f(2.0 / (1.0 + sqrt(disc)), 0.0);
+    }
+    return vec2f(1.0 / q, 1.0);
+}
+
+// The ray's UV at t: the tangent-plane offset widened where the texels close in with depth.
+fn curved_uv(r: Ray, k: vec2f, t: f32) -> vec2f {
+    let z = -r.amplitude * t;
+    let spread = max(vec2f(1.0) + k * z, vec2f(0.1));
+    return r.origin - r.delta * t / spread;
+}
+
+fn curved_gap(r: Ray, q: vec4f, big_q: f32, t: f32) -> f32 {
+    return (1.0 - t + big_q * t * t) - height_at(curved_uv(r, q.zw, t));
+}
+
+// twin: relief_parallax::curved::curved
+fn trace_curved(r: Ray) -> Hit {
+    let q = curved_quadric;
+    let a = r.amplitude;
+    var big_q = 0.0;
+    if a > 0.0 {
+        big_q = (q.x * r.delta.x * r.delta.x + q.y * r.delta.y * r.delta.y) / a;
+    }
+    let range = curved_range(big_q);
+    let end = range.x;
+    let n = max(mip_layers(layer_count(U.min_steps, U.max_steps, r.eye.z), r.layer_shift), 1u);
+    var lo = 0.0;
+    var hi = 0.0;
+    var found = false;
+    if curved_gap(r, q, big_q, 0.0) <= 0.0 {
+        found = true;
+    } else {
+        for (var i = 1u; i <= n; i = i + 1u) {
+            let t = end * f32(i) / f32(n);
+            if curved_gap(r, q, big_q, t) <= 0.0 {
+                hi = t;
+                found = true;
+                break;
+            }
+            lo = t;
+        }
+    }
+    var h: Hit;
+    h.travel = 0.0;
+    if !found {
+        if range.y > 0.5 {
+            curved_leaves = true;
+            h.uv = r.origin;
+            h.height = 1.0;
+            return h;
+        }
+        h.uv = curved_uv(r, q.zw, end);
+        h.height = 0.0;
+        return h;
+    }
+    if hi == 0.0 {
+        h.uv = r.origin;
+        h.height = 1.0;
+        return h;
+    }
+    for (var k = 0u; k < min(U.refine_steps, 64u); k = k + 1u) {
+        let m = 0.5 * (lo + hi);
+        if curved_gap(r, q, big_q, m) <= 0.0 {
+            hi = m;
+        } else {
+            lo = m;
+        }
+    }
+    let t = 0.5 * (lo + hi);
+    h.uv = curved_uv(r, q.zw, t);
+    h.height = 1.0 - t;
+    return h;
+}
+
 // twin: relief_parallax::Tracer::try_trace
 fn trace(uv0: vec2f, v: vec3f, distance: f32, lod: f32) -> Hit {
     let r = ray_setup(uv0, v, lod);
@@ -887,12 +981,14 @@ fn trace(uv0: vec2f, v: vec3f, distance: f32, lod: f32) -> Hit {
         case TECHNIQUE_SLOPE: { hit = trace_slope(r); }
         case TECHNIQUE_SLOPE_LIMITED: { hit = trace_slope_limited(r); }
         case TECHNIQUE_SLOPE_ITERATED: { hit = trace_slope_iterated(r, U.refine_steps); }
+        case TECHNIQUE_CURVED_RELIEF: { hit = trace_curved(r); }
         default: { hit = at_t(r, 0.0); }
     }
     // Tracer::finish: faded toward the polygon point, then the depth below the polygon and the
-    // distance along the ray to it.
+    // distance along the ray to it. A faded fragment is drawn, never discarded (trace_curved).
     hit.height = clamp(hit.height, 0.0, 1.0);
     if fade > 0.0 {
+        curved_leaves = false;
         hit.uv = hit.uv + (r.origin - hit.uv) * fade;
         hit.height = hit.height + (1.0 - hit.height) * fade;
     }
@@ -1020,13 +1116,17 @@ fn shade(in: VsOut) -> Shaded {
     hit.uv = in.uv;
     hit.height = 1.0;
     hit.travel = 0.0;
+    // UV units to world units: the world position of the hit, and the quadric in height units.
+    let world_per_uv = sqrt(length(cross(dp_dx, dp_dy)) /
+        max(abs(duv_dx.x * duv_dy.y - duv_dx.y * duv_dy.x), 1e-30));
+    curved_leaves = false;
+    if TECHNIQUE == TECHNIQUE_CURVED_RELIEF {
+        let q_h = in.quadric / max(world_per_uv, 1e-30);
+        curved_quadric = vec4f(q_h, 2.0 * q_h);
+    }
     if TECHNIQUE != TECHNIQUE_NORMAL {
         hit = trace(in.uv, v_t, length(U.camera_pos.xyz - in.world), height_lod(duv_dx, duv_dy));
     }
-
-    // UV units to world units, for the world position of the hit.
-    let world_per_uv = sqrt(length(cross(dp_dx, dp_dy)) /
-        max(abs(duv_dx.x * duv_dy.y - duv_dx.y * duv_dy.x), 1e-30));
     let world_hit = in.world - v_world * hit.travel * min(world_per_uv, 1e6);
 
     var n_t = vec3f(0.0, 0.0, 1.0);
@@ -1101,7 +1201,7 @@ fn shade(in: VsOut) -> Shaded {
 @fragment
 fn fs_main(in: VsOut) -> @location(0) vec4f {
     let s = shade(in);
-    if SILHOUETTE && s.outside {
+    if (SILHOUETTE && s.outside) || (TECHNIQUE == TECHNIQUE_CURVED_RELIEF && curved_leaves) {
         discard;
     }
     return s.color;
@@ -1116,7 +1216,7 @@ struct DepthOut {
 @fragment
 fn fs_depth(in: VsOut) -> DepthOut {
     let s = shade(in);
-    if SILHOUETTE && s.outside {
+    if (SILHOUETTE && s.outside) || (TECHNIQUE == TECHNIQUE_CURVED_RELIEF && curved_leaves) {
         discard;
     }
     var out: DepthOut;

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const TILES: [&str; 8] = [
+const TILES: [&str; 9] = [
     "01-sphere-smooth",
     "02-sphere-normal",
     "03-bricks-none",
@@ -15,6 +15,7 @@ const TILES: [&str; 8] = [
     "06-bricks-relief",
     "07-bricks-maxmip",
     "08-bricks-horizon",
+    "09-sphere-silhouette",
 ];
 
 fn temp(name: &str) -> PathBuf {
@@ -63,8 +64,8 @@ fn demo_writes_tiles_sheet_and_plan() {
         assert_eq!((t.width, t.height), (256, 256), "{name}");
     }
     let sheet = read(&out.join("contact-sheet.png"));
-    // 4 columns and 2 rows of 256 px tiles with 4 px gaps.
-    assert_eq!((sheet.width, sheet.height), (4 * 256 + 5 * 4, 2 * 256 + 3 * 4));
+    // 4 columns and 3 rows of 256 px tiles with 4 px gaps.
+    assert_eq!((sheet.width, sheet.height), (4 * 256 + 5 * 4, 3 * 256 + 4 * 4));
     let plan = std::fs::read_to_string(out.join("plan.txt")).expect("plan.txt");
     assert!(plan.contains("pipeline variants") && plan.contains("horizon maps (8 directions)"), "{plan}");
     assert!(plan.contains("min-max pyramid"), "{plan}");

@@ -27,12 +27,14 @@
 //! curvature). [`Quadric::curvature`] carries `(k_u, k_v)`; a renderer that knows only the
 //! quadric assumes an isometric UV mapping, `k = 2 a` ([`Quadric::isometric`]).
 //!
-//! With a zero quadric this is relief mapping exactly ([`Technique::Relief`](crate::Technique::Relief)).
+//! As a [`Technique`](crate::Technique) ([`Technique::CurvedRelief`](crate::Technique::CurvedRelief)),
+//! which knows no quadric, it traces the plane: relief mapping. With a zero quadric this is relief
+//! mapping exactly ([`Technique::Relief`](crate::Technique::Relief)).
 //! The top reference plane is assumed whatever [`Options::reference`](crate::Options) says.
 
 use glam::Vec2;
 
-use crate::{Estimate, Fragment, Hit, RaySetup, Sampler, Tracer, layer_count};
+use crate::{Estimate, Fragment, Hit, RaySetup, Sampler, Tracer, layer_count, mip_layers};
 
 /// The drawn surface near a fragment: `a x^2 + b y^2` below its tangent plane, `x, y` in UV units
 /// along `+u, +v` (units of height, the amplitude's, per square UV unit), and its normal
@@ -107,67 +109,80 @@ pub(crate) fn search_range(q: f32) -> (f32, bool) {
 impl Tracer<'_> {
     /// Traces `frag` over the surface curved as `quadric` near it (see the module docs): relief
     /// mapping with `params`, the ray's level taken against the curved top, and the fragment
-    /// discarded when the ray leaves the relief without meeting it.
+    /// discarded when the ray leaves the relief without meeting it. Distance fading and
+    /// mip-chosen layers apply as for [`Technique::Relief`](crate::Technique::Relief).
     #[must_use]
     pub fn trace_curved(&self, frag: Fragment, quadric: Quadric, params: CurvedRelief) -> Hit {
         let ray = RaySetup::new(frag, self.surface.amplitude(), &self.options);
-        let s = self.sampler();
-        let q = quadric.sanitized();
-        let a = ray.amplitude;
-        let big_q = if a > 0.0 { (q.a * ray.delta.x * ray.delta.x + q.b * ray.delta.y * ray.delta.y) / a } else { 0.0 };
-        let big_q = if big_q.is_finite() { big_q } else { 0.0 };
-        let (end, leaves) = search_range(big_q);
-        // The UV at t: the tangent-plane offset widened where the texels close in (module docs).
-        let at = |t: f32| {
-            let z = -a * t;
-            let spread = (Vec2::ONE + q.curvature * z).max(Vec2::splat(0.1));
-            ray.origin - ray.delta * t / spread
-        };
-        let level = |t: f32| 1.0 - t + big_q * t * t;
-        let gap = |t: f32, s: &Sampler<'_>| level(t) - s.h(at(t));
-        let n = layer_count(params.min_layers, params.max_layers, ray.eye.z).max(1);
-        let mut samples = 1;
-        let (mut lo, mut hi) = (0.0f32, f32::NAN);
-        if gap(0.0, &s) <= 0.0 {
-            hi = 0.0;
-        } else {
-            for i in 1..=n {
-                let t = end * i as f32 / n as f32;
-                samples += 1;
-                if gap(t, &s) <= 0.0 {
-                    hi = t;
-                    break;
-                }
-                lo = t;
-            }
+        let fade = self.fade_weight(frag.distance);
+        if fade >= 1.0 {
+            return self.finish(&ray, Estimate::at_polygon(&self.options), 0.0);
         }
-        let est = if hi.is_nan() {
-            // No layer met the relief. If the ray leaves the top, the fragment shows what lies
-            // behind; otherwise (floating-point at the floor) the floor is the hit.
-            if leaves {
-                let mut hit = self.finish(&ray, Estimate { uv: ray.origin, height: 1.0, samples, exhausted: false }, 0.0);
-                hit.discarded = true;
-                return hit;
-            }
-            Estimate { uv: at(end), height: 0.0, samples, exhausted: true }
-        } else if hi == 0.0 {
-            Estimate { uv: ray.origin, height: level(0.0), samples, exhausted: false }
-        } else {
-            for _ in 0..params.binary_steps.min(64) {
-                let m = 0.5 * (lo + hi);
-                samples += 1;
-                if gap(m, &s) <= 0.0 {
-                    hi = m;
-                } else {
-                    lo = m;
-                }
-            }
-            let t = 0.5 * (lo + hi);
-            // The hit's depth below the tangent plane's top, in units of the amplitude.
-            Estimate { uv: at(t), height: 1.0 - t, samples, exhausted: false }
-        };
-        self.finish(&ray, est, 0.0)
+        let (est, leaves) = curved(&self.sampler(), &ray, quadric, params);
+        let mut hit = self.finish(&ray, est, fade);
+        // A faded fragment is drawn toward the polygon point: only an unfaded one is discarded.
+        if leaves && fade == 0.0 {
+            hit.discarded = true;
+        }
+        hit
     }
+}
+
+/// The search itself (the shader's `trace_curved`): the estimate, and whether the ray left the
+/// relief without meeting it.
+pub(crate) fn curved(s: &Sampler<'_>, ray: &RaySetup, quadric: Quadric, params: CurvedRelief) -> (Estimate, bool) {
+    let q = quadric.sanitized();
+    let a = ray.amplitude;
+    let big_q = if a > 0.0 { (q.a * ray.delta.x * ray.delta.x + q.b * ray.delta.y * ray.delta.y) / a } else { 0.0 };
+    let big_q = if big_q.is_finite() { big_q } else { 0.0 };
+    let (end, leaves) = search_range(big_q);
+    // The UV at t: the tangent-plane offset widened where the texels close in (module docs).
+    let at = |t: f32| {
+        let z = -a * t;
+        let spread = (Vec2::ONE + q.curvature * z).max(Vec2::splat(0.1));
+        ray.origin - ray.delta * t / spread
+    };
+    let level = |t: f32| 1.0 - t + big_q * t * t;
+    let gap = |t: f32| level(t) - s.h(at(t));
+    let n = mip_layers(layer_count(params.min_layers, params.max_layers, ray.eye.z), ray.layer_shift).max(1);
+    let mut samples = 1;
+    let (mut lo, mut hi) = (0.0f32, f32::NAN);
+    if gap(0.0) <= 0.0 {
+        hi = 0.0;
+    } else {
+        for i in 1..=n {
+            let t = end * i as f32 / n as f32;
+            samples += 1;
+            if gap(t) <= 0.0 {
+                hi = t;
+                break;
+            }
+            lo = t;
+        }
+    }
+    if hi.is_nan() {
+        // No layer met the relief. If the ray leaves the top, the fragment shows what lies
+        // behind; otherwise (floating-point at the floor) the floor is the hit.
+        if leaves {
+            return (Estimate { uv: ray.origin, height: 1.0, samples, exhausted: false }, true);
+        }
+        return (Estimate { uv: at(end), height: 0.0, samples, exhausted: true }, false);
+    }
+    if hi == 0.0 {
+        return (Estimate { uv: ray.origin, height: level(0.0), samples, exhausted: false }, false);
+    }
+    for _ in 0..params.binary_steps.min(64) {
+        let m = 0.5 * (lo + hi);
+        samples += 1;
+        if gap(m) <= 0.0 {
+            hi = m;
+        } else {
+            lo = m;
+        }
+    }
+    let t = 0.5 * (lo + hi);
+    // The hit's depth below the tangent plane's top, in units of the amplitude.
+    (Estimate { uv: at(t), height: 1.0 - t, samples, exhausted: false }, false)
 }
 
 #[cfg(test)]

@@ -22,6 +22,7 @@
 //! | [`Cone`](Technique::Cone) | Dummer 2006, exact cones ([`ConeMap`]) | varies |
 //! | [`RelaxedCone`](Technique::RelaxedCone) | Policarpo & Oliveira 2007 ([`RelaxedConeMap`]) | varies |
 //! | [`MaxMip`](Technique::MaxMip) | Tevs, Ihrke & Seidel 2008 ([`MinMaxPyramid`]) | varies |
+//! | [`CurvedRelief`](Technique::CurvedRelief) | Oliveira & Policarpo 2005: relief mapping against the local quadric ([`curved`]) | <= N + 1 + B |
 //! | [`Exact`](Technique::Exact) | ground truth: cell-by-cell exact ray/bilinear-patch solve | — |
 //!
 //! On curved surfaces, [`Tracer::trace_curved`] ([`curved`]) is relief mapping against the
@@ -300,6 +301,18 @@ pub enum Technique {
         /// Plane steps (at least 1).
         steps: u32,
     },
+    /// Oliveira & Policarpo 2005, curved relief mapping: relief mapping against the surface's
+    /// local [`Quadric`] ([`Tracer::trace_curved`], see [`curved`]), fragments whose ray leaves
+    /// the relief discarded. Traced as a technique, with no quadric, the surface is a plane and
+    /// this is exactly [`Technique::Relief`].
+    CurvedRelief {
+        /// Layers at normal incidence.
+        min_layers: u32,
+        /// Layers at grazing incidence.
+        max_layers: u32,
+        /// Bisection steps (one sample each).
+        binary_steps: u32,
+    },
     /// McGuire & McGuire 2005: the linear search with exactly `layers` layers (no angle
     /// dependence); the hit is the first layer point at or under the surface, `t = t_i`.
     Steep {
@@ -393,6 +406,8 @@ impl Technique {
     pub const MAX_MIP: Self = Self::MaxMip { max_steps: 256 };
     /// Four slope steps (Premecz's figures show the iteration settled by then).
     pub const SLOPE_ITERATED: Self = Self::SlopeIterated { steps: 4 };
+    /// Relief mapping's 8 to 32 layers and 6 bisections, on the curved surface.
+    pub const CURVED_RELIEF: Self = Self::CurvedRelief { min_layers: 8, max_layers: 32, binary_steps: 6 };
 
     /// The name used by `relief parallax --technique`.
     #[must_use]
@@ -410,20 +425,21 @@ impl Technique {
             Self::Cone { .. } => "cone",
             Self::RelaxedCone { .. } => "relaxed",
             Self::MaxMip { .. } => "maxmip",
+            Self::CurvedRelief { .. } => "curved-relief",
             Self::Exact => "exact",
         }
     }
 
     /// Every technique name, in the order of the table in the crate docs.
-    pub const NAMES: [&'static str; 13] = [
+    pub const NAMES: [&'static str; 14] = [
         "offset", "limit", "slope", "slope-limit", "slope-iter", "steep", "pom", "relief", "secant", "cone", "relaxed", "maxmip",
-        "exact",
+        "curved-relief", "exact",
     ];
 
     /// Every technique with its default parameters (the constants above), in the order of
     /// [`NAMES`](Self::NAMES): what a table over all of them (the benchmark, the fuzz target, the
     /// extreme-case tests) starts from.
-    pub const ALL: [Self; 13] = [
+    pub const ALL: [Self; 14] = [
         Self::Offset,
         Self::OffsetLimited,
         Self::Slope,
@@ -436,6 +452,7 @@ impl Technique {
         Self::CONE,
         Self::RELAXED_CONE,
         Self::MAX_MIP,
+        Self::CURVED_RELIEF,
         Self::Exact,
     ];
 
@@ -468,6 +485,8 @@ impl Technique {
             ("relaxed", Some(n)) => Self::RelaxedCone { cone_steps: n, binary_steps: 8 },
             ("maxmip", None) => Self::MAX_MIP,
             ("maxmip", Some(n)) => Self::MaxMip { max_steps: n },
+            ("curved-relief", None) => Self::CURVED_RELIEF,
+            ("curved-relief", Some(n)) => Self::CurvedRelief { min_layers: min_of(n), max_layers: n, binary_steps: 6 },
             ("exact", _) => Self::Exact,
             _ => return None,
         })
@@ -730,6 +749,9 @@ impl<'a> Tracer<'a> {
             Technique::MaxMip { max_steps } => {
                 let p = self.pyramid.as_ref().ok_or(ParallaxError::MissingMap("maximum-mipmap tracing"))?;
                 p.trace(&s, &ray, max_steps)
+            }
+            Technique::CurvedRelief { min_layers, max_layers, binary_steps } => {
+                curved::curved(&s, &ray, Quadric::FLAT, CurvedRelief { min_layers, max_layers, binary_steps }).0
             }
             Technique::Exact => truth::exact(&s, &ray, self.field_max),
         };

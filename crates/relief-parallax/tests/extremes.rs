@@ -31,7 +31,8 @@ fn prepared<'a>(s: &'a Surface, o: Options) -> Tracer<'a> {
 fn plane_tolerance(t: Technique, shift: f32, view_z: f32) -> f32 {
     let tol = match t {
         Technique::Steep { layers } => shift / layers as f32,
-        Technique::Relief { min_layers, max_layers, binary_steps } => {
+        Technique::Relief { min_layers, max_layers, binary_steps }
+        | Technique::CurvedRelief { min_layers, max_layers, binary_steps } => {
             shift / layer_count(min_layers, max_layers, view_z) as f32 / (1u32 << binary_steps) as f32
         }
         Technique::RelaxedCone { binary_steps, .. } => shift / (1u32 << binary_steps) as f32,

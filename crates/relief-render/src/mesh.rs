@@ -17,6 +17,10 @@ pub struct Vertex {
     pub tangent: [f32; 4],
     /// Texture coordinate, `v` up (relief's convention).
     pub uv: [f32; 2],
+    /// The surface's curvature at the vertex for curved relief mapping: it lies `q[0] du^2 +
+    /// q[1] dv^2` below the vertex's tangent plane at a UV offset `(du, dv)`, in object units
+    /// ([`relief_tangent::curvature::vertex_quadrics`]). Zero on a plane.
+    pub quadric: [f32; 2],
 }
 
 /// An indexed triangle mesh as the renderer draws it: one vertex list with tangents, triangles
@@ -41,7 +45,7 @@ impl DrawMesh {
             return Err(RenderError::invalid("mesh", format!("index {i} but only {} vertices", vertices.len())));
         }
         let finite = |v: &Vertex| {
-            v.position.iter().chain(&v.normal).chain(&v.tangent).chain(&v.uv).all(|x| x.is_finite())
+            v.position.iter().chain(&v.normal).chain(&v.tangent).chain(&v.uv).chain(&v.quadric).all(|x| x.is_finite())
         };
         if let Some(k) = vertices.iter().position(|v| !finite(v)) {
             return Err(RenderError::invalid("mesh", format!("vertex {k} is not finite")));
@@ -70,6 +74,7 @@ impl DrawMesh {
                 normal: normals[k].to_array(),
                 tangent: tangents[k].to_array(),
                 uv: uvs[k].to_array(),
+                quadric: [0.0; 2],
             })
             .collect();
         Self::new(vertices, indices)
@@ -136,8 +141,15 @@ impl DrawMesh {
         if tangents.len() != mesh.positions.len() {
             return Err(RenderError::invalid("mesh", "one tangent per vertex is needed"));
         }
+        let quadrics = relief_tangent::curvature::vertex_quadrics(mesh);
         let vertices = (0..mesh.positions.len())
-            .map(|k| Vertex { position: mesh.positions[k], normal: mesh.normals[k], tangent: tangents[k], uv: mesh.uvs[k] })
+            .map(|k| Vertex {
+                position: mesh.positions[k],
+                normal: mesh.normals[k],
+                tangent: tangents[k],
+                uv: mesh.uvs[k],
+                quadric: quadrics.get(k).copied().unwrap_or([0.0; 2]),
+            })
             .collect();
         Self::new(vertices, mesh.triangulated())
     }
@@ -146,6 +158,8 @@ impl DrawMesh {
         let mut m = Self::from_tangent_mesh(mesh).expect("relief-tangent's shapes are valid");
         for v in &mut m.vertices {
             v.position = v.position.map(|x| x * scale);
+            // A drop per square UV unit grows with the size.
+            v.quadric = v.quadric.map(|x| x * scale);
         }
         m
     }

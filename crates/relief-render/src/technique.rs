@@ -40,6 +40,9 @@ pub enum Technique {
     SlopeLimited,
     /// Premecz's iterated form of [`Technique::Slope`]: `refine_steps` plane steps.
     SlopeIterated,
+    /// Curved relief mapping (Oliveira & Policarpo 2005): relief mapping against the mesh's
+    /// per-vertex quadric, fragments whose ray leaves the relief discarded (silhouettes).
+    CurvedRelief,
 }
 
 /// One row of the technique table.
@@ -53,7 +56,7 @@ struct Row {
 
 /// The table: every technique in [`Technique::ALL`]'s order. `None` draws with the normal-mapping
 /// shader, its material's normal map left out.
-const TABLE: [Row; 14] = [
+const TABLE: [Row; 15] = [
     Row { technique: Technique::None, name: "none", shader: ("TECHNIQUE_NORMAL", 0) },
     Row { technique: Technique::Normal, name: "normal", shader: ("TECHNIQUE_NORMAL", 0) },
     Row { technique: Technique::Offset, name: "offset", shader: ("TECHNIQUE_OFFSET", 1) },
@@ -68,12 +71,13 @@ const TABLE: [Row; 14] = [
     Row { technique: Technique::Slope, name: "slope", shader: ("TECHNIQUE_SLOPE", 10) },
     Row { technique: Technique::SlopeLimited, name: "slope-limited", shader: ("TECHNIQUE_SLOPE_LIMITED", 11) },
     Row { technique: Technique::SlopeIterated, name: "slope-iterated", shader: ("TECHNIQUE_SLOPE_ITERATED", 12) },
+    Row { technique: Technique::CurvedRelief, name: "curved-relief", shader: ("TECHNIQUE_CURVED_RELIEF", 13) },
 ];
 
 impl Technique {
     /// Every technique, in the lecture's order.
-    pub const ALL: [Technique; 14] = {
-        let mut all = [Technique::None; 14];
+    pub const ALL: [Technique; 15] = {
+        let mut all = [Technique::None; 15];
         let mut k = 0;
         while k < TABLE.len() {
             all[k] = TABLE[k].technique;
@@ -154,7 +158,7 @@ impl Technique {
             Technique::SlopeIterated => &["refine_steps"],
             Technique::Steep | Technique::Cone | Technique::MaxMip => &["steps"],
             Technique::Occlusion => &["min_steps", "max_steps"],
-            Technique::Relief | Technique::Secant => &["min_steps", "max_steps", "refine_steps"],
+            Technique::Relief | Technique::Secant | Technique::CurvedRelief => &["min_steps", "max_steps", "refine_steps"],
             Technique::RelaxedCone => &["steps", "refine_steps"],
         }
     }
@@ -177,6 +181,11 @@ impl Technique {
             Technique::Slope => relief_parallax::Technique::Slope,
             Technique::SlopeLimited => relief_parallax::Technique::SlopeLimited,
             Technique::SlopeIterated => relief_parallax::Technique::SlopeIterated { steps: p.refine_steps },
+            Technique::CurvedRelief => relief_parallax::Technique::CurvedRelief {
+                min_layers: p.min_steps,
+                max_layers: p.max_steps,
+                binary_steps: p.refine_steps,
+            },
         })
     }
 }
@@ -288,7 +297,8 @@ mod tests {
                 | Technique::MaxMip
                 | Technique::Slope
                 | Technique::SlopeLimited
-                | Technique::SlopeIterated => {}
+                | Technique::SlopeIterated
+                | Technique::CurvedRelief => {}
             }
         }
     }
@@ -343,6 +353,9 @@ mod tests {
                     (Technique::RelaxedCone, relief_parallax::Technique::RelaxedCone { cone_steps, binary_steps }) => (cone_steps, binary_steps) == (17, 5),
                     (Technique::Slope, relief_parallax::Technique::Slope) | (Technique::SlopeLimited, relief_parallax::Technique::SlopeLimited) => true,
                     (Technique::SlopeIterated, relief_parallax::Technique::SlopeIterated { steps }) => steps == 5,
+                    (Technique::CurvedRelief, relief_parallax::Technique::CurvedRelief { min_layers, max_layers, binary_steps }) => {
+                        (min_layers, max_layers, binary_steps) == (3, 17, 5)
+                    }
                     _ => false,
                 };
                 assert!(same, "{t:?} -> {c:?}");

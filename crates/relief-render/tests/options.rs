@@ -179,3 +179,43 @@ fn parallax_shadows_and_horizon_shadows_combine() {
     assert!(only_parallax > 0 && only_horizon > 0, "each shadow must darken pixels the other leaves lit ({only_parallax}, {only_horizon})");
     assert_eq!(off, 0, "the combined visibility is the product of the two");
 }
+
+/// Curved relief mapping on a bumpy sphere seen at its limb: where the ray through the drawn
+/// sphere leaves the relief, the pixel is discarded and the background shows, inside the
+/// polygon's outline; plain relief mapping covers the whole outline.
+#[test]
+fn curved_relief_lets_the_background_through_at_the_limb() {
+    let Some(r) = common::renderer("curved relief") else { return };
+    let surface = Surface::new(relief_parallax::test_surfaces::waves(64), 0.04, Edge::Wrap).unwrap();
+    let render = |technique: Technique| {
+        let m = Material {
+            height: Some(surface.clone()),
+            albedo: Vec3::splat(0.8),
+            technique,
+            parallax: ParallaxParams { min_steps: 16, max_steps: 64, refine_steps: 6, ..Default::default() },
+            ..Material::default()
+        };
+        // The sphere's right limb, from the side.
+        let mut s = Scene::new(Camera::looking_at(Vec3::new(0.0, 0.0, 3.2), Vec3::new(0.8, 0.0, 0.0)), lights());
+        s.add(r.upload_mesh(&DrawMesh::uv_sphere(96, 48)).unwrap(), r.upload_material(&m).unwrap(), Mat4::IDENTITY);
+        let bg = s.background;
+        (r.render(&s, SIZE, SIZE).unwrap(), bg)
+    };
+    let (curved, bg) = render(Technique::CurvedRelief);
+    let (flat, _) = render(Technique::Relief);
+    let background = |img: &RgbaImage| {
+        let px = |x: u32, y: u32| &img.as_bytes()[((y * SIZE + x) * 4) as usize..][..3];
+        let want = [bg.x, bg.y, bg.z].map(relief_render::twin::srgb_encode);
+        (0..SIZE * SIZE).filter(|k| px(k % SIZE, k / SIZE).iter().zip(&want).all(|(a, b)| a.abs_diff(*b) <= 1)).count()
+    };
+    let (b_curved, b_flat) = (background(&curved), background(&flat));
+    if let Some(dir) = std::env::var_os("RELIEF_KEEP_IMAGES") {
+        let _ = curved.write_png(&std::path::Path::new(&dir).join("curved-limb.png"));
+        let _ = flat.write_png(&std::path::Path::new(&dir).join("relief-limb.png"));
+    }
+    eprintln!("curved relief at the limb: {b_curved} background pixels, plain relief {b_flat}");
+    // Every pixel plain relief draws is inside the polygon outline; curved relief draws fewer.
+    assert!(b_curved > b_flat + 20, "curved relief must discard at the limb ({b_curved} vs {b_flat})");
+    // And only near the limb: the sphere's middle stays drawn.
+    assert!(b_curved < b_flat + (SIZE * SIZE / 4) as usize, "{b_curved} vs {b_flat}");
+}

@@ -65,6 +65,8 @@ const NO_TWIN: &[(&str, &str)] = &[
     ("fs_probe", "entry point: writes shade's answers as bits for the twin tests"),
     ("fs_frame", "entry point: writes the pixel frame's inputs and synced normal as bits for the frame twin test"),
     ("unit", "plumbing: a normalisation that cannot overflow, inside pixel_frame's and synced_normal's twins"),
+    ("curved_uv", "plumbing: the `at` closure of trace_curved's twin, relief_parallax::curved::curved"),
+    ("curved_gap", "plumbing: the `gap` closure of trace_curved's twin, relief_parallax::curved::curved"),
 ];
 
 /// Every `fn` of the shader with the twins named in the comment lines right above it (between

@@ -106,7 +106,12 @@ pub fn meshes(scene: &Scene) -> Result<Vec<(DrawMesh, Mat4)>, RenderSceneError> 
             let vertices = m
                 .vertices()
                 .iter()
-                .map(|v| relief_render::Vertex { uv: [v.uv[0] * scale, v.uv[1] * scale], ..*v })
+                .map(|v| relief_render::Vertex {
+                    uv: [v.uv[0] * scale, v.uv[1] * scale],
+                    // The drop per square UV unit falls with the square of the repeats.
+                    quadric: [v.quadric[0] / (scale * scale), v.quadric[1] / (scale * scale)],
+                    ..*v
+                })
                 .collect();
             Ok((DrawMesh::new(vertices, m.indices().to_vec())?, t))
         })
@@ -200,7 +205,7 @@ pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<Material
             params.refine_steps = p.refine_steps;
         }
         Technique::SlopeIterated => params.refine_steps = p.refine_steps,
-        Technique::Occlusion | Technique::Relief | Technique::Secant => {
+        Technique::Occlusion | Technique::Relief | Technique::Secant | Technique::CurvedRelief => {
             params.min_steps = p.min_steps;
             params.max_steps = p.max_steps.max(p.min_steps);
             params.refine_steps = p.refine_steps;

@@ -68,6 +68,9 @@ impl Setting {
             Technique::SlopeIterated { steps } => format!("slope-iter {steps}"),
             Technique::Steep { layers } => format!("steep {layers}"),
             Technique::Occlusion { min_layers, max_layers } => format!("pom {min_layers}-{max_layers}"),
+            Technique::CurvedRelief { min_layers, max_layers, binary_steps } => {
+                format!("curved relief {min_layers}-{max_layers}+{binary_steps}b")
+            }
             Technique::Relief { min_layers, max_layers, binary_steps } => {
                 format!("relief {min_layers}-{max_layers}+{binary_steps}b")
             }

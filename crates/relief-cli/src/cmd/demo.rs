@@ -65,7 +65,17 @@ pub fn tiles() -> Vec<Tile> {
             label: "horizon shadow",
             toml: demo::with_technique(demo::BRICKS, "relief", relief, &horizon),
         },
+        Tile { file: "09-sphere-silhouette", label: "curved relief", toml: silhouette(relief) },
     ]
+}
+
+/// The bumpy sphere's limb, its bumps deeper, with curved relief mapping: where the view ray
+/// leaves the relief the background shows, so the silhouette is bumpy.
+fn silhouette(keys: &str) -> String {
+    let base = demo::SPHERE
+        .replace("eye = [0.0, 0.0, 3.2]\ntarget = [0.0, 0.0, 0.0]", "eye = [0.0, 0.0, 2.6]\ntarget = [0.85, 0.0, 0.0]")
+        .replace("amplitude = 0.008", "amplitude = 0.03");
+    demo::with_technique(&base, "curved-relief", keys, "")
 }
 
 /// The name of the contact sheet in the output folder.
@@ -163,4 +173,19 @@ pub fn run(args: Args) -> CliResult {
         bake_summary(&plan, &run)
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_silhouette_tile_sees_the_limb_of_deeper_bumps() {
+        let tiles = tiles();
+        let tile = tiles.iter().find(|t| t.file == "09-sphere-silhouette").expect("the tile");
+        let scene = relief_scene::Scene::from_toml(&tile.toml, std::path::Path::new("(demo)")).unwrap();
+        assert_eq!(scene.technique, relief_render::Technique::CurvedRelief);
+        assert!((scene.material.amplitude - 0.03).abs() < 1e-6, "{}", scene.material.amplitude);
+        assert!((scene.camera.target.x - 0.85).abs() < 1e-6, "{:?}", scene.camera.target);
+    }
 }

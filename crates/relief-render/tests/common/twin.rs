@@ -62,6 +62,8 @@ pub const PAIRS: &[Pair] = {
         pair("trace_slope_iterated", "relief_parallax::slope::iterated", tech(Technique::SlopeIterated)),
         pair("trace_slope", "relief_parallax::slope::slope", tech(Technique::Slope)),
         pair("trace_slope_limited", "relief_parallax::slope::slope_limited", tech(Technique::SlopeLimited)),
+        pair("curved_range", "relief_parallax::curved::search_range", Parallax),
+        pair("trace_curved", "relief_parallax::curved::curved", tech(Technique::CurvedRelief)),
         pair("mip_layers", "relief_parallax::mip_layers", Parallax),
         pair("trace_steep", "relief_parallax::techniques::steep", tech(Technique::Steep)),
         pair("trace_occlusion", "relief_parallax::techniques::occlusion", tech(Technique::Occlusion)),

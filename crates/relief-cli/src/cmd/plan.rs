@@ -15,7 +15,8 @@ pub struct Args {
     /// The scene file (TOML).
     pub scene: PathBuf,
     /// Plan with this technique instead of the scene's (none, normal, offset, offset-limited,
-    /// steep, pom, relief, secant, cone, relaxed-cone, maxmip).
+    /// steep, pom, relief, secant, cone, relaxed-cone, maxmip, slope, slope-limited,
+    /// slope-iterated, curved-relief).
     #[arg(long)]
     pub technique: Option<String>,
     /// The bake cache [default: $RELIEF_CACHE, else the user's cache folder /relief].

@@ -21,7 +21,7 @@ pub struct Args {
     pub size: Option<String>,
     /// Start with this technique instead of the scene's (none, normal, offset, offset-limited,
     /// steep, pom, relief, secant, cone, relaxed-cone, maxmip, slope, slope-limited,
-    /// slope-iterated).
+    /// slope-iterated, curved-relief).
     #[arg(long)]
     pub technique: Option<String>,
     /// The bake cache [default: $RELIEF_CACHE, else the user's cache folder /relief].

@@ -11,7 +11,7 @@ use relief_parallax::MapKind;
 use relief_parallax::cone::{ConeMap, RelaxedConeMap};
 use relief_parallax::pyramid::MinMaxPyramid;
 
-use crate::SceneError;
+use crate::{MeshSource, SceneError};
 use crate::cache::Cache;
 use crate::error::Cause;
 use crate::plan::{Bake, Plan, Product, Recipe};
@@ -44,6 +44,9 @@ pub enum BakeError {
     /// The mesh bake refused.
     #[error(transparent)]
     MeshBake(#[from] relief_bake::BakeError),
+    /// The normal bake from a detailed mesh refused.
+    #[error(transparent)]
+    NormalFromMesh(#[from] relief_bake::normals::NormalBakeError),
     /// A baker other than relief's own failed.
     #[error(transparent)]
     Custom(Cause),
@@ -128,6 +131,16 @@ pub trait Bakers {
     fn mesh_horizon(&self, mesh: &relief_tangent::SplitMesh, surface: &Surface, directions: Directions) -> Result<HorizonMap, BakeError> {
         let options = relief_bake::horizon::MeshHorizonOptions { directions, ..Default::default() };
         Ok(relief_bake::horizon::bake(mesh, surface, &options)?.map)
+    }
+    /// A normal map of `size` x `size` texels baked from the detailed mesh `high` onto `low`'s
+    /// UV layout, in `low`'s MikkTSpace frame (relief-bake's high -> low bake, its default search
+    /// distance). Texels whose ray finds nothing stay flat.
+    ///
+    /// # Errors
+    /// The stage fails.
+    fn normal_from_mesh(&self, low: &relief_tangent::SplitMesh, high: &relief_tangent::Mesh, size: u32) -> Result<NormalMap, BakeError> {
+        let options = relief_bake::normals::NormalBakeOptions::new(size, size);
+        Ok(relief_bake::normals::bake(low, high, &options)?.map)
     }
     /// Ambient visibility (1 = open sky) from horizon maps.
     ///
@@ -257,6 +270,12 @@ fn run_one(bake: &Bake, done: &[ProductData], bakers: &dyn Bakers) -> Result<Pro
             let d = Directions::try_from_count(*directions)?;
             let split = crate::mesh_bake::split_mesh(mesh, *uv_scale)?;
             ProductData::HorizonMap(bakers.mesh_horizon(&split, &surface(*height, *amplitude, *edge)?, d)?)
+        }
+        Recipe::NormalFromMesh { high, mesh, uv_scale, size } => {
+            let low = crate::mesh_bake::split_mesh(mesh, *uv_scale)?;
+            let info = relief_io::gltf::probe(high)?;
+            let high = crate::mesh_bake::split_mesh(&MeshSource::Gltf { path: high.clone(), info }, 1.0)?;
+            ProductData::NormalMap(bakers.normal_from_mesh(&low, &high.mesh, *size)?)
         }
         Recipe::AmbientOcclusion { horizon } => match input(*horizon)? {
             ProductData::HorizonMap(h) => ProductData::AmbientOcclusion(bakers.ambient_occlusion(h)?),

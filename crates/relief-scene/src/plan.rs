@@ -176,6 +176,18 @@ pub enum Recipe {
         /// The mesh's identity in the cache key: its primitive's name or its files' contents.
         mesh_key: Key,
     },
+    /// A normal map baked from a detailed mesh onto the scene's mesh (relief-bake's high -> low
+    /// bake).
+    NormalFromMesh {
+        /// The detailed mesh.
+        high: PathBuf,
+        /// The scene's mesh, the one the map is for.
+        mesh: MeshSource,
+        /// The material's UV scale, applied to the scene mesh's UVs.
+        uv_scale: f32,
+        /// The map's side in texels.
+        size: u32,
+    },
     /// Ambient occlusion from a horizon bake.
     AmbientOcclusion {
         /// The horizon bake.
@@ -194,7 +206,7 @@ impl Recipe {
     pub fn product(&self) -> Product {
         match self {
             Recipe::HeightFile { .. } | Recipe::HeightProcedural { .. } => Product::Height,
-            Recipe::NormalFile { .. } | Recipe::NormalMap { .. } => Product::NormalMap,
+            Recipe::NormalFile { .. } | Recipe::NormalMap { .. } | Recipe::NormalFromMesh { .. } => Product::NormalMap,
             Recipe::ConeMap { relaxed, .. } => Product::ConeMap { relaxed: *relaxed },
             Recipe::MinMaxPyramid { .. } => Product::MinMaxPyramid,
             Recipe::HorizonMaps { directions, .. } | Recipe::MeshHorizonMaps { directions, .. } => {
@@ -464,7 +476,7 @@ impl Plan {
             };
             let parallax_shadows = matches!(scene.shadows, Shadows::Parallax { .. })
                 || (scene.options.parallax_shadows && matches!(scene.shadows, Shadows::Horizon { .. }));
-            let wants_normal = t.uses_normal_map() && m.normal_map.is_none();
+            let wants_normal = t.uses_normal_map() && m.normal_map.is_none() && m.normal_from_mesh.is_none();
             let traces = t.is_parallax() || parallax_shadows;
             let needs_height =
                 traces || wants_normal || t.needs_cone_map() || t.needs_min_max() || horizon_dirs.is_some();
@@ -531,6 +543,16 @@ impl Plan {
                         maps.ambient_occlusion = Some(b.add_from_one(hz, "horizon", recipe, why));
                     }
                 }
+            }
+            // A normal map baked from a detailed mesh stands for the one baked from heights, in a
+            // render and in an export alike.
+            if let (true, Some(nm)) = (t.uses_normal_map(), &m.normal_from_mesh) {
+                let mesh = scene.mesh.clone();
+                let mut h = KeyHasher::new(Product::NormalMap.kind(), Product::NormalMap.version());
+                h.str("source", "mesh").key("low", mesh_key(&mesh)?).f32("uv_scale", m.uv_scale).u64("size", nm.size.into());
+                h.file("high", &nm.path).map_err(|e| SceneError::BadFile { file: nm.path.clone(), source: e.into() })?;
+                let recipe = Recipe::NormalFromMesh { high: nm.path.clone(), mesh, uv_scale: m.uv_scale, size: nm.size };
+                maps.normal = Some(b.add(Product::NormalMap, recipe, h.finish(), "baked from the detailed mesh".into()));
             }
             if purpose == Purpose::Render && t.uses_normal_map() {
                 let normal = match &m.normal_map {

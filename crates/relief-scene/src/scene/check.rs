@@ -12,7 +12,7 @@ use relief_render::{Camera, HorizonFormat, Light, Lights};
 
 use super::raw::{RawCamera, RawLight, RawMaterial, RawMesh, RawOutput, RawProcedural, RawScene, RawShadows, RawTechnique, S};
 use super::{
-    Albedo, DEFAULT_SIZE, HeightSource, MaterialSource, MeshSource, NormalMapFile, Primitive, RenderOptions, Scene, Shadows, Technique,
+    Albedo, DEFAULT_SIZE, HeightSource, MaterialSource, MeshSource, NormalFromMesh, NormalMapFile, Primitive, RenderOptions, Scene, Shadows, Technique,
     TechniqueParams, default_camera, default_light, default_lights,
 };
 use crate::SceneError;
@@ -165,7 +165,7 @@ fn check_technique(
     material: &MaterialSource,
 ) -> Result<(Technique, TechniqueParams, Range<usize>), SceneError> {
     let Some(t) = technique else {
-        let t = if material.height != HeightSource::None || material.normal_map.is_some() {
+        let t = if material.height != HeightSource::None || material.normal_map.is_some() || material.normal_from_mesh.is_some() {
             Technique::Normal
         } else {
             Technique::None
@@ -422,6 +422,30 @@ fn check_material(src: &Source<'_>, m: &S<RawMaterial>) -> Result<MaterialSource
         None => None,
         Some(n) => Some(NormalMapFile { path: file(src, n, "material.normal_map")?, y_down }),
     };
+    let normal_from_mesh = match &raw.normal_from_mesh {
+        None => {
+            if let Some(n) = &raw.normal_size {
+                return Err(src.invalid(&n.span(), "`normal_size` describes a normal_from_mesh bake; the scene has none"));
+            }
+            None
+        }
+        Some(m) => {
+            if raw.normal_map.is_some() {
+                return Err(src.invalid(&m.span(), "material takes `normal_map` or `normal_from_mesh`, not both"));
+            }
+            let size = match &raw.normal_size {
+                None => 1024,
+                Some(n) => {
+                    let v = *n.get_ref();
+                    if !(1..=16384).contains(&v) {
+                        return Err(src.invalid(&n.span(), "`material.normal_size` must be 1 to 16384 texels"));
+                    }
+                    v
+                }
+            };
+            Some(NormalFromMesh { path: file(src, m, "material.normal_from_mesh")?, size })
+        }
+    };
     let normal_filter = match &raw.normal_filter {
         None => Filter::Sobel3,
         Some(f) => {
@@ -436,6 +460,7 @@ fn check_material(src: &Source<'_>, m: &S<RawMaterial>) -> Result<MaterialSource
         amplitude,
         edge,
         normal_map,
+        normal_from_mesh,
         normal_filter,
         specular: ranged(src, &raw.specular, "material.specular", 0.0, 100.0, 0.5)?,
         shininess: ranged(src, &raw.shininess, "material.shininess", 1.0, 10000.0, 32.0)?,

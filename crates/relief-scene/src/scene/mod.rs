@@ -153,6 +153,16 @@ pub struct NormalMapFile {
     pub y_down: bool,
 }
 
+/// A normal map baked from a detailed mesh onto the scene's mesh (relief-bake's high -> low bake,
+/// in the scene mesh's MikkTSpace frame), so that none is baked from heights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NormalFromMesh {
+    /// The detailed mesh (glTF or GLB), resolved against the scene's folder.
+    pub path: PathBuf,
+    /// The map's side in texels.
+    pub size: u32,
+}
+
 /// The colour of the surface.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Albedo {
@@ -178,6 +188,8 @@ pub struct MaterialSource {
     pub edge: Edge,
     /// A normal map supplied by the scene, if any.
     pub normal_map: Option<NormalMapFile>,
+    /// A normal map to bake from a detailed mesh, if any (not with `normal_map`).
+    pub normal_from_mesh: Option<NormalFromMesh>,
     /// The filter for a baked normal map.
     pub normal_filter: Filter,
     /// Specular strength of Blinn-Phong.
@@ -198,6 +210,7 @@ impl Default for MaterialSource {
             amplitude: 0.05,
             edge: Edge::Wrap,
             normal_map: None,
+            normal_from_mesh: None,
             normal_filter: Filter::Sobel3,
             specular: 0.5,
             shininess: 32.0,
@@ -302,6 +315,7 @@ impl Scene {
                 amplitude,
                 edge,
                 normal_map: None,
+                normal_from_mesh: None,
                 normal_filter: Filter::Sobel3,
                 specular: 0.5,
                 shininess: 32.0,
@@ -362,10 +376,15 @@ impl Scene {
                  add material.height_map or a [material.procedural] table"
             ));
         }
-        if t == Technique::Normal && !self.has_height() && self.material.normal_map.is_none() {
+        if t == Technique::Normal
+            && !self.has_height()
+            && self.material.normal_map.is_none()
+            && self.material.normal_from_mesh.is_none()
+        {
             return Some(
-                "technique `normal` needs a normal map or a height map to bake one from; add \
-                 material.normal_map, material.height_map or a [material.procedural] table"
+                "technique `normal` needs a normal map, a detailed mesh or a height map to bake one from; \
+                 add material.normal_map, material.normal_from_mesh, material.height_map or a \
+                 [material.procedural] table"
                     .into(),
             );
         }

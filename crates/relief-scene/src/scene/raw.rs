@@ -37,6 +37,8 @@ pub(super) struct RawMaterial {
     pub(super) amplitude: Option<S<f32>>,
     pub(super) edge: Option<S<String>>,
     pub(super) normal_map: Option<S<String>>,
+    pub(super) normal_from_mesh: Option<S<String>>,
+    pub(super) normal_size: Option<S<u32>>,
     pub(super) normal_y: Option<S<String>>,
     pub(super) normal_filter: Option<S<String>>,
     pub(super) specular: Option<S<f32>>,

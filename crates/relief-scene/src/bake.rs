@@ -91,6 +91,15 @@ pub trait Bakers {
     /// # Errors
     /// The file cannot be read as a normal map.
     fn normal_file(&self, path: &Path, y_down: bool) -> Result<NormalMap, BakeError>;
+    /// Heights integrated from a normal map's slopes (relief-normal's least-squares inverse, with
+    /// `edge` as its boundary condition), scaled to `[0, 1]` (a flat map gives zeros).
+    ///
+    /// # Errors
+    /// The stage fails.
+    fn height_from_normals(&self, map: &NormalMap, edge: relief_field::Edge) -> Result<HeightField, BakeError> {
+        let opts = relief_normal::InverseOptions { edge, ..Default::default() };
+        Ok(relief_normal::height_from_normals(map, &opts)?.to_field(None)?.0)
+    }
     /// A tangent-space normal map, Y+, unit length.
     ///
     /// # Errors
@@ -253,6 +262,10 @@ fn run_one(bake: &Bake, done: &[ProductData], bakers: &dyn Bakers) -> Result<Pro
         Recipe::HeightFile { path, depth } => ProductData::Height(bakers.height_file(path, *depth)?),
         Recipe::HeightProcedural { generator, size } => ProductData::Height(generator.generate(*size, *size)?),
         Recipe::NormalFile { path, y_down } => ProductData::NormalMap(bakers.normal_file(path, *y_down)?),
+        Recipe::HeightFromNormals { path, y_down, edge } => {
+            let map = bakers.normal_file(path, *y_down)?;
+            ProductData::Height(bakers.height_from_normals(&map, *edge)?)
+        }
         Recipe::NormalMap { height, amplitude, edge, filter } => {
             ProductData::NormalMap(bakers.normal_map(&surface(*height, *amplitude, *edge)?, *filter)?)
         }

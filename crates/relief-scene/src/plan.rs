@@ -112,6 +112,16 @@ pub enum Recipe {
         /// Side in texels.
         size: u32,
     },
+    /// Heights integrated from the scene's normal map (relief-normal's inverse), scaled to
+    /// `[0, 1]`.
+    HeightFromNormals {
+        /// The normal-map image.
+        path: PathBuf,
+        /// It is a DirectX-style (Y-) map.
+        y_down: bool,
+        /// The boundary condition of the integration (the material's edge rule).
+        edge: Edge,
+    },
     /// A normal map the scene supplies, decoded into relief's Y+ frame.
     NormalFile {
         /// The image.
@@ -205,7 +215,7 @@ impl Recipe {
     #[must_use]
     pub fn product(&self) -> Product {
         match self {
-            Recipe::HeightFile { .. } | Recipe::HeightProcedural { .. } => Product::Height,
+            Recipe::HeightFile { .. } | Recipe::HeightProcedural { .. } | Recipe::HeightFromNormals { .. } => Product::Height,
             Recipe::NormalFile { .. } | Recipe::NormalMap { .. } | Recipe::NormalFromMesh { .. } => Product::NormalMap,
             Recipe::ConeMap { relaxed, .. } => Product::ConeMap { relaxed: *relaxed },
             Recipe::MinMaxPyramid { .. } => Product::MinMaxPyramid,
@@ -338,9 +348,15 @@ pub struct Plan {
     pub purpose: Purpose,
 }
 
-fn height_key(h: &mut KeyHasher, source: &HeightSource, depth: bool) -> Result<(), SceneError> {
+fn height_key(h: &mut KeyHasher, source: &HeightSource, depth: bool, m: &crate::MaterialSource) -> Result<(), SceneError> {
     match source {
         HeightSource::None => {}
+        HeightSource::FromNormalMap => {
+            if let Some(n) = &m.normal_map {
+                h.str("source", "from-normal-map").bool("y_down", n.y_down).str("edge", m.edge.name());
+                h.file("file", &n.path).map_err(|e| SceneError::BadFile { file: n.path.clone(), source: e.into() })?;
+            }
+        }
         HeightSource::File(path) => {
             h.file("file", path).map_err(|e| SceneError::BadFile { file: path.clone(), source: e.into() })?;
             h.bool("depth", depth);
@@ -486,12 +502,17 @@ impl Plan {
                 HeightSource::Procedural { generator, size } => {
                     Some(Recipe::HeightProcedural { generator: *generator, size: *size })
                 }
+                HeightSource::FromNormalMap => m.normal_map.as_ref().map(|n| Recipe::HeightFromNormals {
+                    path: n.path.clone(),
+                    y_down: n.y_down,
+                    edge: m.edge,
+                }),
                 HeightSource::None => None,
             };
             let height = match recipe {
                 Some(recipe) if needs_height => {
                     let mut h = KeyHasher::new(Product::Height.kind(), Product::Height.version());
-                    height_key(&mut h, &m.height, m.depth)?;
+                    height_key(&mut h, &m.height, m.depth, m)?;
                     let reason = if traces {
                         format!("{} traces it", if t.is_parallax() { t.name() } else { "parallax shadowing" })
                     } else {

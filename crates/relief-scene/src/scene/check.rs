@@ -392,6 +392,22 @@ fn check_material(src: &Source<'_>, m: &S<RawMaterial>) -> Result<MaterialSource
         (None, Some(p)) => check_procedural(src, p)?,
         (None, None) => HeightSource::None,
     };
+    let height = match &raw.height {
+        None => height,
+        Some(h) => {
+            choice(src, h, "material.height", &[("from-normal-map", ())])?;
+            if height != HeightSource::None {
+                return Err(src.invalid(&h.span(), "`height = \"from-normal-map\"` stands for a height_map or [material.procedural]; give one"));
+            }
+            if raw.normal_map.is_none() {
+                return Err(src.invalid(&h.span(), "`height = \"from-normal-map\"` integrates material.normal_map; the material has none"));
+            }
+            if raw.depth.is_some() {
+                return Err(src.invalid(&h.span(), "`depth` describes a height_map file, not heights from a normal map"));
+            }
+            HeightSource::FromNormalMap
+        }
+    };
     if raw.depth.is_some() && matches!(height, HeightSource::Procedural { .. }) {
         return Err(src.invalid(&m.span(), "`depth` describes a height_map file; procedural heights are always heights"));
     }

@@ -142,6 +142,10 @@ pub enum HeightSource {
         /// Texels along each side.
         size: u32,
     },
+    /// Integrated from the material's supplied normal map (`height = "from-normal-map"`,
+    /// relief-normal's least-squares inverse): the shape of the heights comes from the map's
+    /// slopes, scaled to `[0, 1]`; their depth is the material's `amplitude`, as for any height map.
+    FromNormalMap,
 }
 
 /// A normal map the scene supplies, so that none is baked.

@@ -32,6 +32,7 @@ pub(super) struct RawMaterial {
     pub(super) albedo: Option<S<[f32; 3]>>,
     pub(super) albedo_texture: Option<S<String>>,
     pub(super) height_map: Option<S<String>>,
+    pub(super) height: Option<S<String>>,
     pub(super) procedural: Option<S<RawProcedural>>,
     pub(super) depth: Option<bool>,
     pub(super) amplitude: Option<S<f32>>,

@@ -76,15 +76,17 @@ impl Flip {
     }
 }
 
+/// The sRGB colour of height `h` in `[0, 1]`: low blue, high red ([`height_colors`]' ramp).
+#[must_use]
+pub fn height_color(h: f32) -> [u8; 4] {
+    [(40.0 + 215.0 * h) as u8, (200.0 - 120.0 * h) as u8, (255.0 * (1.0 - h)) as u8, 255]
+}
+
 /// An sRGB albedo texture that colours the relief by height (low blue, high red), so a shaded
 /// picture shows where each view ray landed.
 #[must_use]
 pub fn height_colors(field: &HeightField) -> ColorMap {
-    let texels = field
-        .as_slice()
-        .iter()
-        .map(|h| [(40.0 + 215.0 * h) as u8, (200.0 - 120.0 * h) as u8, (255.0 * (1.0 - h)) as u8, 255])
-        .collect();
+    let texels = field.as_slice().iter().map(|&h| height_color(h)).collect();
     ColorMap::new(field.width(), field.height(), texels).expect("a colour per texel")
 }
 

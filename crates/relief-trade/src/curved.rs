@@ -101,10 +101,10 @@ impl Pictures {
 
 const BACKGROUND: [u8; 4] = [20, 20, 30, 255];
 
-/// The relief's colour at `uv`: the height ramp of relief-testkit's `height_colors`.
+/// The relief's colour at `uv`: relief-testkit's height ramp.
 fn color_at(surface: &Surface, uv: glam::Vec2) -> [u8; 4] {
     let h = surface.field.sample_bilinear(glam::Vec2::new(uv.x.rem_euclid(1.0), uv.y.rem_euclid(1.0)), surface.edge);
-    [(40.0 + 215.0 * h) as u8, (200.0 - 120.0 * h) as u8, (255.0 * (1.0 - h)) as u8, 255]
+    relief_testkit::height_color(h)
 }
 
 /// The limb pictures of `surface` on the unit-equator sphere, `size` pixels square.

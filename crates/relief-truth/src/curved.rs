@@ -278,10 +278,9 @@ impl CurvedTruth {
         }
         let s = self.base.stretch(uv, self.amplitude);
         let e = Vec3::new(toward_eye.dot(t) / s.x, toward_eye.dot(b) / s.y, toward_eye.dot(n));
-        let range = self.base.uv_range();
         let truth = self.relief.first_hit(eye, -toward_eye).and_then(|h| {
             // A hit on another part of the surface (through a silhouette) is not this fragment's.
-            let d = wrapped(h.uv - uv, range);
+            let d = wrapped(h.uv - uv);
             (d.length() < 0.25).then_some(uv + d)
         });
         Some(CurvedSample {
@@ -335,9 +334,9 @@ impl CurvedTruth {
     }
 }
 
-/// `d` with each component brought into `(-period/2, period/2]` modulo the field's period 1 (the
-/// field tiles with period 1 in UV, whatever the mapping's repeat).
-fn wrapped(d: Vec2, _range: Vec2) -> Vec2 {
+/// `d` with each component brought into `[-1/2, 1/2]` modulo the field's period 1 (the field
+/// tiles with period 1 in UV, whatever the mapping's repeat).
+fn wrapped(d: Vec2) -> Vec2 {
     d - d.round()
 }
 
@@ -345,7 +344,7 @@ fn wrapped(d: Vec2, _range: Vec2) -> Vec2 {
 /// shortest way round).
 #[must_use]
 pub fn wrapped_texel_error(a: Vec2, b: Vec2, width: u32, height: u32) -> f64 {
-    let d = wrapped(a - b, Vec2::ONE);
+    let d = wrapped(a - b);
     f64::from((d * Vec2::new(width as f32, height as f32)).length())
 }
 
@@ -404,7 +403,7 @@ mod tests {
             // At 30 degrees on the outer equator, the ray drops 0.02 and travels about
             // 0.02 tan 30 (a bit more, the surface curves away) along its azimuth.
             let s = truth.sample(uv, 30.0, 0.0).unwrap();
-            let d = wrapped(s.truth.unwrap() - uv, Vec2::ONE);
+            let d = wrapped(s.truth.unwrap() - uv);
             assert!(d.x < -0.011 && d.x > -0.016 && d.y.abs() < 1e-3, "{base:?}: {d}");
             // Nearly tangent, the ray crosses the thin slab above the shell's curve and leaves it.
             let s = truth.sample(uv, 89.0, 0.0).unwrap();

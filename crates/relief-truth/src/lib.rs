@@ -130,6 +130,14 @@ pub fn height_mesh(surface: &Surface, ring: u32) -> Triangulation {
     mesh
 }
 
+/// The frame `(east, north, out)` of a direction at azimuth `around` about +z and elevation `up`:
+/// the sphere's frame at (longitude, latitude), and the torus's at (ring angle, tube angle).
+fn angle_frame(around: f32, up: f32) -> (Vec3, Vec3, Vec3) {
+    let (sa, ca) = around.sin_cos();
+    let (su, cu) = up.sin_cos();
+    (Vec3::new(-sa, ca, 0.0), Vec3::new(-su * ca, -su * sa, cu), Vec3::new(cu * ca, cu * sa, su))
+}
+
 /// How a field is wrapped around a sphere by [`displaced_sphere`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SphereMapping {
@@ -160,9 +168,7 @@ impl SphereMapping {
     #[must_use]
     pub fn frame(&self, uv: Vec2) -> (Vec3, Vec3, Vec3) {
         let (lon, lat) = self.angles(uv);
-        let (so, co) = lon.sin_cos();
-        let (sa, ca) = lat.sin_cos();
-        (Vec3::new(-so, co, 0.0), Vec3::new(-sa * co, -sa * so, ca), Vec3::new(ca * co, ca * so, sa))
+        angle_frame(lon, lat)
     }
 
     /// The point at `uv` lifted `displacement` along the normal.
@@ -249,9 +255,7 @@ impl TorusMapping {
     #[must_use]
     pub fn frame(&self, uv: Vec2) -> (Vec3, Vec3, Vec3) {
         let (theta, phi) = self.angles(uv);
-        let (st, ct) = theta.sin_cos();
-        let (sp, cp) = phi.sin_cos();
-        (Vec3::new(-st, ct, 0.0), Vec3::new(-sp * ct, -sp * st, cp), Vec3::new(cp * ct, cp * st, sp))
+        angle_frame(theta, phi)
     }
 
     /// The point at `uv` lifted `displacement` along the normal.

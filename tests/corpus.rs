@@ -309,6 +309,65 @@ impl MeshSpec {
 /// `buffer_len` overrides the buffer's declared `byteLength`; `count_extra` is added to every
 /// vertex accessor's `count` (so it reads past its view).
 pub fn gltf_parts(m: &MeshSpec, buffer_len: Option<usize>, count_extra: usize, uri: Option<&str>) -> (String, Vec<u8>) {
+    gltf_parts_with(m, buffer_len, count_extra, uri, &MaterialSpec::default())
+}
+
+/// The material part of a test document: JSON arrays (without the key), spliced in as written,
+/// so a test may break any index or field.
+#[derive(Debug, Clone)]
+pub struct MaterialSpec {
+    /// `images`.
+    pub images: String,
+    /// `textures`.
+    pub textures: String,
+    /// `samplers` (empty: the key is left out).
+    pub samplers: String,
+    /// `materials`.
+    pub materials: String,
+    /// `extensionsUsed` (empty: the key is left out).
+    pub extensions_used: String,
+}
+
+impl Default for MaterialSpec {
+    /// One normal-mapped material whose image is the external file `normal.png`.
+    fn default() -> Self {
+        Self {
+            images: r#"[{"uri":"normal.png"}]"#.into(),
+            textures: r#"[{"source":0}]"#.into(),
+            samplers: String::new(),
+            materials: r#"[{"normalTexture":{"index":0}}]"#.into(),
+            extensions_used: String::new(),
+        }
+    }
+}
+
+impl MaterialSpec {
+    /// One material with `material` as its JSON object, and one texture showing `image` (a JSON
+    /// image object), sampled by `sampler` (a JSON sampler object, or none).
+    pub fn one(material: &str, image: &str, sampler: Option<&str>) -> Self {
+        Self {
+            images: format!("[{image}]"),
+            textures: if sampler.is_some() { r#"[{"source":0,"sampler":0}]"#.into() } else { r#"[{"source":0}]"#.into() },
+            samplers: sampler.map(|s| format!("[{s}]")).unwrap_or_default(),
+            materials: format!("[{material}]"),
+            extensions_used: String::new(),
+        }
+    }
+
+    /// An image object holding `png` as a data URI.
+    pub fn data_uri_image(png: &[u8]) -> String {
+        format!(r#"{{"uri":"data:image/png;base64,{}"}}"#, base64(png))
+    }
+}
+
+/// As [`gltf_parts`], with the material part `mat`.
+pub fn gltf_parts_with(
+    m: &MeshSpec,
+    buffer_len: Option<usize>,
+    count_extra: usize,
+    uri: Option<&str>,
+    mat: &MaterialSpec,
+) -> (String, Vec<u8>) {
     let mut bin = Vec::new();
     let mut views = Vec::new();
     let mut accessors = Vec::new();
@@ -355,11 +414,16 @@ pub fn gltf_parts(m: &MeshSpec, buffer_len: Option<usize>, count_extra: usize, u
         bin.push(0);
     }
     let uri = uri.map(|u| format!(r#","uri":"{u}""#)).unwrap_or_default();
+    let samplers = if mat.samplers.is_empty() { String::new() } else { format!(r#""samplers":{},"#, mat.samplers) };
+    let used = if mat.extensions_used.is_empty() { String::new() } else { format!(r#""extensionsUsed":{},"#, mat.extensions_used) };
     let json = format!(
-        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
-"images":[{{"uri":"normal.png"}}],"textures":[{{"source":0}}],"materials":[{{"normalTexture":{{"index":0}}}}],
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],{used}
+"images":{},"textures":{},{samplers}"materials":{},
 "meshes":[{{"primitives":[{{"attributes":{{{}}}{indices},"material":0}}]}}],
 "buffers":[{{"byteLength":{}{uri}}}],"bufferViews":[{}],"accessors":[{}]}}"#,
+        mat.images,
+        mat.textures,
+        mat.materials,
         attrs.join(","),
         buffer_len.unwrap_or(bin.len()),
         views.join(","),
@@ -373,6 +437,14 @@ pub fn gltf_embedded(m: &MeshSpec) -> Vec<u8> {
     let (_, bin) = gltf_parts(m, None, 0, None);
     let uri = format!("data:application/octet-stream;base64,{}", base64(&bin));
     gltf_parts(m, None, 0, Some(&uri)).0.into_bytes()
+}
+
+/// A `.gltf` (buffer embedded as a data URI) of one quad with the material part `mat`.
+pub fn gltf_with_material(mat: &MaterialSpec) -> Vec<u8> {
+    let m = MeshSpec::quad();
+    let (_, bin) = gltf_parts_with(&m, None, 0, None, mat);
+    let uri = format!("data:application/octet-stream;base64,{}", base64(&bin));
+    gltf_parts_with(&m, None, 0, Some(&uri), mat).0.into_bytes()
 }
 
 /// A GLB: header, JSON chunk, BIN chunk.

@@ -4,12 +4,9 @@
 //!
 //! The same corpus runs through the `relief` program in `crates/relief-cli/tests/bad_input_cli.rs`.
 
-#[path = "../corpus.rs"]
-mod corpus;
-
 use std::path::PathBuf;
 
-use corpus::*;
+use crate::corpus::*;
 use relief_field::{Edge, Surface};
 use relief_io::gltf::{GltfError, GltfFile, TangentOptions};
 use relief_io::{HeightRange, HeightReadOptions, IoError, Limits, read_height, read_raster};

@@ -65,7 +65,9 @@ impl Default for Sampler {
     }
 }
 
-/// `KHR_texture_transform` on one texture reference, in glTF's UV convention.
+/// `KHR_texture_transform` on one texture reference, in glTF's UV convention. Every part is
+/// finite: a non-finite one takes the extension's default (offset 0, rotation 0, scale 1), and
+/// offsets and scales are held within `±`[`MAX_TRANSFORM`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TextureTransform {
     /// The UV offset.
@@ -237,8 +239,20 @@ fn transform_from_value(v: &json::Value) -> Option<TextureTransform> {
     Some(typed_transform(&t))
 }
 
+/// The largest offset or scale relief takes from a texture transform. JSON numbers beyond f32's
+/// range read as infinities, and even finite ones near it overflow once they multiply a UV; a
+/// million repeats across a texture already shows a constant colour, so nothing is lost.
+pub const MAX_TRANSFORM: f32 = 1e6;
+
 fn typed_transform(t: &json::extensions::texture::TextureTransform) -> TextureTransform {
-    TextureTransform { offset: t.offset.0, rotation: t.rotation.0, scale: t.scale.0, tex_coord: t.tex_coord }
+    // Non-finite parts take the extension's defaults; the rest are held within MAX_TRANSFORM.
+    let part = |v: f32, default: f32| if v.is_finite() { v.clamp(-MAX_TRANSFORM, MAX_TRANSFORM) } else { default };
+    TextureTransform {
+        offset: t.offset.0.map(|v| part(v, 0.0)),
+        rotation: if t.rotation.0.is_finite() { t.rotation.0 } else { 0.0 },
+        scale: t.scale.0.map(|v| part(v, 1.0)),
+        tex_coord: t.tex_coord,
+    }
 }
 
 /// Decoded image bytes as RGBA8, rows flipped to relief's convention, under `limits`.

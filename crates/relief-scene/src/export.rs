@@ -1,6 +1,7 @@
 //! `relief bake`'s output: the maps one scene shows, as files engines load, and a JSON manifest
 //! that says what every file holds, so that an engine's shader can use them without reading
-//! relief's code.
+//! relief's code; with [`ExportOptions::gltf`], also a `.glb` of the mesh and a glTF material
+//! showing the maps ([`glb`]'s docs say what it holds).
 
 use std::path::{Path, PathBuf};
 
@@ -14,6 +15,10 @@ use crate::bake::Baked;
 use crate::plan::{Plan, Purpose};
 use crate::product::ProductData;
 use crate::{Scene, SceneError};
+
+pub mod glb;
+
+pub use glb::{GLB, roughness_from_shininess};
 
 /// The manifest's file name inside the output folder.
 pub const MANIFEST: &str = "manifest.json";
@@ -100,6 +105,9 @@ pub struct Manifest {
     pub conventions: Conventions,
     /// The files.
     pub files: Vec<FileEntry>,
+    /// The `.glb` written beside the maps ([`GLB`]), when the export wrote one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gltf: Option<String>,
 }
 
 impl Manifest {
@@ -172,18 +180,22 @@ fn raster(path: &Path, (width, height): (u32, u32), channels: u8, data: Vec<f32>
     Raster::from_data(width, height, channels, data).map_err(|e| SceneError::Write { path: path.to_path_buf(), source: e.into() })
 }
 
+/// What an export writes besides the maps and the manifest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ExportOptions {
+    /// Write the normal map DirectX-style (`Y-`: green negated) instead of OpenGL/glTF's `Y+`.
+    pub y_down: bool,
+    /// Also write [`GLB`]: the mesh with its tangents and a glTF material showing the maps
+    /// ([`glb`]). Needs a baked normal map.
+    pub gltf: bool,
+}
+
 /// Writes the maps scene `index` of `plan` (an [`Purpose::Export`] plan) shows, not the inputs
-/// baked only to make them, into `dir`, with a [`MANIFEST`]. Returns the manifest.
-///
-/// Files: `height.png` (16-bit) for parallax techniques; `normal.png` (8-bit RGB, Y+, or Y- with
-/// `y_down` for DirectX-style engines: green negated);
-/// `cone.exr` / `relaxed-cone.exr` (float ratios); `minmax_<level>.exr` (min, max per level);
-/// `horizon_<i>.png` (16-bit RGBA of `max(sin(alpha), 0)`, four azimuths each); `ao.png` (8-bit).
-/// Mesh tangents are not maps: `relief tangents` writes them into the glTF.
+/// baked only to make them, into `dir`, with a [`MANIFEST`]. Returns the manifest. As
+/// [`export_with`] with only [`ExportOptions::y_down`] set.
 ///
 /// # Errors
-/// [`SceneError::Write`] when a file cannot be written (files already written stay, each whole),
-/// or when `plan` was made for rendering.
+/// As [`export_with`].
 pub fn export(
     scene: &Scene,
     plan: &Plan,
@@ -192,12 +204,41 @@ pub fn export(
     dir: &Path,
     y_down: bool,
 ) -> Result<Manifest, SceneError> {
+    export_with(scene, plan, index, baked, dir, ExportOptions { y_down, gltf: false })
+}
+
+/// Writes the maps scene `index` of `plan` (an [`Purpose::Export`] plan) shows, not the inputs
+/// baked only to make them, into `dir`, then the [`GLB`] when `options.gltf`, then the
+/// [`MANIFEST`] last (so a folder with a manifest is complete). Returns the manifest.
+///
+/// Files: `height.png` (16-bit) for parallax techniques; `normal.png` (8-bit RGB, Y+, or Y- with
+/// `y_down` for DirectX-style engines: green negated);
+/// `cone.exr` / `relaxed-cone.exr` (float ratios); `minmax_<level>.exr` (min, max per level);
+/// `horizon_<i>.png` (16-bit RGBA of `max(sin(alpha), 0)`, four azimuths each); `ao.png` (8-bit).
+/// Mesh tangents are not maps: `relief tangents` writes them into the glTF (and the `.glb` has
+/// them).
+///
+/// # Errors
+/// [`SceneError::Write`] when a file cannot be written (files already written stay, each whole),
+/// or when `plan` was made for rendering; with `options.gltf`, [`SceneError::Conflict`] when the
+/// plan bakes no normal map and [`SceneError::Write`] naming the `.glb` when the scene's mesh or
+/// albedo cannot be read, both before anything is written.
+pub fn export_with(
+    scene: &Scene,
+    plan: &Plan,
+    index: usize,
+    baked: &Baked,
+    dir: &Path,
+    options: ExportOptions,
+) -> Result<Manifest, SceneError> {
+    let y_down = options.y_down;
     if plan.purpose != Purpose::Export {
         return Err(SceneError::Write { path: dir.to_path_buf(), source: "the plan was made for rendering, not for an export".into() });
     }
-    std::fs::create_dir_all(dir).map_err(|e| SceneError::Write { path: dir.to_path_buf(), source: e.into() })?;
     let m = &scene.material;
     let maps = plan.scenes.get(index).copied().unwrap_or_default();
+    let glb = if options.gltf { Some(glb::Glb::gather(scene, &maps, baked, &dir.join(GLB))?) } else { None };
+    std::fs::create_dir_all(dir).map_err(|e| SceneError::Write { path: dir.to_path_buf(), source: e.into() })?;
     let mut out = Out { dir, files: vec![], written: vec![] };
     let get = |i: Option<usize>| i.and_then(|i| baked.get(i));
     let at = |name: &str| dir.join(name);
@@ -262,7 +303,7 @@ pub fn export(
             "visibility = value (1 = open sky), cosine-weighted over the horizon", [0.0, 1.0], None, None)?;
     }
 
-    let manifest = Manifest {
+    let mut manifest = Manifest {
         generator: format!("relief {}", env!("CARGO_PKG_VERSION")),
         technique: scene.technique.name().into(),
         render: Some(RenderSettings {
@@ -290,7 +331,15 @@ pub fn export(
             srgb: false,
         },
         files: out.files,
+        gltf: None,
     };
+    if let Some(glb) = glb {
+        let Some(ProductData::NormalMap(normal)) = get(maps.normal) else {
+            return Err(SceneError::Write { path: dir.join(GLB), source: "the run holds no normal map for it".into() });
+        };
+        glb.write(&manifest, normal, &dir.join(GLB))?;
+        manifest.gltf = Some(GLB.into());
+    }
     let path = dir.join(MANIFEST);
     let text = serde_json::to_string_pretty(&manifest).map_err(|e| SceneError::Write { path: path.clone(), source: e.into() })?;
     relief_io::write_atomic(&path, |f| std::io::Write::write_all(f, text.as_bytes()))

@@ -111,7 +111,7 @@ mod scene;
 pub use bake::{BakeError, Baked, Bakers, Outcome, StageBakers, execute};
 pub use cache::{Cache, CacheUsage, Map, MapShapeError, SizeError, parse_size};
 pub use error::{Cause, SceneError, error_chain, line_column};
-pub use export::{Manifest, RenderSettings, export};
+pub use export::{ExportOptions, Manifest, RenderSettings, export, export_with};
 pub use model::{Model, ModelPart};
 pub use plan::{Bake, Features, Plan, Product, Purpose, Recipe, SceneMaps};
 pub use product::{AmbientOcclusionMap, ProductData};

@@ -1,13 +1,16 @@
 //! `relief bake (SCENE | HEIGHT --technique T) -o DIR`: exactly the maps a technique needs, as
 //! PNG and EXR files engines load, with `manifest.json` stating what each file holds.
 //!
+//! With `--gltf`, also `model.glb`: the mesh with its tangents and a glTF material showing the
+//! baked normal map (and the albedo), the other maps listed in the material's `extras`.
+//!
 //! Everything is baked (or read from the cache) before the first file is written; each file is
 //! written atomically and the manifest last, so a folder with a manifest is complete.
 
 use std::path::PathBuf;
 
 use relief_field::Edge;
-use relief_scene::{HeightSource, Plan, Purpose, Scene, Shadows, StageBakers};
+use relief_scene::{Albedo, ExportOptions, HeightSource, MeshSource, Plan, Purpose, Scene, Shadows, StageBakers};
 
 use crate::cmd::args::edge_arg;
 use crate::cmd::plan::{cache_arg, technique_arg, with_technique_arg};
@@ -53,6 +56,10 @@ pub struct Args {
     /// Write a DirectX-style (Y-) normal map instead of OpenGL/glTF's Y+.
     #[arg(long)]
     pub y_down: bool,
+    /// Also write model.glb: the mesh with its tangents, a material with the albedo and the baked
+    /// normal map, the other maps listed in the material's extras.
+    #[arg(long)]
+    pub gltf: bool,
     /// The bake cache [default: $RELIEF_CACHE, else the user's cache folder /relief].
     #[arg(long, value_name = "DIR")]
     pub cache: Option<PathBuf>,
@@ -109,7 +116,17 @@ pub fn run(args: Args) -> CliResult {
     if let HeightSource::File(p) = &scene.material.height {
         inputs.push(p.clone());
     }
-    for name in ["height.png", "normal.png", "manifest.json", "ao.png"] {
+    if let MeshSource::Gltf { info, .. } = &scene.mesh {
+        inputs.extend(info.files.iter().cloned());
+    }
+    if let Albedo::Texture(p) = &scene.material.albedo {
+        inputs.push(p.clone());
+    }
+    if let Some(n) = &scene.material.normal_map {
+        inputs.push(n.path.clone());
+    }
+    let glb = args.gltf.then_some(relief_scene::export::GLB);
+    for name in ["height.png", "normal.png", "manifest.json", "ao.png"].into_iter().chain(glb) {
         let out = args.output.join(name);
         let refs: Vec<&std::path::Path> = inputs.iter().map(PathBuf::as_path).collect();
         relief_io::ensure_not_input(&out, &refs).map_err(CliError::failed)?;
@@ -117,9 +134,10 @@ pub fn run(args: Args) -> CliResult {
 
     let cache = cache_arg(args.cache)?;
     let plan = Plan::new(&scene, &cache, Purpose::Export).map_err(CliError::failed)?;
-    // Tangents belong in the mesh, not in a map folder: `relief tangents` writes them into the glTF.
+    // Tangents belong in the mesh, not in a map folder: `relief tangents` writes them into the
+    // glTF (and --gltf's model.glb has them).
     let tangent_frame = scene.technique.is_tangent_space() || scene.shadows != Shadows::None;
-    if tangent_frame && !scene.mesh.has_tangents() {
+    if tangent_frame && !scene.mesh.has_tangents() && !args.gltf {
         eprintln!("  note: the mesh has no tangents; `relief tangents` adds them to the glTF (not a map, so not written here)");
     }
     let baked = relief_scene::execute(&plan, &cache, &StageBakers, &mut |bake, outcome| {
@@ -130,16 +148,20 @@ pub fn run(args: Args) -> CliResult {
         eprintln!("  {what} {}", bake.product);
     })
     .map_err(CliError::failed)?;
-    let manifest =
-        relief_scene::export(&scene, &plan, 0, &baked, &args.output, args.y_down).map_err(CliError::failed)?;
+    let options = ExportOptions { y_down: args.y_down, gltf: args.gltf };
+    let manifest = relief_scene::export_with(&scene, &plan, 0, &baked, &args.output, options).map_err(CliError::failed)?;
     for f in &manifest.files {
         println!("{}  {} {}x{} {} [{}]", args.output.join(&f.file).display(), f.map, f.width, f.height, f.encoding, f.channels.join(", "));
     }
+    if let Some(g) = &manifest.gltf {
+        println!("{}  glTF binary: mesh with tangents, material with the maps", args.output.join(g).display());
+    }
     println!(
-        "relief bake: {} for `{}`: {} file(s) and manifest.json in {} ({} baked, {} from the cache)",
+        "relief bake: {} for `{}`: {} file(s){} and manifest.json in {} ({} baked, {} from the cache)",
         args.input.display(),
         scene.technique,
         manifest.files.len(),
+        if manifest.gltf.is_some() { ", model.glb" } else { "" },
         args.output.display(),
         baked.baked(),
         baked.cached()

@@ -350,6 +350,22 @@ impl GltfFile {
         self.root.push(material).value()
     }
 
+    /// Sets the `extras` of material `material` to `value` (glTF's place for application data
+    /// the format has no slot for; readers keep or ignore it). Does nothing where there is no
+    /// such material.
+    ///
+    /// # Errors
+    /// [`GltfError::Encode`](crate::gltf::GltfError::Encode) (with no path) when `value` cannot
+    /// be serialised.
+    pub fn set_material_extras(&mut self, material: usize, value: &json::Value) -> Result<(), crate::gltf::GltfError> {
+        let encode = |e| crate::gltf::GltfError::Encode { path: None, source: super::EncodeError::Json(e) };
+        let raw = json::serialize::to_string(value).and_then(json::extras::RawValue::from_string).map_err(encode)?;
+        if let Some(m) = self.root.materials.get_mut(material) {
+            m.extras = Some(raw);
+        }
+        Ok(())
+    }
+
     /// Draws primitive `primitive` of mesh `mesh` with material `material` (`None`: glTF's
     /// default material). Does nothing where there is no such primitive.
     pub fn set_material(&mut self, mesh: usize, primitive: usize, material: Option<usize>) {

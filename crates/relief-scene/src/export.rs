@@ -18,7 +18,7 @@ use crate::{Scene, SceneError};
 
 pub mod glb;
 
-pub use glb::{GLB, roughness_from_shininess};
+pub use glb::{GLB, check_gltf, roughness_from_shininess};
 
 /// The manifest's file name inside the output folder.
 pub const MANIFEST: &str = "manifest.json";

@@ -69,6 +69,21 @@ fn is_scene(path: &std::path::Path) -> bool {
     path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("toml"))
 }
 
+/// Refuses an output folder that cannot be made (its nearest existing ancestor is not a folder)
+/// before anything is baked.
+fn check_output_folder(dir: &std::path::Path) -> CliResult {
+    let mut p = dir;
+    loop {
+        if p.exists() {
+            return if p.is_dir() { Ok(()) } else { Err(CliError::file(dir, format!("cannot be made: {} is not a folder", p.display()))) };
+        }
+        match p.parent() {
+            Some(q) if !q.as_os_str().is_empty() => p = q,
+            _ => return Ok(()),
+        }
+    }
+}
+
 /// Runs `relief bake`.
 pub fn run(args: Args) -> CliResult {
     let technique = args.technique.as_deref().map(technique_arg).transpose()?;
@@ -132,8 +147,13 @@ pub fn run(args: Args) -> CliResult {
         relief_io::ensure_not_input(&out, &refs).map_err(CliError::failed)?;
     }
 
+    check_output_folder(&args.output)?;
     let cache = cache_arg(args.cache)?;
     let plan = Plan::new(&scene, &cache, Purpose::Export).map_err(CliError::failed)?;
+    if args.gltf {
+        // Before baking: a scene that cannot have a .glb is refused with nothing done.
+        relief_scene::export::check_gltf(&scene, &plan, 0, &args.output).map_err(CliError::failed)?;
+    }
     // Tangents belong in the mesh, not in a map folder: `relief tangents` writes them into the
     // glTF (and --gltf's model.glb has them).
     let tangent_frame = scene.technique.is_tangent_space() || scene.shadows != Shadows::None;

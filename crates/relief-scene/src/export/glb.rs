@@ -61,6 +61,28 @@ pub fn roughness_from_shininess(shininess: f32) -> f32 {
     (2.0 / (shininess.max(0.0) + 2.0)).sqrt().sqrt()
 }
 
+/// Whether scene `index` of `plan` can have a `.glb` in `dir` (a baked normal map for its
+/// material), checked before anything is baked or written.
+///
+/// # Errors
+/// [`SceneError::Conflict`] naming the `.glb` when the plan bakes no normal map (technique
+/// `none`, or the scene supplies its own map).
+pub fn check_gltf(scene: &Scene, plan: &crate::Plan, index: usize, dir: &Path) -> Result<(), SceneError> {
+    check(scene, &plan.scenes.get(index).copied().unwrap_or_default(), &dir.join(GLB))
+}
+
+fn check(scene: &Scene, maps: &SceneMaps, path: &Path) -> Result<(), SceneError> {
+    if maps.normal.is_some() {
+        return Ok(());
+    }
+    let why = if scene.material.normal_map.is_some() {
+        "the scene supplies its own normal map, and a glTF export shows the baked one (remove `normal_map`)"
+    } else {
+        "technique `none` bakes no normal map (choose `normal` or a parallax technique)"
+    };
+    Err(SceneError::Conflict { message: format!("{}: {why}", path.display()) })
+}
+
 /// What the `.glb` is made of, gathered before the export writes anything, so that a scene that
 /// cannot give one fails with nothing written.
 pub(super) struct Glb {
@@ -83,14 +105,7 @@ impl Glb {
     /// scene supplies its own map); [`SceneError::Write`] naming `path` when a mesh cannot be
     /// loaded or placed, or the albedo image cannot be read.
     pub(super) fn gather(scene: &Scene, maps: &SceneMaps, baked: &Baked, path: &Path) -> Result<Glb, SceneError> {
-        if maps.normal.is_none() {
-            let why = if scene.material.normal_map.is_some() {
-                "the scene supplies its own normal map, and a glTF export shows the baked one (remove `normal_map`)"
-            } else {
-                "technique `none` bakes no normal map (choose `normal` or a parallax technique)"
-            };
-            return Err(SceneError::Conflict { message: format!("{}: {why}", path.display()) });
-        }
+        check(scene, maps, path)?;
         let meshes = crate::render::meshes(scene).map_err(|e| write_error(path, e))?;
         let material = crate::render::material(scene, maps, baked).map_err(|e| write_error(path, e))?;
         let prims = meshes

@@ -469,4 +469,8 @@ fn a_glb_written_by_the_export_opens_in_relief_with_the_same_look() {
     let (fmean, f99) = (flip.mean(), flip.percentile(0.99));
     eprintln!("FLIP scene vs glb: mean {fmean:.4}, p99 {f99:.4}, max {:.4}", flip.max());
     assert!(fmean < 0.01 && f99 < 0.06, "FLIP mean {fmean} p99 {f99}");
+    // For the record, not a bound: the scene's own shading against the model path's (equal while
+    // both are Blinn-Phong with the scene's default exponent; glTF's BRDF shades otherwise).
+    let own = prepared.render(&renderer, SIZE, SIZE).unwrap();
+    eprintln!("FLIP scene's own shading vs glb: mean {:.4}", relief_testkit::Flip::compare(&own, &glb_look).unwrap().mean());
 }

@@ -374,3 +374,22 @@ impl GltfFile {
         }
     }
 }
+
+#[cfg(test)]
+mod extras_tests {
+    use super::*;
+
+    #[test]
+    fn material_extras_are_written_and_read_back() {
+        let mut f = GltfFile::from_primitives(&[PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(&relief_tangent::shapes::plane(1, 1)) }]);
+        let m = f.add_material(json::Material::default());
+        let value: json::Value = json::deserialize::from_str(r#"{"relief": {"files": [{"file": "height.png", "amplitude": 0.05}]}}"#).unwrap();
+        f.set_material_extras(m, &value).unwrap();
+        // No such material: nothing happens.
+        f.set_material_extras(7, &value).unwrap();
+        let back = GltfFile::from_slice(&f.to_bytes(true).unwrap(), None).unwrap();
+        let raw = back.json().materials[0].extras.as_ref().expect("extras");
+        assert_eq!(json::deserialize::from_str::<json::Value>(raw.get()).unwrap(), value);
+        assert_eq!(back.json().materials.len(), 1);
+    }
+}

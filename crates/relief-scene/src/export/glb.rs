@@ -253,3 +253,42 @@ fn placed(draw: &DrawMesh, t: Mat4) -> Result<(Mesh, Vec<[f32; 4]>), String> {
     }
     Ok((mesh, tangents))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A mirroring transform keeps front faces facing the normals and the bitangent where the
+    /// transform takes it.
+    #[test]
+    fn a_mirrored_placement_reverses_the_winding_and_w() {
+        let plane = DrawMesh::plane();
+        for (t, w) in [(Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)), -1.0), (Mat4::from_rotation_x(0.7) * Mat4::from_scale(Vec3::splat(0.5)), 1.0)] {
+            let (mesh, tangents) = placed(&plane, t).unwrap();
+            let lin = Mat3::from_mat4(t);
+            for (k, v) in plane.vertices().iter().enumerate() {
+                let (n, tan) = (Vec3::from(mesh.normals[k]), tangents[k]);
+                assert_eq!(tan[3], w * v.tangent[3]);
+                let bitangent = n.cross(Vec3::new(tan[0], tan[1], tan[2])) * tan[3];
+                let want = (lin * Vec3::from(v.normal).cross(Vec3::new(v.tangent[0], v.tangent[1], v.tangent[2])) * v.tangent[3]).normalize();
+                assert!((bitangent - want).length() < 1e-5, "{bitangent} vs {want}");
+            }
+            for tri in mesh.indices.chunks_exact(3) {
+                let [a, b, c] = [0, 1, 2].map(|i| Vec3::from(mesh.positions[tri[i] as usize]));
+                assert!((b - a).cross(c - a).dot(Vec3::from(mesh.normals[tri[0] as usize])) > 0.0);
+            }
+        }
+        assert!(placed(&plane, Mat4::from_scale(Vec3::new(1.0, 0.0, 1.0))).is_err());
+    }
+
+    #[test]
+    fn roughness_follows_the_beckmann_correspondence() {
+        // alpha = roughness^2 = sqrt(2 / (s + 2)): s = 2 gives alpha = 1/sqrt(2).
+        assert!((roughness_from_shininess(2.0).powi(2) - 0.5f32.sqrt()).abs() < 1e-6);
+        assert_eq!(roughness_from_shininess(0.0), 1.0);
+        assert_eq!(roughness_from_shininess(-3.0), 1.0);
+        assert_eq!(roughness_from_shininess(f32::NAN), 1.0);
+        assert_eq!(roughness_from_shininess(f32::INFINITY), 0.0);
+        assert!(roughness_from_shininess(1000.0) < roughness_from_shininess(32.0));
+    }
+}

@@ -97,7 +97,7 @@ fn accessor(doc: &json::Value, bin: &[u8], a: usize) -> Vec<Vec<f64>> {
     let (view_off, view_len) = (num(view, "byteOffset"), num(view, "byteLength"));
     let stride = view.get("byteStride").map_or(size * n, |s| s.as_u64().unwrap() as usize);
     if view.get("byteStride").is_some() {
-        assert!(stride % 4 == 0 && (4..=252).contains(&stride), "accessor {a}: byteStride {stride}");
+        assert!(stride.is_multiple_of(4) && (4..=252).contains(&stride), "accessor {a}: byteStride {stride}");
     }
     let off = num(acc, "byteOffset");
     let count = num(acc, "count");
@@ -261,6 +261,10 @@ fn the_glb_reads_back_with_its_material_tangents_and_extras() {
     assert_eq!(relief["conventions"], as_value(&manifest.conventions));
     assert_eq!(relief["render"], as_value(&manifest.render));
     assert_eq!(relief["technique"], "pom");
+    // The keys relief reads back for parallax (the height file, its amplitude, heights not depth).
+    assert_eq!(relief["height_map"], "height.png");
+    assert_eq!(relief["amplitude"], 0.05);
+    assert_eq!(relief["depth"], false);
     assert_eq!(relief["manifest"], "manifest.json");
     assert_eq!(relief["blinn_phong"]["shininess"], 32.0);
     let listed: Vec<&str> = relief["files"].as_array().unwrap().iter().map(|f| f["file"].as_str().unwrap()).collect();
@@ -317,6 +321,9 @@ fn a_plane_glb_is_in_world_space_and_a_y_down_export_still_embeds_y_up() {
     assert_eq!(normal.sampler.wrap_s, relief_field::Edge::Clamp);
     let up_texels = file.texture_image(&g, &normal, None, &Limits::default()).unwrap().texels;
     assert_eq!(up.files.iter().map(|f| f.file.as_str()).collect::<Vec<_>>(), ["normal.png"]);
+    let raw = file.json().materials[0].extras.as_ref().unwrap().get().to_string();
+    let extras: json::Value = serde_json::from_str(&raw).unwrap();
+    assert!(extras["relief"].get("height_map").is_none(), "technique normal exports no height file");
     // The scene's plane is a unit square in xz facing +y (the node transform is applied).
     let prim = &doc["meshes"][0]["primitives"][0];
     let attr = |n: &str| accessor(&doc, &bin, prim["attributes"][n].as_u64().unwrap() as usize);
@@ -352,7 +359,7 @@ fn a_scene_without_a_baked_normal_map_is_refused_with_nothing_written() {
         ("own-map", scene_text("plane", "normal", "normal_map = \"n.png\"", "")),
     ] {
         let d = dir(name);
-        let r = relief_io::Raster::from_data(2, 2, 3, vec![0.5, 0.5, 1.0].repeat(4)).unwrap();
+        let r = relief_io::Raster::from_data(2, 2, 3, [0.5, 0.5, 1.0].repeat(4)).unwrap();
         relief_io::write_raster(&d.join("n.png"), &r, relief_io::Encoding::U8).unwrap();
         let err = export(&d, &text, GLTF).expect_err(name);
         let line = relief_scene::error_chain(&err);

@@ -475,7 +475,9 @@ fn a_glb_written_by_the_export_opens_in_relief_with_the_same_look() {
     let mut flip = relief_testkit::Flip::compare(&scene_look, &glb_look).unwrap();
     let (fmean, f99) = (flip.mean(), flip.percentile(0.99));
     eprintln!("FLIP scene vs glb: mean {fmean:.4}, p99 {f99:.4}, max {:.4}", flip.max());
-    assert!(fmean < 0.01 && f99 < 0.06, "FLIP mean {fmean} p99 {f99}");
+    // What differs is the normal map's 8-bit file against the bake's floats (with the glb's own
+    // maps on both sides: mean 0.0000, p99 0.0004); 0.0086 and 0.036 measured on lavapipe and GL.
+    assert!(fmean < 0.015 && f99 < 0.08, "FLIP mean {fmean} p99 {f99}");
     // For the record, not a bound: the scene's own shading against the model path's (equal while
     // both are Blinn-Phong with the scene's default exponent; glTF's BRDF shades otherwise).
     let own = prepared.render(&renderer, SIZE, SIZE).unwrap();

@@ -350,11 +350,46 @@ impl GltfFile {
         self.root.push(material).value()
     }
 
+    /// Sets the `extras` of material `material` to `value` (glTF's place for application data
+    /// the format has no slot for; readers keep or ignore it). Does nothing where there is no
+    /// such material.
+    ///
+    /// # Errors
+    /// [`GltfError::Encode`](crate::gltf::GltfError::Encode) (with no path) when `value` cannot
+    /// be serialised.
+    pub fn set_material_extras(&mut self, material: usize, value: &json::Value) -> Result<(), crate::gltf::GltfError> {
+        let encode = |e| crate::gltf::GltfError::Encode { path: None, source: super::EncodeError::Json(e) };
+        let raw = json::serialize::to_string(value).and_then(json::extras::RawValue::from_string).map_err(encode)?;
+        if let Some(m) = self.root.materials.get_mut(material) {
+            m.extras = Some(raw);
+        }
+        Ok(())
+    }
+
     /// Draws primitive `primitive` of mesh `mesh` with material `material` (`None`: glTF's
     /// default material). Does nothing where there is no such primitive.
     pub fn set_material(&mut self, mesh: usize, primitive: usize, material: Option<usize>) {
         if let Some(p) = self.root.meshes.get_mut(mesh).and_then(|m| m.primitives.get_mut(primitive)) {
             p.material = material.map(|m| json::Index::new(m as u32));
         }
+    }
+}
+
+#[cfg(test)]
+mod extras_tests {
+    use super::*;
+
+    #[test]
+    fn material_extras_are_written_and_read_back() {
+        let mut f = GltfFile::from_primitives(&[PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(&relief_tangent::shapes::plane(1, 1)) }]);
+        let m = f.add_material(json::Material::default());
+        let value: json::Value = json::deserialize::from_str(r#"{"relief": {"files": [{"file": "height.png", "amplitude": 0.05}]}}"#).unwrap();
+        f.set_material_extras(m, &value).unwrap();
+        // No such material: nothing happens.
+        f.set_material_extras(7, &value).unwrap();
+        let back = GltfFile::from_slice(&f.to_bytes(true).unwrap(), None).unwrap();
+        let raw = back.json().materials[0].extras.as_ref().expect("extras");
+        assert_eq!(json::deserialize::from_str::<json::Value>(raw.get()).unwrap(), value);
+        assert_eq!(back.json().materials.len(), 1);
     }
 }

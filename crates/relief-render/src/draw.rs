@@ -4,12 +4,13 @@
 use glam::Mat4;
 
 use crate::gpu::Renderer;
-use crate::mesh::Vertex;
+use crate::material::AlphaMode;
+use crate::mesh::{Vertex, VertexExtra};
 use crate::pipeline::{Pass, PipelineKey};
-use crate::resources::{DEPTH_FORMAT, PROBE_FORMAT, PROBE_UNCOVERED};
+use crate::resources::{DEPTH_FORMAT, PROBE_FORMAT, PROBE_UNCOVERED, SLOT_SAMPLER_BINDING};
 use crate::scene::{Light, Lights, Scene};
 use crate::timing::Timestamps;
-use crate::uniforms::{GpuLight, Uniforms, edge_index};
+use crate::uniforms::{GpuLight, GpuSlot, Uniforms, edge_index};
 use crate::upload::MaterialInner;
 use crate::RenderError;
 
@@ -21,20 +22,40 @@ impl Renderer {
             return Ok(p.clone());
         }
         let constants = key.features.constants();
+        // Blending in the colour pass only (the probes' uint targets cannot blend; they take the
+        // nearest surface, as opaque ones): premultiplied alpha, the shader having multiplied the
+        // colour by alpha; the target's alpha stays 1 over the opaque background.
+        let blend = key.features.alpha_blend && key.pass == Pass::Color;
+        let color_target = wgpu::ColorTargetState {
+            format,
+            blend: blend.then_some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
+            write_mask: wgpu::ColorWrites::ALL,
+        };
         let (entry, targets): (&str, Vec<Option<wgpu::ColorTargetState>>) = match key.pass {
-            Pass::Color => (key.features.fragment_entry(), vec![Some(format.into())]),
+            Pass::Color => (key.features.fragment_entry(), vec![Some(color_target)]),
             Pass::Probe => ("fs_probe", vec![Some(PROBE_FORMAT.into()), Some(PROBE_FORMAT.into())]),
             Pass::Frame => ("fs_frame", vec![Some(PROBE_FORMAT.into()), Some(PROBE_FORMAT.into())]),
         };
-        let name = match key.pass {
+        let mut name = match key.pass {
             Pass::Color => key.features.name(),
             Pass::Probe => format!("{}+probe", key.features.name()),
             Pass::Frame => format!("{}+frame", key.features.name()),
         };
+        for (on, tag) in [(key.extra_per_vertex, "+vertex-extras"), (key.double_sided, "+double-sided")] {
+            if on {
+                name.push_str(tag);
+            }
+        }
         let vertex_layout = wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<Vertex>() as u64,
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2, 4 => Float32x2],
+        };
+        // Colours and second UVs: the mesh's own per vertex, or one default element per instance.
+        let extra_layout = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<VertexExtra>() as u64,
+            step_mode: if key.extra_per_vertex { wgpu::VertexStepMode::Vertex } else { wgpu::VertexStepMode::Instance },
+            attributes: &wgpu::vertex_attr_array![5 => Float32x4, 6 => Float32x2],
         };
         let opts = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
         let pipeline = self
@@ -46,12 +67,16 @@ impl Renderer {
                         module: &self.res.module,
                         entry_point: Some("vs_main"),
                         compilation_options: opts.clone(),
-                        buffers: &[Some(vertex_layout)],
+                        buffers: &[Some(vertex_layout), Some(extra_layout)],
                     },
-                    primitive: wgpu::PrimitiveState { cull_mode: Some(wgpu::Face::Back), ..Default::default() },
+                    primitive: wgpu::PrimitiveState {
+                        cull_mode: if key.double_sided { None } else { Some(wgpu::Face::Back) },
+                        ..Default::default()
+                    },
                     depth_stencil: Some(wgpu::DepthStencilState {
                         format: DEPTH_FORMAT,
-                        depth_write_enabled: Some(true),
+                        // A blended surface tests depth against the opaque ones but hides nothing.
+                        depth_write_enabled: Some(!blend),
                         depth_compare: Some(wgpu::CompareFunction::Less),
                         stencil: Default::default(),
                         bias: Default::default(),
@@ -104,7 +129,7 @@ impl Renderer {
             normal_matrix: normal_matrix.to_cols_array(),
             camera_pos: eye.extend(1.0).to_array(),
             ambient: clean(*ambient).extend(0.0).to_array(),
-            albedo: p.albedo.extend(1.0).to_array(),
+            albedo: p.albedo.extend(p.opacity).to_array(),
             specular: p.specular.to_array(),
             shininess: p.shininess,
             amplitude,
@@ -137,6 +162,13 @@ impl Renderer {
             fade: p.parallax.fade.map_or([0.0; 2], |f| [f.start, f.end]),
             mip_steps: u32::from(p.parallax.mip_steps),
             horizon_encoding: m.horizon.as_ref().map_or(0, |h| h.2),
+            slots: p.slots.all().map(GpuSlot::of),
+            normal_rotation: p.slots.normal.transform.normal_rotation().to_cols_array(),
+            alpha_cutoff: match p.alpha_mode {
+                AlphaMode::Mask { cutoff } => cutoff,
+                _ => 0.0,
+            },
+            _pad_tail: [0.0; 3],
         }
     }
 
@@ -153,10 +185,28 @@ impl Renderer {
         timestamps: Option<&Timestamps>,
     ) -> Result<(), RenderError> {
         use wgpu::util::DeviceExt;
+        // Opaque and masked objects first, in the scene's order; then the blended ones, farthest
+        // first (by their world-space bounds' centre), each over everything nearer the back.
+        let eye = scene.camera.eye;
+        let distance = |o: &crate::scene::Object| {
+            let d = o.transform.transform_point3(o.mesh.centre).distance(eye);
+            if d.is_finite() { d } else { f32::INFINITY }
+        };
+        let blended = |o: &crate::scene::Object| o.material.inner.params.alpha_mode == AlphaMode::Blend;
+        let mut order: Vec<&crate::scene::Object> = scene.objects.iter().filter(|o| !blended(o)).collect();
+        let mut back_to_front: Vec<(f32, &crate::scene::Object)> = scene.objects.iter().filter(|o| blended(o)).map(|o| (distance(o), o)).collect();
+        back_to_front.sort_by(|a, b| b.0.total_cmp(&a.0));
+        order.extend(back_to_front.into_iter().map(|(_, o)| o));
         let mut draws = Vec::new();
-        for obj in &scene.objects {
+        for obj in order {
             let m = &obj.material.inner;
-            let pipeline = self.pipeline(PipelineKey { features: m.features, pass: pass_kind }, color_format)?;
+            let key = PipelineKey {
+                features: m.features,
+                pass: pass_kind,
+                extra_per_vertex: obj.mesh.extra.is_some(),
+                double_sided: m.params.double_sided,
+            };
+            let pipeline = self.pipeline(key, color_format)?;
             let u = self.uniforms(scene, obj.transform, m, width, height);
             let buffer = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("uniforms"),
@@ -178,6 +228,9 @@ impl Renderer {
                 entries.push(wgpu::BindGroupEntry { binding: k as u32 + 1, resource: wgpu::BindingResource::TextureView(v) });
             }
             entries.push(wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::Sampler(&m.sampler) });
+            for (k, s) in m.slot_samplers.iter().enumerate() {
+                entries.push(wgpu::BindGroupEntry { binding: SLOT_SAMPLER_BINDING + k as u32, resource: wgpu::BindingResource::Sampler(s) });
+            }
             let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("draw"), layout: &r.layout, entries: &entries });
             draws.push((pipeline, bind, obj.mesh.clone()));
         }
@@ -224,6 +277,7 @@ impl Renderer {
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, bind, &[]);
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_vertex_buffer(1, mesh.extra.as_ref().unwrap_or(&self.res.default_extra).slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..mesh.count, 0, 0..1);
         }

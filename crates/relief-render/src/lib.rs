@@ -66,13 +66,13 @@
 //! ```text
 //! frame     ─▶ draw, timing, resources, pipeline, scene, gpu   (render_to_view, time_frames)
 //! readback  ─▶ draw, resources, pipeline, image, scene, gpu    (render, render_probe, render_frame)
-//! draw      ─▶ timing, uniforms, upload, scene, resources, pipeline, mesh, gpu
+//! draw      ─▶ timing, uniforms, upload, scene, resources, pipeline, material, mesh, gpu
 //! timing    ─▶ gpu                       (FrameTime, the GPU timestamp queries)
 //! scene     ─▶ upload                    (Camera, Light, Lights, Scene)
-//! upload    ─▶ gpu, resources, pipeline, material, technique, texels, mesh   (GpuMesh, GpuMaterial)
+//! upload    ─▶ gpu, resources, pipeline, material, technique, texels, mesh, twin   (GpuMesh, GpuMaterial)
 //! gpu       ─▶ resources, pipeline       (Renderer: adapter, device, error scopes, waits)
-//! resources ─▶ uniforms, pipeline        (formats, bind layout, shader module, textures)
-//! uniforms                               (the uniform block's layout)
+//! resources ─▶ uniforms, pipeline, mesh  (formats, bind layout, shader module, textures)
+//! uniforms  ─▶ material                  (the uniform block's layout)
 //! pipeline  ─▶ material, technique       (FeatureSet, variants, SHADER_SOURCE)
 //! twin      ─▶ material, texels          (CPU twins of the shading and the horizon texture)
 //! material  ─▶ technique, texels         (Material, the maps it carries, HorizonFormat)
@@ -105,7 +105,7 @@ mod upload;
 pub use error::RenderError;
 pub use gpu::{AdapterSummary, GPU_WAIT, Renderer, RendererOptions};
 pub use image::{FrameImage, FrameTexel, ProbeImage, ProbeTexel, RgbaImage};
-pub use material::{ColorMap, HorizonFormat, Material};
+pub use material::{AlphaMode, ColorMap, Filter, HorizonFormat, Material, TextureSampler, TextureSlot, TextureSlots, UvTransform};
 pub use mesh::{DrawMesh, Vertex};
 pub use pipeline::{FeatureSet, SHADER_SOURCE, Variant, variants};
 pub use timing::FrameTime;

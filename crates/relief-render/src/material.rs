@@ -112,6 +112,176 @@ impl HorizonFormat {
     }
 }
 
+/// How a material's alpha (its [`Material::opacity`] times the base colour texture's alpha
+/// times the vertex colour's alpha) is used, as glTF's `alphaMode`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum AlphaMode {
+    /// Alpha is ignored: the surface is opaque.
+    #[default]
+    Opaque,
+    /// Fragments whose alpha is below `cutoff` are discarded; the rest are drawn opaque.
+    Mask {
+        /// glTF's `alphaCutoff` (0.5 by default).
+        cutoff: f32,
+    },
+    /// The surface is blended over what lies behind it (premultiplied alpha: `alpha * colour +
+    /// (1 - alpha) * behind`, in linear light), drawn after every opaque object, objects sorted
+    /// back to front by the distance of their world-space bounds' centre to the eye; it tests
+    /// depth but does not write it.
+    Blend,
+}
+
+/// A texture filter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Filter {
+    /// The nearest texel (or mip level).
+    Nearest,
+    /// Linear interpolation between texels (or mip levels).
+    #[default]
+    Linear,
+}
+
+/// How one texture is sampled: its wrap modes and filters (glTF's sampler).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct TextureSampler {
+    /// How `u` outside `[0, 1]` reads; `None`: the material's edge rule
+    /// ([`Material::effective_edge`]).
+    pub wrap_u: Option<Edge>,
+    /// How `v` outside `[0, 1]` reads; `None`: the material's edge rule.
+    pub wrap_v: Option<Edge>,
+    /// The magnification filter.
+    pub mag_filter: Filter,
+    /// The minification filter within a mip level.
+    pub min_filter: Filter,
+    /// The filter between mip levels; `None` reads level 0 only. A base colour texture gets a
+    /// mip chain (2x2 means in linear light, re-encoded to sRGB) only when this is `Some`; a
+    /// normal map's levels are [`Material::normal_mips`].
+    pub mipmap_filter: Option<Filter>,
+}
+
+impl Default for TextureSampler {
+    /// The material's edge rule, linear filters, linear between mip levels.
+    fn default() -> Self {
+        Self { wrap_u: None, wrap_v: None, mag_filter: Filter::Linear, min_filter: Filter::Linear, mipmap_filter: Some(Filter::Linear) }
+    }
+}
+
+/// An affine map of texture coordinates in relief's UV convention (`v` up):
+/// `t = (m[0][0] u + m[0][1] v + m[0][2], m[1][0] u + m[1][1] v + m[1][2])`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UvTransform {
+    /// The two rows of the 2x3 matrix.
+    pub m: [[f32; 3]; 2],
+}
+
+impl Default for UvTransform {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl UvTransform {
+    /// The identity.
+    pub const IDENTITY: UvTransform = UvTransform { m: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] };
+
+    /// glTF's `KHR_texture_transform` (`translation * rotation * scale`, stated on glTF's UVs,
+    /// `v` down the image) as a map of relief's UVs (`v` up): the conversion `v -> 1 - v` before
+    /// and after folded into one affine map.
+    #[must_use]
+    pub fn from_khr(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> Self {
+        let (s, c) = rotation.sin_cos();
+        // glTF: t = K uv + o with K = [[c sx, s sy], [-s sx, c sy]].
+        let k = [[c * scale[0], s * scale[1]], [-s * scale[0], c * scale[1]]];
+        Self {
+            m: [
+                [k[0][0], -k[0][1], k[0][1] + offset[0]],
+                [-k[1][0], k[1][1], 1.0 - k[1][1] - offset[1]],
+            ],
+        }
+    }
+
+    /// The transformed UV.
+    #[must_use]
+    pub fn apply(&self, uv: glam::Vec2) -> glam::Vec2 {
+        let m = &self.m;
+        glam::Vec2::new(m[0][0] * uv.x + m[0][1] * uv.y + m[0][2], m[1][0] * uv.x + m[1][1] * uv.y + m[1][2])
+    }
+
+    /// The linear part, as a matrix acting on UV offsets (column-major `glam::Mat2`).
+    #[must_use]
+    pub fn linear(&self) -> glam::Mat2 {
+        let m = &self.m;
+        glam::Mat2::from_cols(glam::Vec2::new(m[0][0], m[1][0]), glam::Vec2::new(m[0][1], m[1][1]))
+    }
+
+    /// What turns a tangent-space normal's `xy`, read from a normal texture sampled through this
+    /// transform, into the mesh's UV axes (where the tangent frame lies): the transpose of the
+    /// linear part (normals transform as gradients) divided by `sqrt(|det|)`, so that a rotation
+    /// is undone exactly, a uniform scale leaves the bumps' strength alone and a mirror mirrors
+    /// them; the identity where the map is degenerate or not finite.
+    #[must_use]
+    pub fn normal_rotation(&self) -> glam::Mat2 {
+        let l = self.linear();
+        let det = l.determinant();
+        let r = l.transpose() / det.abs().sqrt();
+        if det.abs() > 1e-12 && r.is_finite() { r } else { glam::Mat2::IDENTITY }
+    }
+
+    fn is_finite(&self) -> bool {
+        self.m.iter().flatten().all(|x| x.is_finite())
+    }
+}
+
+/// How one texture of a material is read: which of the mesh's UV sets, through which transform,
+/// with which sampler.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TextureSlot {
+    /// 0: the mesh's UVs ([`crate::Vertex::uv`], the set its tangents and the height field
+    /// belong to); 1: its second set ([`DrawMesh::second_uvs`](crate::DrawMesh::second_uvs),
+    /// `(0, 0)` on a mesh without one).
+    pub uv_set: u32,
+    /// The texture transform.
+    pub transform: UvTransform,
+    /// The sampler.
+    pub sampler: TextureSampler,
+}
+
+/// The [`TextureSlot`] of each texture a material can have (glTF's five).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TextureSlots {
+    /// Of [`Material::albedo_map`] (glTF's base colour texture).
+    pub base_color: TextureSlot,
+    /// Of [`Material::normal_map`]. Its transform's rotation is undone on the normals read
+    /// ([`UvTransform::normal_rotation`]); its UV set should be 0, the set the tangents belong to.
+    pub normal: TextureSlot,
+    /// Of the metallic-roughness texture.
+    pub metallic_roughness: TextureSlot,
+    /// Of the occlusion texture.
+    pub occlusion: TextureSlot,
+    /// Of the emissive texture.
+    pub emissive: TextureSlot,
+}
+
+impl Default for TextureSlots {
+    /// Every texture on UV set 0, untransformed, with the material's edge rule; the base colour
+    /// at level 0 only (relief's own albedo maps are drawn as they always were), the others
+    /// filtered between their mip levels where they have them.
+    fn default() -> Self {
+        let plain = TextureSlot::default();
+        let level0 = TextureSlot { sampler: TextureSampler { mipmap_filter: None, ..TextureSampler::default() }, ..plain };
+        Self { base_color: level0, normal: plain, metallic_roughness: plain, occlusion: plain, emissive: plain }
+    }
+}
+
+impl TextureSlots {
+    /// The slots in the shader's order (base colour, normal, metallic-roughness, occlusion,
+    /// emissive).
+    #[must_use]
+    pub fn all(&self) -> [&TextureSlot; 5] {
+        [&self.base_color, &self.normal, &self.metallic_roughness, &self.occlusion, &self.emissive]
+    }
+}
+
 /// Everything a surface looks like: Blinn-Phong colours plus optional baked maps.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Material {
@@ -153,6 +323,16 @@ pub struct Material {
     /// How UVs outside `[0, 1]` read every map (when there is no height field; otherwise the
     /// surface's own edge rule is used).
     pub edge: Edge,
+    /// The base colour's alpha (glTF's `baseColorFactor[3]`), multiplied with the base colour
+    /// texture's and the vertex colour's alpha; used as [`Material::alpha_mode`] says.
+    pub opacity: f32,
+    /// How alpha is used.
+    pub alpha_mode: AlphaMode,
+    /// Draw back faces too (no culling), shaded with the normal and tangent frame flipped, as
+    /// glTF's `doubleSided`; single-sided materials cull back faces.
+    pub double_sided: bool,
+    /// How each texture is read: UV set, transform, sampler.
+    pub slots: TextureSlots,
 }
 
 impl Default for Material {
@@ -175,6 +355,10 @@ impl Default for Material {
             technique: Technique::Normal,
             parallax: ParallaxParams::default(),
             edge: Edge::Wrap,
+            opacity: 1.0,
+            alpha_mode: AlphaMode::Opaque,
+            double_sided: false,
+            slots: TextureSlots::default(),
         }
     }
 }
@@ -196,6 +380,22 @@ impl Material {
         }
         if !self.shininess.is_finite() || self.shininess < 0.0 {
             return Err(RenderError::invalid("material", format!("shininess {} must be >= 0", self.shininess)));
+        }
+        if !(self.opacity.is_finite() && (0.0..=1.0).contains(&self.opacity)) {
+            return Err(RenderError::invalid("material", format!("opacity {} must be in [0, 1]", self.opacity)));
+        }
+        if let AlphaMode::Mask { cutoff } = self.alpha_mode
+            && !cutoff.is_finite()
+        {
+            return Err(RenderError::invalid("material", "alpha cutoff must be finite"));
+        }
+        for (name, slot) in ["base colour", "normal", "metallic-roughness", "occlusion", "emissive"].into_iter().zip(self.slots.all()) {
+            if slot.uv_set > 1 {
+                return Err(RenderError::invalid("material", format!("the {name} texture's UV set {} is not 0 or 1", slot.uv_set)));
+            }
+            if !slot.transform.is_finite() {
+                return Err(RenderError::invalid("material", format!("the {name} texture's transform is not finite")));
+            }
         }
         if !self.horizon_softness.is_finite() || self.horizon_softness < 0.0 {
             return Err(RenderError::invalid("material", "horizon softness must be finite and >= 0"));

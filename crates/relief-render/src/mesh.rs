@@ -23,12 +23,31 @@ pub struct Vertex {
     pub quadric: [f32; 2],
 }
 
+/// The optional per-vertex attributes, as the second vertex buffer holds them (only meshes that
+/// have a vertex colour or a second UV set carry one; the others read one default element).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct VertexExtra {
+    /// Linear RGBA, multiplying the base colour (1 where the mesh has no colours).
+    pub color: [f32; 4],
+    /// The second UV set, `v` up (0 where the mesh has none).
+    pub uv1: [f32; 2],
+}
+
+impl VertexExtra {
+    /// What a mesh without the attributes reads.
+    pub(crate) const DEFAULT: VertexExtra = VertexExtra { color: [1.0; 4], uv1: [0.0; 2] };
+}
+
 /// An indexed triangle mesh as the renderer draws it: one vertex list with tangents, triangles
-/// only (counter-clockwise front faces). Uploaded, it is a [`crate::GpuMesh`].
+/// only (counter-clockwise front faces), and optionally vertex colours and a second UV set.
+/// Uploaded, it is a [`crate::GpuMesh`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct DrawMesh {
     vertices: Vec<Vertex>,
     indices: Vec<u32>,
+    colors: Option<Vec<[f32; 4]>>,
+    second_uvs: Option<Vec<[f32; 2]>>,
 }
 
 impl DrawMesh {
@@ -50,7 +69,78 @@ impl DrawMesh {
         if let Some(k) = vertices.iter().position(|v| !finite(v)) {
             return Err(RenderError::invalid("mesh", format!("vertex {k} is not finite")));
         }
-        Ok(Self { vertices, indices })
+        Ok(Self { vertices, indices, colors: None, second_uvs: None })
+    }
+
+    /// The mesh with vertex colours (linear RGBA, one per vertex, glTF's `COLOR_0`): they
+    /// multiply the material's base colour and its alpha.
+    ///
+    /// # Errors
+    /// [`RenderError::Invalid`] for a count other than the vertex count or a colour that is not
+    /// finite.
+    pub fn with_colors(mut self, colors: Vec<[f32; 4]>) -> Result<Self, RenderError> {
+        if colors.len() != self.vertices.len() {
+            return Err(RenderError::invalid("mesh", format!("{} colours for {} vertices", colors.len(), self.vertices.len())));
+        }
+        if let Some(k) = colors.iter().position(|c| !c.iter().all(|x| x.is_finite())) {
+            return Err(RenderError::invalid("mesh", format!("colour {k} is not finite")));
+        }
+        self.colors = Some(colors);
+        Ok(self)
+    }
+
+    /// The mesh with a second UV set (relief's convention, `v` up; one per vertex), which
+    /// textures on UV set 1 read.
+    ///
+    /// # Errors
+    /// [`RenderError::Invalid`] for a count other than the vertex count or a UV that is not
+    /// finite.
+    pub fn with_second_uvs(mut self, uvs: Vec<[f32; 2]>) -> Result<Self, RenderError> {
+        if uvs.len() != self.vertices.len() {
+            return Err(RenderError::invalid("mesh", format!("{} second UVs for {} vertices", uvs.len(), self.vertices.len())));
+        }
+        if let Some(k) = uvs.iter().position(|c| !c.iter().all(|x| x.is_finite())) {
+            return Err(RenderError::invalid("mesh", format!("second UV {k} is not finite")));
+        }
+        self.second_uvs = Some(uvs);
+        Ok(self)
+    }
+
+    /// The vertex colours, if the mesh has them.
+    #[must_use]
+    pub fn colors(&self) -> Option<&[[f32; 4]]> {
+        self.colors.as_deref()
+    }
+
+    /// The second UV set, if the mesh has one.
+    #[must_use]
+    pub fn second_uvs(&self) -> Option<&[[f32; 2]]> {
+        self.second_uvs.as_deref()
+    }
+
+    /// The second vertex buffer's elements: `None` for a mesh with neither colours nor a second
+    /// UV set (it reads one default element instead).
+    pub(crate) fn extras(&self) -> Option<Vec<VertexExtra>> {
+        if self.colors.is_none() && self.second_uvs.is_none() {
+            return None;
+        }
+        Some(
+            (0..self.vertices.len())
+                .map(|k| VertexExtra {
+                    color: self.colors.as_ref().map_or(VertexExtra::DEFAULT.color, |c| c[k]),
+                    uv1: self.second_uvs.as_ref().map_or(VertexExtra::DEFAULT.uv1, |u| u[k]),
+                })
+                .collect(),
+        )
+    }
+
+    /// The centre of the vertices' bounding box (the origin for a mesh without finite ones).
+    pub(crate) fn bounds_centre(&self) -> Vec3 {
+        let (lo, hi) = self.vertices.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| {
+            let p = Vec3::from_array(v.position);
+            (lo.min(p), hi.max(p))
+        });
+        if lo.cmple(hi).all() { (lo + hi) * 0.5 } else { Vec3::ZERO }
     }
 
     /// Builds a mesh from separate attribute arrays (glTF style). Tangents are `[x, y, z, w]`.
@@ -99,9 +189,18 @@ impl DrawMesh {
     /// # Errors
     /// [`RenderError::Invalid`] when relief-tangent rejects the mesh.
     pub fn from_tangent_mesh(mesh: &relief_tangent::Mesh) -> Result<Self, RenderError> {
+        Self::from_tangent_mesh_mapped(mesh).map(|(m, _)| m)
+    }
+
+    /// As [`DrawMesh::from_tangent_mesh`], with the vertex of `mesh` each vertex copies (to split
+    /// other per-vertex attributes, such as colours or a second UV set, the same way).
+    ///
+    /// # Errors
+    /// As [`DrawMesh::from_tangent_mesh`].
+    pub fn from_tangent_mesh_mapped(mesh: &relief_tangent::Mesh) -> Result<(Self, Vec<u32>), RenderError> {
         let split = relief_tangent::tangent_mesh(mesh, relief_tangent::Method::MikkTSpace)
             .map_err(|e| RenderError::invalid("mesh", e.to_string()))?;
-        Self::from_split(&split.mesh, &split.tangents)
+        Ok((Self::from_split(&split.mesh, &split.tangents)?, split.source))
     }
 
     /// Uses tangents given per vertex (glTF's `TANGENT`), triangulating quads as MikkTSpace does.

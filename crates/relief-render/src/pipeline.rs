@@ -1,6 +1,6 @@
 //! Pipeline variants: which override constants and entry point a draw's features select.
 
-use crate::material::Material;
+use crate::material::{AlphaMode, Material};
 use crate::technique::Technique;
 
 /// The WGSL source of every pipeline (`shaders/relief.wgsl`, embedded through the crate's
@@ -26,6 +26,10 @@ pub struct FeatureSet {
     pub depth_offset: bool,
     /// Fragments whose hit leaves the UV square are discarded.
     pub silhouette: bool,
+    /// Fragments whose alpha is below the material's cutoff are discarded ([`AlphaMode::Mask`]).
+    pub alpha_mask: bool,
+    /// The colour is blended over what lies behind it ([`AlphaMode::Blend`]).
+    pub alpha_blend: bool,
 }
 
 impl FeatureSet {
@@ -43,6 +47,8 @@ impl FeatureSet {
             horizon: m.horizon_map.is_some(),
             depth_offset: parallax && m.parallax.depth_offset,
             silhouette: parallax && m.parallax.silhouette,
+            alpha_mask: matches!(m.alpha_mode, AlphaMode::Mask { .. }),
+            alpha_blend: m.alpha_mode == AlphaMode::Blend,
         }
     }
 
@@ -59,6 +65,7 @@ impl FeatureSet {
             ("SELF_SHADOW", b(self.self_shadow)),
             ("HORIZON", b(self.horizon)),
             ("SILHOUETTE", b(self.silhouette)),
+            ("ALPHA_MODE", if self.alpha_blend { 2.0 } else { b(self.alpha_mask) }),
         ]
     }
 
@@ -74,6 +81,8 @@ impl FeatureSet {
             (self.horizon, "horizon"),
             (self.depth_offset, "depth"),
             (self.silhouette, "silhouette"),
+            (self.alpha_mask, "mask"),
+            (self.alpha_blend, "blend"),
         ] {
             if on {
                 s.push('+');
@@ -105,6 +114,11 @@ pub(crate) enum Pass {
 pub(crate) struct PipelineKey {
     pub features: FeatureSet,
     pub pass: Pass,
+    /// The mesh has its own vertex colours or second UVs (per vertex), else it reads the one
+    /// default element (per instance).
+    pub extra_per_vertex: bool,
+    /// Back faces are drawn (a double-sided material).
+    pub double_sided: bool,
 }
 
 /// One pipeline variant: a name, the fragment entry point and the override constants.
@@ -128,7 +142,7 @@ pub fn variants() -> Vec<Variant> {
     let mut out = Vec::new();
     for technique in Technique::ALL {
         let parallax = technique.is_parallax();
-        for bits in 0u32..128 {
+        for bits in 0u32..512 {
             let bit = |k: u32| bits & (1 << k) != 0;
             let f = FeatureSet {
                 technique,
@@ -139,8 +153,11 @@ pub fn variants() -> Vec<Variant> {
                 self_shadow: bit(4),
                 depth_offset: bit(5),
                 silhouette: bit(6),
+                alpha_mask: bit(7),
+                alpha_blend: bit(8),
             };
             if (f.toksvig && !f.normal_map)
+                || (f.alpha_mask && f.alpha_blend)
                 || (!parallax && (f.self_shadow || f.depth_offset || f.silhouette))
                 || (!technique.uses_normal_map() && f.normal_map)
             {

@@ -21,7 +21,14 @@ pub(crate) struct Resources {
     pub dummy_filterable: wgpu::TextureView,
     pub dummy_float: wgpu::TextureView,
     pub dummy_array: wgpu::TextureView,
+    /// One [`crate::mesh::VertexExtra::DEFAULT`], read per instance by meshes without colours or
+    /// a second UV set (so that they carry no second buffer of their own).
+    pub default_extra: wgpu::Buffer,
 }
+
+/// The first of the texture slots' sampler bindings (base colour, normal, metallic-roughness,
+/// occlusion, emissive: 11 to 15).
+pub(crate) const SLOT_SAMPLER_BINDING: u32 = 11;
 
 fn texture_entry(binding: u32, filterable: bool, dim: wgpu::TextureViewDimension) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
@@ -32,6 +39,15 @@ fn texture_entry(binding: u32, filterable: bool, dim: wgpu::TextureViewDimension
             view_dimension: dim,
             multisampled: false,
         },
+        count: None,
+    }
+}
+
+fn sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
         count: None,
     }
 }
@@ -112,12 +128,12 @@ impl Resources {
                 texture_entry(5, false, D2),
                 // Horizon maps are sampled with the filtering sampler (their formats all filter).
                 texture_entry(6, true, D2Array),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 7,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
+                sampler_entry(7),
+                sampler_entry(SLOT_SAMPLER_BINDING),
+                sampler_entry(SLOT_SAMPLER_BINDING + 1),
+                sampler_entry(SLOT_SAMPLER_BINDING + 2),
+                sampler_entry(SLOT_SAMPLER_BINDING + 3),
+                sampler_entry(SLOT_SAMPLER_BINDING + 4),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -135,7 +151,14 @@ impl Resources {
         fn one(bytes: &[u8]) -> [Level<'_>; 1] {
             [Level { width: 1, height: 1, bytes }]
         }
+        use wgpu::util::DeviceExt;
+        let default_extra = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("default vertex colour and second UV"),
+            contents: bytemuck::bytes_of(&crate::mesh::VertexExtra::DEFAULT),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
         Self {
+            default_extra,
             dummy_filterable: view(create_texture(device, queue, "dummy", wgpu::TextureFormat::Rgba8Unorm, 1, &one(&white)), D2),
             dummy_float: view(create_texture(device, queue, "dummy", wgpu::TextureFormat::Rgba32Float, 1, &one(&zero)), D2),
             dummy_array: view(create_texture(device, queue, "dummy", wgpu::TextureFormat::Rgba8Unorm, 1, &one(&white)), D2Array),

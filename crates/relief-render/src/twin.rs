@@ -203,3 +203,63 @@ mod tests {
         assert_eq!(synced_normal(&z, Vec3::ZERO), Vec3::Z);
     }
 }
+
+/// `relief.wgsl`'s `slot_uv`: where a texture slot reads, its UV set's coordinate (`uv0`, the
+/// mesh's UVs, or `uv1`, its second set) through its transform.
+#[must_use]
+pub fn slot_uv(slot: &crate::TextureSlot, uv0: glam::Vec2, uv1: glam::Vec2) -> glam::Vec2 {
+    slot.transform.apply(if slot.uv_set == 1 { uv1 } else { uv0 })
+}
+
+/// `relief.wgsl`'s `slot_delta`: a shift (or screen derivative) of the slot's UV set through the
+/// transform's linear part.
+#[must_use]
+pub fn slot_delta(slot: &crate::TextureSlot, d0: glam::Vec2, d1: glam::Vec2) -> glam::Vec2 {
+    slot.transform.linear() * if slot.uv_set == 1 { d1 } else { d0 }
+}
+
+/// `relief.wgsl`'s `second_set_shift`: the second UV set's shift for a shift `delta` of the
+/// first (the parallax hit's), `d(uv1)/d(uv0) delta` from the screen derivatives of both sets;
+/// zero where the first set's derivatives are degenerate or the answer is not finite.
+#[must_use]
+pub fn second_set_shift(delta: glam::Vec2, d0x: glam::Vec2, d0y: glam::Vec2, d1x: glam::Vec2, d1y: glam::Vec2) -> glam::Vec2 {
+    let det = d0x.x * d0y.y - d0y.x * d0x.y;
+    if !(det.abs() > 1e-30) {
+        return glam::Vec2::ZERO;
+    }
+    let a = (delta.x * d0y.y - delta.y * d0y.x) / det;
+    let b = (d0x.x * delta.y - d0x.y * delta.x) / det;
+    let out = d1x * a + d1y * b;
+    if out.abs().cmplt(glam::Vec2::splat(f32::MAX)).all() { out } else { glam::Vec2::ZERO }
+}
+
+/// `relief.wgsl`'s `unrotate_normal`: a normal texel's direction with the normal slot's
+/// transform undone in `xy` ([`crate::UvTransform::normal_rotation`]), not renormalised.
+#[must_use]
+pub fn unrotate_normal(m: &Material, nt: Vec3) -> Vec3 {
+    let xy = m.slots.normal.transform.normal_rotation() * nt.truncate();
+    xy.extend(nt.z)
+}
+
+/// `relief.wgsl`'s `alpha_output`: what the colour target receives for a shaded linear colour
+/// and its alpha: `(colour, 1)` unless the material blends, then premultiplied `(alpha colour,
+/// alpha)`, which the pipeline adds to `(1 - alpha)` times what lies behind.
+#[must_use]
+pub fn alpha_output(m: &Material, color: Vec3, alpha: f32) -> glam::Vec4 {
+    if m.alpha_mode == crate::AlphaMode::Blend {
+        let a = alpha.clamp(0.0, 1.0);
+        (color * a).extend(a)
+    } else {
+        color.extend(1.0)
+    }
+}
+
+/// `relief.wgsl`'s `mask_discards`: whether a masked material cuts a fragment of this alpha
+/// away (alpha below the cutoff, or not a number).
+#[must_use]
+pub fn mask_discards(m: &Material, alpha: f32) -> bool {
+    match m.alpha_mode {
+        crate::AlphaMode::Mask { cutoff } => !(alpha >= cutoff),
+        _ => false,
+    }
+}

@@ -46,6 +46,27 @@ pub(crate) struct Uniforms {
     pub fade: [f32; 2],
     pub mip_steps: u32,
     pub horizon_encoding: u32,
+    pub slots: [GpuSlot; 5],
+    pub normal_rotation: [f32; 4],
+    pub alpha_cutoff: f32,
+    /// WGSL rounds the struct's size up to its 16-byte alignment.
+    pub _pad_tail: [f32; 3],
+}
+
+/// One texture slot as the shader reads it: the rows of its UV transform (relief's `v` up) and,
+/// in `u[3]`, its UV set.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct GpuSlot {
+    pub u: [f32; 4],
+    pub v: [f32; 4],
+}
+
+impl GpuSlot {
+    pub(crate) fn of(s: &crate::material::TextureSlot) -> Self {
+        let m = s.transform.m;
+        Self { u: [m[0][0], m[0][1], m[0][2], s.uv_set as f32], v: [m[1][0], m[1][1], m[1][2], 0.0] }
+    }
 }
 
 /// The shader's number for an edge rule (its `EDGE_*` constants).
@@ -61,7 +82,7 @@ pub(crate) fn edge_index(edge: Edge) -> u32 {
 mod tests {
     use std::mem::{offset_of, size_of};
 
-    use super::{GpuLight, Uniforms, edge_index};
+    use super::{GpuLight, GpuSlot, Uniforms, edge_index};
     use relief_field::Edge;
 
     /// naga's layout of the WGSL struct `name`: `(member, offset)` and the struct's size.
@@ -102,6 +123,9 @@ mod tests {
             ("fade", offset_of!(Uniforms, fade)),
             ("mip_steps", offset_of!(Uniforms, mip_steps)),
             ("horizon_encoding", offset_of!(Uniforms, horizon_encoding)),
+            ("slots", offset_of!(Uniforms, slots)),
+            ("normal_rotation", offset_of!(Uniforms, normal_rotation)),
+            ("alpha_cutoff", offset_of!(Uniforms, alpha_cutoff)),
         ];
         let (wgsl, span) = wgsl_layout("Uniforms");
         let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| ((*n).to_string(), *o)).collect();
@@ -110,6 +134,9 @@ mod tests {
         let (light, span) = wgsl_layout("Light");
         assert_eq!(light, [("pos_dir".to_string(), offset_of!(GpuLight, pos_dir)), ("color".to_string(), offset_of!(GpuLight, color))]);
         assert_eq!(span, size_of::<GpuLight>());
+        let (slot, span) = wgsl_layout("TexSlot");
+        assert_eq!(slot, [("u".to_string(), offset_of!(GpuSlot, u)), ("v".to_string(), offset_of!(GpuSlot, v))]);
+        assert_eq!(span, size_of::<GpuSlot>());
     }
 
     #[test]

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use crate::gpu::Renderer;
-use crate::material::{HorizonFormat, Material};
+use crate::material::{ColorMap, Filter, HorizonFormat, Material, TextureSampler};
 use crate::texels::{f16_bits, horizon_mips};
 use crate::mesh::DrawMesh;
 use crate::pipeline::FeatureSet;
@@ -18,6 +18,11 @@ pub struct GpuMesh {
     pub(crate) vertices: wgpu::Buffer,
     pub(crate) indices: wgpu::Buffer,
     pub(crate) count: u32,
+    /// The vertex colours and second UVs, for a mesh that has either (else the renderer's one
+    /// default element, per instance).
+    pub(crate) extra: Option<wgpu::Buffer>,
+    /// The centre of the object-space bounding box (for sorting blended objects).
+    pub(crate) centre: glam::Vec3,
 }
 
 /// A material on the GPU: its textures, sampler and parameters. Cheap to clone.
@@ -39,6 +44,8 @@ pub(crate) struct MaterialInner {
     /// The horizon layers, the direction count and the shader's encoding of the format.
     pub horizon: Option<(wgpu::TextureView, u32, u32)>,
     pub sampler: wgpu::Sampler,
+    /// One sampler per texture slot, in [`crate::TextureSlots::all`]'s order.
+    pub slot_samplers: [wgpu::Sampler; 5],
 }
 
 impl GpuMaterial {
@@ -85,6 +92,66 @@ fn address_mode(edge: Edge) -> wgpu::AddressMode {
     }
 }
 
+fn filter_mode(f: Filter) -> wgpu::FilterMode {
+    match f {
+        Filter::Nearest => wgpu::FilterMode::Nearest,
+        Filter::Linear => wgpu::FilterMode::Linear,
+    }
+}
+
+/// A texture slot's sampler; `edge` stands in for the wraps it leaves to the material.
+fn slot_sampler(dev: &wgpu::Device, s: &TextureSampler, edge: Edge) -> wgpu::Sampler {
+    dev.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("texture slot"),
+        address_mode_u: address_mode(s.wrap_u.unwrap_or(edge)),
+        address_mode_v: address_mode(s.wrap_v.unwrap_or(edge)),
+        mag_filter: filter_mode(s.mag_filter),
+        min_filter: filter_mode(s.min_filter),
+        mipmap_filter: match s.mipmap_filter {
+            Some(Filter::Linear) => wgpu::MipmapFilterMode::Linear,
+            Some(Filter::Nearest) | None => wgpu::MipmapFilterMode::Nearest,
+        },
+        // No mipmapping: level 0 only, whatever levels the texture has.
+        lod_max_clamp: if s.mipmap_filter.is_some() { 32.0 } else { 0.0 },
+        ..Default::default()
+    })
+}
+
+/// The mip chain of an sRGB colour map, level 0 first: each coarser texel the mean of the (up
+/// to) 2x2 texels above it in linear light (alpha linear), encoded back to sRGB; level `k` is
+/// `max(1, w >> k) x max(1, h >> k)`.
+pub(crate) fn color_mips(map: &ColorMap) -> Vec<(u32, u32, Vec<[u8; 4]>)> {
+    use crate::twin::{srgb_decode, srgb_encode};
+    let (w, h) = map.size();
+    let mut out = vec![(w, h, map.texels().to_vec())];
+    let mut linear: Vec<[f32; 4]> =
+        map.texels().iter().map(|t| [srgb_decode(t[0]), srgb_decode(t[1]), srgb_decode(t[2]), f32::from(t[3]) / 255.0]).collect();
+    let (mut cw, mut ch) = (w, h);
+    while cw > 1 || ch > 1 {
+        let (nw, nh) = ((cw / 2).max(1), (ch / 2).max(1));
+        let mut next = vec![[0f32; 4]; (nw * nh) as usize];
+        for j in 0..nh {
+            for i in 0..nw {
+                let mut sum = [0f32; 4];
+                let mut n = 0.0;
+                for (x, y) in [(2 * i, 2 * j), (2 * i + 1, 2 * j), (2 * i, 2 * j + 1), (2 * i + 1, 2 * j + 1)] {
+                    if x < cw && y < ch {
+                        let t = linear[(y * cw + x) as usize];
+                        sum.iter_mut().zip(t).for_each(|(s, v)| *s += v);
+                        n += 1.0;
+                    }
+                }
+                next[(j * nw + i) as usize] = sum.map(|s| s / n);
+            }
+        }
+        let bytes = next.iter().map(|t| [srgb_encode(t[0]), srgb_encode(t[1]), srgb_encode(t[2]), (t[3].clamp(0.0, 1.0) * 255.0).round() as u8]).collect();
+        out.push((nw, nh, bytes));
+        linear = next;
+        (cw, ch) = (nw, nh);
+    }
+    out
+}
+
 fn check_map(r: &Renderer, what: &'static str, w: u32, h: u32) -> Result<(), RenderError> {
     if w > r.max_size || h > r.max_size {
         return Err(RenderError::invalid(what, format!("{w}x{h} exceeds the device's {} texel limit", r.max_size)));
@@ -112,7 +179,16 @@ impl Renderer {
                 format!("{vertex_bytes} vertex bytes and {index_bytes} index bytes exceed the device's {max}-byte buffers"),
             ));
         }
+        let extras = mesh.extras();
         self.scoped("mesh upload", || GpuMesh {
+            extra: extras.as_ref().map(|e| {
+                self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("vertex colours and second UVs"),
+                    contents: bytemuck::cast_slice(e),
+                    usage: wgpu::BufferUsages::VERTEX,
+                })
+            }),
+            centre: mesh.bounds_centre(),
             vertices: self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("vertices"),
                 contents: bytemuck::cast_slice(mesh.vertices()),
@@ -169,9 +245,10 @@ impl Renderer {
         }
         let inner = self.scoped("material upload", || {
             let albedo = m.albedo_map.as_ref().map(|a| {
-                let (w, h) = a.size();
-                let bytes: &[u8] = bytemuck::cast_slice(a.texels());
-                d2(create_texture(dev, q, "albedo", wgpu::TextureFormat::Rgba8UnormSrgb, 1, &[Level { width: w, height: h, bytes }]))
+                // glTF's images carry no mips: make them where the sampler filters between mips.
+                let chain = if m.slots.base_color.sampler.mipmap_filter.is_some() { color_mips(a) } else { vec![(a.size().0, a.size().1, a.texels().to_vec())] };
+                let levels: Vec<Level<'_>> = chain.iter().map(|(w, h, t)| Level { width: *w, height: *h, bytes: bytemuck::cast_slice(t) }).collect();
+                d2(create_texture(dev, q, "albedo", wgpu::TextureFormat::Rgba8UnormSrgb, 1, &levels))
             });
             let normal = normal_map.map(|n| {
                 let (w, h) = (n.width(), n.height());
@@ -251,7 +328,9 @@ impl Renderer {
                 mipmap_filter: if has_mips { wgpu::MipmapFilterMode::Linear } else { wgpu::MipmapFilterMode::Nearest },
                 ..Default::default()
             });
-            MaterialInner { features: FeatureSet::of(m), params: m.clone(), albedo, normal, height, cone, pyramid, horizon, sampler }
+            let edge = m.effective_edge();
+            let slot_samplers = m.slots.all().map(|s| slot_sampler(dev, &s.sampler, edge));
+            MaterialInner { features: FeatureSet::of(m), params: m.clone(), albedo, normal, height, cone, pyramid, horizon, sampler, slot_samplers }
         })?;
         Ok(GpuMaterial { inner: Arc::new(inner) })
     }

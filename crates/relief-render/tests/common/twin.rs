@@ -20,6 +20,9 @@ pub enum HeldBy {
     Shading,
     /// `the_pixel_frame_matches_its_cpu_twin`: the synced normal per pixel (`render_frame`).
     Frame,
+    /// `tests/slots.rs`: rendered pixels (texture slots, alpha) or synced normals (the normal
+    /// texture's rotation) against the twins in `relief_render::twin`.
+    Slots,
 }
 
 /// One WGSL function of `shaders/relief.wgsl` and its CPU twin, as the shader names it
@@ -41,7 +44,7 @@ const fn pair(wgsl: &'static str, cpu: &'static str, held_by: HeldBy) -> Pair {
 /// Every shader function with a CPU twin (`tests/shaders.rs` checks this list against the
 /// shader's comments, both ways).
 pub const PAIRS: &[Pair] = {
-    use HeldBy::{Frame, Horizon, Parallax, Shading};
+    use HeldBy::{Frame, Horizon, Parallax, Shading, Slots};
     const fn tech(t: Technique) -> HeldBy {
         HeldBy::Technique(t)
     }
@@ -96,6 +99,12 @@ pub const PAIRS: &[Pair] = {
         pair("shade", "relief_render::twin::blinn_phong", Shading),
         pair("pixel_frame", "relief_render::twin::pixel_frame", Frame),
         pair("synced_normal", "relief_render::twin::synced_normal", Frame),
+        pair("slot_uv", "relief_render::twin::slot_uv", Slots),
+        pair("slot_delta", "relief_render::twin::slot_delta", Slots),
+        pair("second_set_shift", "relief_render::twin::second_set_shift", Slots),
+        pair("unrotate_normal", "relief_render::twin::unrotate_normal", Slots),
+        pair("alpha_output", "relief_render::twin::alpha_output", Slots),
+        pair("mask_discards", "relief_render::twin::mask_discards", Slots),
     ]
 };
 

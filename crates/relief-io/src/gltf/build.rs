@@ -345,6 +345,60 @@ impl GltfFile {
         Ok(texture.value())
     }
 
+    /// Adds `COLOR_0` to a primitive: one linear colour per vertex of the file (its `POSITION`
+    /// count), stored as `comp` (`F32`, or normalised `U8` / `U16`), `VEC4` with `rgba`, else
+    /// `VEC3` (alpha dropped). Does nothing where there is no such primitive.
+    pub fn add_colors(&mut self, mesh: usize, primitive: usize, colors: &[[f32; 4]], comp: ComponentType, rgba: bool) {
+        let n = if rgba { 4 } else { 3 };
+        let mut bytes = Vec::new();
+        for c in colors {
+            for &x in &c[..n] {
+                match comp {
+                    ComponentType::U8 => bytes.push((x.clamp(0.0, 1.0) * 255.0).round() as u8),
+                    ComponentType::U16 => bytes.extend_from_slice(&((x.clamp(0.0, 1.0) * 65535.0).round() as u16).to_le_bytes()),
+                    _ => bytes.extend_from_slice(&x.to_le_bytes()),
+                }
+            }
+        }
+        let comp = if matches!(comp, ComponentType::U8 | ComponentType::U16) { comp } else { ComponentType::F32 };
+        let ty = if rgba { Type::Vec4 } else { Type::Vec3 };
+        self.add_attribute(mesh, primitive, json::mesh::Semantic::Colors(0), bytes, colors.len(), comp, ty, comp != ComponentType::F32);
+    }
+
+    /// Adds (or replaces) `TEXCOORD_<set>` of a primitive: one UV per vertex of the file, given
+    /// in relief's convention (`v` up) and stored as glTF's (`1 - v`), as floats. Does nothing
+    /// where there is no such primitive.
+    pub fn add_uvs(&mut self, mesh: usize, primitive: usize, set: u32, uvs: &[[f32; 2]]) {
+        let bytes = uvs.iter().flat_map(|uv| [uv[0], 1.0 - uv[1]]).flat_map(f32::to_le_bytes).collect();
+        self.add_attribute(mesh, primitive, json::mesh::Semantic::TexCoords(set), bytes, uvs.len(), ComponentType::F32, Type::Vec2, false);
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn add_attribute(
+        &mut self,
+        mesh: usize,
+        primitive: usize,
+        semantic: json::mesh::Semantic,
+        bytes: Vec<u8>,
+        count: usize,
+        comp: ComponentType,
+        ty: Type,
+        normalized: bool,
+    ) {
+        if self.root.meshes.get(mesh).and_then(|m| m.primitives.get(primitive)).is_none() {
+            return;
+        }
+        if self.buffers.is_empty() {
+            self.buffers.push(Vec::new());
+            self.root.buffers.push(json::Buffer { byte_length: USize64(0), name: None, uri: None, extensions: None, extras: Default::default() });
+        }
+        let mut bin = std::mem::take(&mut self.buffers[0]);
+        let acc = self.push_accessor(&mut bin, json::Index::new(0), bytes, count, comp, ty, normalized, Some(34962));
+        self.root.buffers[0].byte_length = USize64(bin.len() as u64);
+        self.buffers[0] = bin;
+        self.root.meshes[mesh].primitives[primitive].attributes.insert(Checked::Valid(semantic), acc);
+    }
+
     /// Adds a material and returns its index.
     pub fn add_material(&mut self, material: json::Material) -> usize {
         self.root.push(material).value()

@@ -324,6 +324,62 @@ impl GltfFile {
         }
     }
 
+    /// The vertex colours of one primitive (`COLOR_0`) as linear RGBA, one per vertex of the file
+    /// (index them with the vertex list [`GltfFile::primitive_mesh`] returns): `VEC3` gets alpha
+    /// 1; float, or normalised unsigned byte or short, as glTF allows.
+    ///
+    /// # Errors
+    /// [`GltfError::Malformed`] when the accessor does not match `POSITION` or has a type glTF
+    /// does not allow for colours.
+    pub fn primitive_colors(&self, mesh: usize, primitive: usize) -> Result<Option<Vec<[f32; 4]>>, GltfError> {
+        let name = prim_name(&self.root, mesh, primitive);
+        let bad = |cause: &str| GltfError::Malformed { prim: name.clone(), cause: cause.to_string() };
+        let Some((r, count)) = self.attribute(mesh, primitive, json::mesh::Semantic::Colors(0))? else {
+            return Ok(None);
+        };
+        let allowed = match r.comp {
+            ComponentType::F32 => true,
+            ComponentType::U8 | ComponentType::U16 => r.normalized,
+            _ => false,
+        };
+        if r.count != count || !(r.n == 3 || r.n == 4) || !allowed {
+            return Err(bad("COLOR_0 is not a float or normalised unsigned VEC3/VEC4 per POSITION"));
+        }
+        let finite = |x: f32| if x.is_finite() { x } else { 0.0 };
+        Ok(Some((0..r.count).map(|i| [finite(r.get(i, 0)), finite(r.get(i, 1)), finite(r.get(i, 2)), if r.n == 4 { finite(r.get(i, 3)) } else { 1.0 }]).collect()))
+    }
+
+    /// The texture coordinates `TEXCOORD_<set>` of one primitive in relief's convention (`v` up:
+    /// glTF's `1 - v`), one per vertex of the file, if it has the set; float, or normalised
+    /// unsigned byte or short, as glTF allows.
+    ///
+    /// # Errors
+    /// [`GltfError::Malformed`] when the accessor does not match `POSITION` or is not a `VEC2`.
+    pub fn primitive_uvs(&self, mesh: usize, primitive: usize, set: u32) -> Result<Option<Vec<[f32; 2]>>, GltfError> {
+        let name = prim_name(&self.root, mesh, primitive);
+        let bad = |cause: &str| GltfError::Malformed { prim: name.clone(), cause: cause.to_string() };
+        let Some((r, count)) = self.attribute(mesh, primitive, json::mesh::Semantic::TexCoords(set))? else {
+            return Ok(None);
+        };
+        if r.count != count || r.n != 2 {
+            return Err(bad(&format!("TEXCOORD_{set} does not match POSITION")));
+        }
+        let finite = |x: f32| if x.is_finite() { x } else { 0.0 };
+        Ok(Some((0..r.count).map(|i| [finite(r.get(i, 0)), 1.0 - finite(r.get(i, 1))]).collect()))
+    }
+
+    /// One attribute's accessor of a primitive, unpacked, with the primitive's `POSITION` count.
+    fn attribute(&self, mesh: usize, primitive: usize, semantic: json::mesh::Semantic) -> Result<Option<(Raw, usize)>, GltfError> {
+        let name = prim_name(&self.root, mesh, primitive);
+        let bad = |cause: &str| GltfError::Malformed { prim: name.clone(), cause: cause.to_string() };
+        let p = self.root.meshes.get(mesh).and_then(|m| m.primitives.get(primitive)).ok_or_else(|| bad("no such primitive"))?;
+        let Some(&acc) = p.attributes.get(&Checked::Valid(semantic)) else {
+            return Ok(None);
+        };
+        let pos = p.attributes.get(&Checked::Valid(json::mesh::Semantic::Positions)).copied().ok_or_else(|| bad("has no POSITION"))?;
+        let count = self.root.accessors.get(pos.value()).map_or(0, |a| a.count.0 as usize);
+        Ok(Some((self.raw(&name, acc)?, count)))
+    }
 
     /// The tangents of one primitive as the file stores them (`TANGENT`), if it has them.
     pub fn primitive_tangents(&self, mesh: usize, primitive: usize) -> Result<Option<Vec<[f32; 4]>>, GltfError> {

@@ -523,3 +523,47 @@ fn probe_refuses_what_is_not_a_mesh_with_typed_errors() {
     assert!(matches!(&e, GltfError::Io(IoError::Io { path, op: FileOp::Read, .. }) if *path == missing), "{e:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn vertex_colours_and_a_second_uv_set_read_back_per_vertex() {
+    use json::accessor::ComponentType;
+    let plane = shapes::plane(1, 1);
+    let n = plane.positions.len();
+    let colors: Vec<[f32; 4]> = (0..n).map(|k| [k as f32 / n as f32, 0.5, 1.0, 0.25]).collect();
+    let uv1: Vec<[f32; 2]> = (0..n).map(|k| [0.1 * k as f32, 1.0 - 0.2 * k as f32]).collect();
+    let dir = std::env::temp_dir().join(format!("relief-io-colors-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (comp, rgba, tolerance) in [(ComponentType::F32, true, 1e-7), (ComponentType::U8, true, 0.5 / 255.0 + 1e-6), (ComponentType::U16, false, 0.5 / 65535.0 + 1e-6)] {
+        let mut f = GltfFile::from_primitives(&[PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(&plane) }]);
+        assert_eq!(f.primitive_colors(0, 0).unwrap(), None);
+        f.add_colors(0, 0, &colors, comp, rgba);
+        f.add_uvs(0, 0, 1, &uv1);
+        let path = dir.join(format!("c-{comp:?}.glb"));
+        f.write(&path).unwrap();
+        let back = GltfFile::read(&path).unwrap();
+        let got = back.primitive_colors(0, 0).unwrap().expect("COLOR_0");
+        assert_eq!(got.len(), n);
+        for (g, c) in got.iter().zip(&colors) {
+            for k in 0..3 {
+                assert!((g[k] - c[k]).abs() <= tolerance, "{comp:?}: {g:?} vs {c:?}");
+            }
+            // VEC3 colours are opaque.
+            assert!((g[3] - if rgba { c[3] } else { 1.0 }).abs() <= tolerance, "{comp:?}: alpha {}", g[3]);
+        }
+        let uv = back.primitive_uvs(0, 0, 1).unwrap().expect("TEXCOORD_1");
+        assert!(uv.iter().zip(&uv1).all(|(a, b)| (a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6), "{uv:?}");
+        // The first set reads as it always did, and a set the file lacks is None.
+        let first = back.primitive_uvs(0, 0, 0).unwrap().unwrap();
+        assert!(first.iter().zip(&plane.uvs).all(|(a, b)| (a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6));
+        assert_eq!(back.primitive_uvs(0, 0, 2).unwrap(), None);
+        assert!(back.primitive_has_colors(0, 0));
+    }
+    // A colour type glTF does not allow (signed bytes) is a clear error, not a guess.
+    let mut f = GltfFile::from_primitives(&[PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(&plane) }]);
+    f.add_colors(0, 0, &colors, ComponentType::U8, true);
+    let acc = f.json().meshes[0].primitives[0].attributes[&json::validation::Checked::Valid(json::mesh::Semantic::Colors(0))];
+    f.json_mut().accessors[acc.value()].component_type = json::validation::Checked::Valid(json::accessor::GenericComponentType(ComponentType::I8));
+    let e = f.primitive_colors(0, 0).expect_err("signed colours");
+    assert!(chain(&e).contains("COLOR_0"), "{}", chain(&e));
+    let _ = std::fs::remove_dir_all(&dir);
+}

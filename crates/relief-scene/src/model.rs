@@ -8,18 +8,30 @@
 //! lights, size) as a checked [`Scene`] whose mesh is the file.
 //!
 //! # What is drawn, and what is not yet
-//! relief's renderer is the lecture's Blinn-Phong with one UV set per mesh; from a glTF
-//! material it draws:
+//! relief's renderer is the lecture's Blinn-Phong; from a glTF material and its primitive it
+//! draws:
 //! * **base colour**: `baseColorFactor` (linear RGB) times `baseColorTexture` (uploaded as an
 //!   sRGB texture, so the GPU decodes it to linear before the multiply);
 //! * **normal map**: `normalTexture`, read as the OpenGL-convention (`+Y`, green up the image)
 //!   map glTF defines, its `scale` applied to each texel's x and y before renormalising (glTF's
 //!   `normalize((2 c - 1) * (scale, scale, 1))`), with the mip chain relief's renderer filters;
-//! * the sampler's wrap mode of the base colour (else normal) texture, as the material's edge
-//!   rule (the renderer has one edge rule for all maps and both directions);
-//! * `KHR_texture_transform`, applied to the mesh's UVs when the textures drawn (base colour and
-//!   normal) share one transform (exact: the transform is affine, and UVs are interpolated
-//!   linearly); the tangents are then MikkTSpace's for the transformed UVs.
+//! * each texture with its own **texture slot** ([`relief_render::TextureSlot`]): its UV set
+//!   (`texCoord`, or the `KHR_texture_transform`'s override), its `KHR_texture_transform` (stated
+//!   on glTF's UVs, `v` down, and applied by the renderer to relief's, `v` up, as one affine map)
+//!   and its sampler (wrapS and wrapT, the mag, min and mipmap filters; mips are made for the
+//!   base colour texture, 2x2 means in linear light, where the min filter asks for them or
+//!   states none). The mesh carries two UV sets at most: the normal texture's (else
+//!   `TEXCOORD_0`), which the tangents belong to (the file's `TANGENT`s, else MikkTSpace on it),
+//!   and one other the textures use. The normal texture's transform is undone on the normals
+//!   it gives ([`relief_render::UvTransform::normal_rotation`]: its rotation exactly, as the
+//!   extension asks, a mirror mirrored, its scale divided out);
+//! * **vertex colours** (`COLOR_0`, RGB or RGBA, float or normalised bytes or shorts),
+//!   multiplying the base colour and its alpha;
+//! * **alpha**: `baseColorFactor`'s alpha times the texture's times the vertex colour's;
+//!   `OPAQUE` ignores it, `MASK` cuts away what is below `alphaCutoff`, `BLEND` blends over what
+//!   lies behind (drawn after the opaque parts, back to front);
+//! * **doubleSided**: back faces drawn, shaded with the normal and tangent frame turned over;
+//!   single-sided materials cull them.
 //!
 //! A primitive without texture coordinates is drawn untextured (its factors only); one that is
 //! not a triangle list (points, lines, strips, fans) is not drawn, and said in [`Model::notes`].
@@ -28,10 +40,7 @@
 //! material uses is listed in [`Model::notes`], never faked): `occlusionTexture`, `emissiveFactor`
 //! and `emissiveTexture`, metallic-roughness (every material is shaded with Blinn-Phong and the
 //! specular strength and exponent a scene without `[material]` gets; not listed per material),
-//! alpha (`MASK` and `BLEND` draw opaque), `doubleSided` (back faces are culled), texture
-//! transforms that differ between a material's drawn textures, vertex colours (`COLOR_0`), and a
-//! texture on a UV set other than the one the mesh is drawn with (the normal texture's
-//! `texCoord`, else `TEXCOORD_0`).
+//! and textures on a third UV set (they read the second).
 //!
 //! # Default scene
 //! The camera looks at the centre of the model's world-space bounding box along the diagonal
@@ -45,9 +54,11 @@ use std::path::{Path, PathBuf};
 use glam::{Mat4, Vec3};
 use relief_field::Edge;
 use relief_io::Limits;
-use relief_io::gltf::{GltfFile, GltfMaterial, TextureImage, TextureTransform, json};
+use relief_io::gltf::{GltfFile, GltfMaterial, TextureImage, TextureRef, json};
 use relief_normal::NormalMap;
-use relief_render::{Camera, ColorMap, DrawMesh, Light, Lights, Material, RgbaImage, Renderer, Technique};
+use relief_render::{
+    AlphaMode, Camera, ColorMap, DrawMesh, Filter, Light, Lights, Material, RgbaImage, Renderer, Technique, TextureSampler, TextureSlot, UvTransform,
+};
 
 use crate::render::RenderSceneError;
 use crate::{MaterialSource, MeshSource, Scene, SceneError, Shadows, TechniqueParams};
@@ -87,7 +98,7 @@ pub struct Model {
     /// its materials use (what no output may replace).
     pub files: Vec<PathBuf>,
     /// What the materials ask for that relief does not draw yet, one line each, each once
-    /// (e.g. `material 1 ("glass"): alphaMode BLEND is drawn opaque`).
+    /// (e.g. `material 1 ("glass"): occlusionTexture is not drawn`).
     pub notes: Vec<String>,
 }
 
@@ -122,38 +133,63 @@ fn placements(path: &Path, file: &GltfFile, skipped: &mut Vec<String>) -> Result
     Ok(out)
 }
 
-/// One primitive as the renderer draws it, from the file parsed once, with the same rules as
-/// relief-render's `DrawMesh::from_gltf` (the UV set of the normal texture, flat normals where
-/// `NORMAL` is missing, the file's `TANGENT`s where it has them, else MikkTSpace), and two
-/// more for models: a primitive without UVs is drawn untextured (UVs all 0), and a texture
-/// transform is applied to the UVs, the tangents then computed for the transformed UVs (the
-/// file's were made for the untransformed ones). Returns the mesh and whether it had UVs.
-fn draw_mesh(
-    path: &Path,
-    file: &GltfFile,
-    m: usize,
-    p: usize,
-    uv_transform: Option<&TextureTransform>,
-) -> Result<(DrawMesh, bool), SceneError> {
-    let bad = |e: relief_io::gltf::GltfError| bad_file(path, e);
-    let (mut mesh, source, has_uv) = file.primitive_mesh_or_blank_uvs(m, p).map_err(bad)?;
-    if let Some(t) = uv_transform.filter(|_| has_uv) {
-        // The transform is stated in glTF's UVs (v down the image): convert there and back.
-        for uv in &mut mesh.uvs {
-            let [u, v] = t.apply([uv[0], 1.0 - uv[1]]);
-            *uv = [u, 1.0 - v];
+/// The UV sets a material's textures use: the mesh's own (the normal texture's `texCoord`, else
+/// 0: the set relief-io's loader reads, which the tangents belong to), the second one the other
+/// textures use (the first of them), and any further ones (drawn with the second).
+fn uv_sets(g: &GltfMaterial) -> (u32, Option<u32>, Vec<u32>) {
+    let primary = g.normal_texture.as_ref().map_or(0, |t| t.tex_coord);
+    let mut others: Vec<u32> = Vec::new();
+    for t in textures(g).into_iter().flatten() {
+        let set = t.uv_set();
+        if set != primary && !others.contains(&set) {
+            others.push(set);
         }
     }
-    let given = if has_uv && uv_transform.is_none() { file.primitive_tangents(m, p).map_err(bad)? } else { None };
-    let draw = match given {
+    let second = others.first().copied();
+    (primary, second, others.into_iter().skip(1).collect())
+}
+
+/// A material's five texture references, in relief-render's slot order.
+fn textures(g: &GltfMaterial) -> [Option<&TextureRef>; 5] {
+    [g.base_color_texture.as_ref(), g.normal_texture.as_ref(), g.metallic_roughness_texture.as_ref(), g.occlusion_texture.as_ref(), g.emissive_texture.as_ref()]
+}
+
+/// One primitive as the renderer draws it, from the file parsed once, with the same rules as
+/// relief-render's `DrawMesh::from_gltf` (the UV set of the normal texture, flat normals where
+/// `NORMAL` is missing, the file's `TANGENT`s where it has them, else MikkTSpace), and more for
+/// models: a primitive without UVs is drawn untextured (UVs all 0), and the vertex colours and
+/// the second UV set its material's textures use come along, split with the vertices. Returns
+/// the mesh and whether it had UVs.
+fn draw_mesh(path: &Path, file: &GltfFile, m: usize, p: usize, g: &GltfMaterial) -> Result<(DrawMesh, bool), SceneError> {
+    let bad = |e: relief_io::gltf::GltfError| bad_file(path, e);
+    let (mesh, source, has_uv) = file.primitive_mesh_or_blank_uvs(m, p).map_err(bad)?;
+    let given = if has_uv { file.primitive_tangents(m, p).map_err(bad)? } else { None };
+    // For each drawn vertex, the file's vertex it comes from.
+    let (draw, from_file): (DrawMesh, Vec<u32>) = match given {
         Some(t) => {
             let per_vertex: Option<Vec<[f32; 4]>> = source.iter().map(|&k| t.get(k as usize).copied()).collect();
             let per_vertex = per_vertex.ok_or_else(|| bad_file(path, format!("mesh {m} primitive {p}: TANGENT is shorter than the vertices")))?;
-            DrawMesh::from_tangent_mesh_with_tangents(&mesh, &per_vertex)
+            (DrawMesh::from_tangent_mesh_with_tangents(&mesh, &per_vertex).map_err(|e| bad_file(path, e))?, source)
         }
-        None => DrawMesh::from_tangent_mesh(&mesh),
+        None => {
+            let (d, split) = DrawMesh::from_tangent_mesh_mapped(&mesh).map_err(|e| bad_file(path, e))?;
+            let from_file = split.iter().map(|&k| source.get(k as usize).copied().unwrap_or(0)).collect();
+            (d, from_file)
+        }
     };
-    Ok((draw.map_err(|e| bad_file(path, e))?, has_uv))
+    let short = |what: &str| bad_file(path, format!("mesh {m} primitive {p}: {what} is shorter than the vertices"));
+    let mut draw = draw;
+    if let Some(colors) = file.primitive_colors(m, p).map_err(bad)? {
+        let per_vertex: Option<Vec<[f32; 4]>> = from_file.iter().map(|&k| colors.get(k as usize).copied()).collect();
+        draw = draw.with_colors(per_vertex.ok_or_else(|| short("COLOR_0"))?).map_err(|e| bad_file(path, e))?;
+    }
+    if let (Some(set), true) = (uv_sets(g).1, has_uv)
+        && let Some(uvs) = file.primitive_uvs(m, p, set).map_err(bad)?
+    {
+        let per_vertex: Option<Vec<[f32; 2]>> = from_file.iter().map(|&k| uvs.get(k as usize).copied()).collect();
+        draw = draw.with_second_uvs(per_vertex.ok_or_else(|| short("TEXCOORD"))?).map_err(|e| bad_file(path, e))?;
+    }
+    Ok((draw, has_uv))
 }
 
 /// Grows the bounding box `(min, max)` by the finite points of `positions` under `t`.
@@ -174,14 +210,32 @@ fn settled(b: (Vec3, Vec3)) -> (Vec3, Vec3) {
     if b.0.cmple(b.1).all() { b } else { (Vec3::ZERO, Vec3::ZERO) }
 }
 
-/// The one `KHR_texture_transform` of the textures relief draws (base colour and normal), to
-/// apply to the mesh's UVs; `Err` when they differ (none can then be applied to one UV set).
-fn common_transform(g: &GltfMaterial) -> Result<Option<TextureTransform>, ()> {
-    let drawn: Vec<Option<TextureTransform>> = [&g.base_color_texture, &g.normal_texture].into_iter().flatten().map(|t| t.transform).collect();
-    match drawn.split_first() {
-        None => Ok(None),
-        Some((first, rest)) if rest.iter().all(|t| t == first) => Ok(*first),
-        Some(_) => Err(()),
+/// A glTF sampler as the renderer's: its wraps, and its filters (linear, between mip levels too,
+/// where the file states none, as viewers do).
+fn texture_sampler(s: &relief_io::gltf::Sampler) -> TextureSampler {
+    use json::texture::{MagFilter, MinFilter};
+    let mag_filter = match s.mag_filter {
+        Some(MagFilter::Nearest) => Filter::Nearest,
+        _ => Filter::Linear,
+    };
+    let (min_filter, mipmap_filter) = match s.min_filter {
+        Some(MinFilter::Nearest) => (Filter::Nearest, None),
+        Some(MinFilter::Linear) => (Filter::Linear, None),
+        Some(MinFilter::NearestMipmapNearest) => (Filter::Nearest, Some(Filter::Nearest)),
+        Some(MinFilter::LinearMipmapNearest) => (Filter::Linear, Some(Filter::Nearest)),
+        Some(MinFilter::NearestMipmapLinear) => (Filter::Nearest, Some(Filter::Linear)),
+        Some(MinFilter::LinearMipmapLinear) | None => (Filter::Linear, Some(Filter::Linear)),
+    };
+    TextureSampler { wrap_u: Some(s.wrap_s), wrap_v: Some(s.wrap_t), mag_filter, min_filter, mipmap_filter }
+}
+
+/// The renderer's slot of one texture reference: the mesh's UVs for the `primary` set, its
+/// second set otherwise; its transform; its sampler.
+fn texture_slot(t: &TextureRef, primary: u32) -> TextureSlot {
+    TextureSlot {
+        uv_set: u32::from(t.uv_set() != primary),
+        transform: t.transform.map_or(UvTransform::IDENTITY, |x| UvTransform::from_khr(x.offset, x.rotation, x.scale)),
+        sampler: texture_sampler(&t.sampler),
     }
 }
 
@@ -290,11 +344,12 @@ impl Model {
         skipped.into_iter().for_each(&mut note);
         for (m, p, transforms) in placed {
             let g = file.primitive_material(m, p).map_err(|e| bad_file(path, e))?;
-            if file.primitive_has_colors(m, p) {
-                note(format!("mesh {m} primitive {p}: COLOR_0 (vertex colours) is not drawn"));
+            let (mesh, has_uv) = draw_mesh(path, &file, m, p, &g)?;
+            if let (Some(set), true) = (uv_sets(&g).1, has_uv)
+                && mesh.second_uvs().is_none()
+            {
+                note(format!("mesh {m} primitive {p}: has no TEXCOORD_{set}, which its material's textures use; they read (0, 0)"));
             }
-            let uv_transform = common_transform(&g);
-            let (mesh, has_uv) = draw_mesh(path, &file, m, p, uv_transform.ok().flatten().as_ref())?;
             if !has_uv {
                 note(format!("mesh {m} primitive {p}: has no texture coordinates; drawn without textures"));
             }
@@ -302,7 +357,7 @@ impl Model {
             let material = match made.iter().find(|(k, _)| *k == key) {
                 Some((_, mat)) => mat.clone(),
                 None => {
-                    let mat = Self::material(&file, &g, has_uv, uv_transform.is_ok(), &base, &mut note).map_err(|e| bad_file(path, e))?;
+                    let mat = Self::material(&file, &g, has_uv, &base, &mut note).map_err(|e| bad_file(path, e))?;
                     made.push((key, mat.clone()));
                     mat
                 }
@@ -337,42 +392,48 @@ impl Model {
         file: &GltfFile,
         g: &GltfMaterial,
         has_uv: bool,
-        transform_applied: bool,
         base: &Path,
         note: &mut impl FnMut(String),
     ) -> Result<Material, crate::Cause> {
         let what = g.describe();
         let defaults = MaterialSource::default();
-        let [r, gr, b, _] = g.base_color_factor;
+        let [r, gr, b, a] = g.base_color_factor;
+        let (primary, _, further) = uv_sets(g);
+        let mut slots = relief_render::TextureSlots::default();
+        for (slot, t) in [&mut slots.base_color, &mut slots.normal, &mut slots.metallic_roughness, &mut slots.occlusion, &mut slots.emissive]
+            .into_iter()
+            .zip(textures(g))
+        {
+            if let Some(t) = t {
+                *slot = texture_slot(t, primary);
+            }
+        }
+        if let Some(set) = further.first() {
+            note(format!("{what}: a texture uses TEXCOORD_{set}, a third UV set; it reads the second"));
+        }
         let mut out = Material {
             albedo: Vec3::new(r, gr, b),
+            opacity: if a.is_finite() { a.clamp(0.0, 1.0) } else { 1.0 },
+            alpha_mode: match g.alpha_mode {
+                relief_io::gltf::AlphaMode::Opaque => AlphaMode::Opaque,
+                relief_io::gltf::AlphaMode::Mask { cutoff } => AlphaMode::Mask { cutoff: if cutoff.is_finite() { cutoff } else { 0.5 } },
+                relief_io::gltf::AlphaMode::Blend => AlphaMode::Blend,
+            },
+            double_sided: g.double_sided,
+            slots,
             specular: Vec3::splat(defaults.specular),
             shininess: defaults.shininess,
             technique: Technique::None,
             ..Material::default()
         };
         let limits = Limits::default();
-        // The UV set the mesh is drawn with (relief-io's loader follows the normal texture's).
-        let drawn_set = g.normal_texture.as_ref().map_or(0, |t| t.tex_coord);
-        let mut edge: Option<Edge> = None;
-        let mut check = |slot: &str, t: &relief_io::gltf::TextureRef, note: &mut dyn FnMut(String)| {
-            if t.uv_set() != drawn_set {
-                note(format!("{what}: {slot} uses TEXCOORD_{}, but the mesh is drawn with TEXCOORD_{drawn_set}", t.uv_set()));
-            }
-            if t.transform.is_some() && !transform_applied {
-                note(format!("{what}: its textures' KHR_texture_transforms differ; none is applied"));
-            }
-            if t.sampler.wrap_s != t.sampler.wrap_t {
-                note(format!("{what}: {slot}'s wrap modes differ; both directions use wrapS"));
-            }
-            edge.get_or_insert(t.sampler.wrap_s);
-        };
+        // The material's own edge rule (for heights and horizons; each texture has its own
+        // sampler): the base colour's, else the normal texture's wrapS.
+        let edge = [&g.base_color_texture, &g.normal_texture].into_iter().flatten().map(|t| t.sampler.wrap_s).next();
         if let Some(t) = g.base_color_texture.as_ref().filter(|_| has_uv) {
-            check("baseColorTexture", t, note);
             out.albedo_map = Some(color_map(file.texture_image(g, t, Some(base), &limits)?)?);
         }
         if let Some(t) = g.normal_texture.as_ref().filter(|_| has_uv) {
-            check("normalTexture", t, note);
             let map = normal_map(&file.texture_image(g, t, Some(base), &limits)?, g.normal_scale)?;
             // Level 0 of the chain is the map itself; the renderer takes the levels below it.
             out.normal_mips = map.mip_chain().into_iter().skip(1).collect();
@@ -386,14 +447,6 @@ impl Model {
         // The emissive texture multiplies the factor: a zero factor emits nothing.
         if g.emissive_factor.iter().any(|&e| e > 0.0) {
             note(format!("{what}: emission is not drawn"));
-        }
-        match g.alpha_mode {
-            relief_io::gltf::AlphaMode::Opaque => {}
-            relief_io::gltf::AlphaMode::Mask { .. } => note(format!("{what}: alphaMode MASK is drawn opaque")),
-            relief_io::gltf::AlphaMode::Blend => note(format!("{what}: alphaMode BLEND is drawn opaque")),
-        }
-        if g.double_sided {
-            note(format!("{what}: doubleSided is not honoured (back faces are culled)"));
         }
         out.validate()?;
         Ok(out)

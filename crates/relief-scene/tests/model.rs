@@ -401,12 +401,17 @@ fn a_texture_transform_moves_the_uvs_as_the_extension_says() {
     let moved = Model::load(&transformed_square(&d, "moved.glb", Some(t), vec![[255; 4]], true)).unwrap();
     assert!(moved.unsupported_extensions.is_empty(), "{:?}", moved.unsupported_extensions);
     let (s, c) = 0.4f32.sin_cos();
+    // The mesh keeps the file's UVs (so its tangents stay the file's); the base colour's texture
+    // slot moves them, as the extension says.
+    let slot = moved.parts[0].material.slots.base_color;
     for (p, m) in plain.parts[0].mesh.vertices().iter().zip(moved.parts[0].mesh.vertices()) {
         assert_eq!(p.position, m.position);
+        assert_eq!(p.uv, m.uv);
         // In glTF's UVs (v down): scale, rotate by the extension's matrix, offset.
         let (x, y) = (p.uv[0] * 0.5, (1.0 - p.uv[1]) * 2.0);
         let want = [c * x + s * y + 0.5, 1.0 - (-s * x + c * y + 0.25)];
-        assert!((m.uv[0] - want[0]).abs() < 1e-5 && (m.uv[1] - want[1]).abs() < 1e-5, "{:?} vs {want:?}", m.uv);
+        let got = relief_render::twin::slot_uv(&slot, glam::Vec2::from(m.uv), glam::Vec2::ZERO);
+        assert!((got.x - want[0]).abs() < 1e-5 && (got.y - want[1]).abs() < 1e-5, "{got} vs {want:?}");
     }
     assert!(moved.notes.iter().all(|n| !n.contains("texture_transform")), "{:?}", moved.notes);
 }

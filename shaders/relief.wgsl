@@ -36,6 +36,26 @@ override TOKSVIG: bool = false;
 override SELF_SHADOW: bool = false;
 override HORIZON: bool = false;
 override SILHOUETTE: bool = false;
+// One of the ALPHA_* constants (the material's alpha mode).
+override ALPHA_MODE: u32 = ALPHA_OPAQUE;
+
+const ALPHA_OPAQUE: u32 = 0u;
+const ALPHA_MASK: u32 = 1u;
+const ALPHA_BLEND: u32 = 2u;
+
+// One texture slot: the rows of its UV transform (relief's UVs, v up: t = (dot(u.xy, uv) + u.z,
+// dot(v.xy, uv) + v.z)), and in u.w its UV set (0: the mesh's UVs, 1: its second set).
+struct TexSlot {
+    u: vec4f,
+    v: vec4f,
+}
+
+// The texture slots, as Uniforms::slots holds them.
+const SLOT_BASE_COLOR: u32 = 0u;
+const SLOT_NORMAL: u32 = 1u;
+const SLOT_METALLIC_ROUGHNESS: u32 = 2u;
+const SLOT_OCCLUSION: u32 = 3u;
+const SLOT_EMISSIVE: u32 = 4u;
 
 struct Light {
     // xyz: direction towards the light (w = 0) or position (w = 1).
@@ -53,7 +73,7 @@ struct Uniforms {
     camera_pos: vec4f,
     // rgb: linear ambient light.
     ambient: vec4f,
-    // rgb: linear albedo.
+    // rgb: linear albedo; a: the material's opacity (the base colour factor's alpha).
     albedo: vec4f,
     specular: vec3f,
     shininess: f32,
@@ -91,6 +111,13 @@ struct Uniforms {
     // How horizon_tex holds sin(alpha): HORIZON_FLOAT (texel loads, filtered by hand) or
     // HORIZON_SIGNED_UNORM (2 v - 1 of a unorm texture, filtered by the sampler).
     horizon_encoding: u32,
+    // The texture slots, SLOT_* order.
+    slots: array<TexSlot, 5>,
+    // Turns a normal texel's xy into the mesh's UV axes (the normal slot's transform undone):
+    // a 2x2 matrix, columns xy and zw.
+    normal_rotation: vec4f,
+    // ALPHA_MASK: fragments with alpha below this are discarded.
+    alpha_cutoff: f32,
 }
 
 // The edge rules of relief_field::Edge, as `Uniforms::edge` holds them.
@@ -106,6 +133,12 @@ const EDGE_MIRROR: u32 = 2u;
 @group(0) @binding(5) var pyramid_tex: texture_2d<f32>;
 @group(0) @binding(6) var horizon_tex: texture_2d_array<f32>;
 @group(0) @binding(7) var map_sampler: sampler;
+// Each texture slot's own sampler (wrap modes and filters), SLOT_* order.
+@group(0) @binding(11) var base_color_sampler: sampler;
+@group(0) @binding(12) var normal_sampler: sampler;
+@group(0) @binding(13) var metallic_roughness_sampler: sampler;
+@group(0) @binding(14) var occlusion_sampler: sampler;
+@group(0) @binding(15) var emissive_sampler: sampler;
 
 struct VsIn {
     @location(0) position: vec3f,
@@ -114,6 +147,10 @@ struct VsIn {
     @location(3) uv: vec2f,
     // The surface's per-vertex quadric (object units per square UV unit), for curved relief.
     @location(4) quadric: vec2f,
+    // Linear RGBA multiplying the base colour, and the second UV set (a mesh without them reads
+    // (1, 1, 1, 1) and (0, 0)).
+    @location(5) color: vec4f,
+    @location(6) uv1: vec2f,
 }
 
 struct VsOut {
@@ -126,6 +163,8 @@ struct VsOut {
     @location(4) uv: vec2f,
     // The quadric in world units (the model's uniform scale applied), interpolated.
     @location(5) quadric: vec2f,
+    @location(6) color: vec4f,
+    @location(7) uv1: vec2f,
 }
 
 fn safe_normalize(v: vec3f, fallback: vec3f) -> vec3f {
@@ -155,7 +194,67 @@ fn vs_main(v: VsIn) -> VsOut {
     out.tangent = vec4f((U.model * vec4f(v.tangent.xyz, 0.0)).xyz / s, w);
     out.uv = v.uv;
     out.quadric = v.quadric * s;
+    out.color = v.color;
+    out.uv1 = v.uv1;
     return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Texture slots: each texture read at its own UV set through its own transform.
+
+// Where slot `s` reads: its UV set's coordinate (uv0 or uv1) through its transform.
+// twin: relief_render::twin::slot_uv
+fn slot_uv(s: TexSlot, uv0: vec2f, uv1: vec2f) -> vec2f {
+    let p = select(uv0, uv1, s.u.w > 0.5);
+    return vec2f(s.u.x * p.x + s.u.y * p.y + s.u.z, s.v.x * p.x + s.v.y * p.y + s.v.z);
+}
+
+// A screen derivative of slot `s`'s coordinate, from those of the two UV sets (the transform's
+// linear part).
+// twin: relief_render::twin::slot_delta
+fn slot_delta(s: TexSlot, d0: vec2f, d1: vec2f) -> vec2f {
+    let d = select(d0, d1, s.u.w > 0.5);
+    return vec2f(s.u.x * d.x + s.u.y * d.y, s.v.x * d.x + s.v.y * d.y);
+}
+
+// The second UV set's shift for a shift `delta` of the first (the parallax hit's), through the
+// screen derivatives of both: d(uv1)/d(uv0) = [d1x d1y] [d0x d0y]^-1; no shift where the first
+// set's derivatives are degenerate.
+// twin: relief_render::twin::second_set_shift
+fn second_set_shift(delta: vec2f, d0x: vec2f, d0y: vec2f, d1x: vec2f, d1y: vec2f) -> vec2f {
+    let det = d0x.x * d0y.y - d0y.x * d0x.y;
+    if !(abs(det) > 1e-30) {
+        return vec2f(0.0);
+    }
+    // delta in the screen basis, then into the second set.
+    let a = (delta.x * d0y.y - delta.y * d0y.x) / det;
+    let b = (d0x.x * delta.y - d0x.y * delta.x) / det;
+    let out = d1x * a + d1y * b;
+    return select(vec2f(0.0), out, all(abs(out) < vec2f(F32_MAX)));
+}
+
+// A normal texel's tangent-space direction with the normal slot's transform undone in xy.
+// twin: relief_render::twin::unrotate_normal
+fn unrotate_normal(nt: vec3f) -> vec3f {
+    let r = mat2x2f(U.normal_rotation.xy, U.normal_rotation.zw);
+    return vec3f(r * nt.xy, nt.z);
+}
+
+// The colour target's value for a shaded colour and its alpha: alpha 1 unless blended, then
+// premultiplied (the pipeline blends with One, OneMinusSrcAlpha).
+// twin: relief_render::twin::alpha_output
+fn alpha_output(color: vec3f, alpha: f32) -> vec4f {
+    if ALPHA_MODE == ALPHA_BLEND {
+        let a = clamp(alpha, 0.0, 1.0);
+        return vec4f(color * a, a);
+    }
+    return vec4f(color, 1.0);
+}
+
+// Whether a masked material's fragment is cut away.
+// twin: relief_render::twin::mask_discards
+fn mask_discards(alpha: f32) -> bool {
+    return ALPHA_MODE == ALPHA_MASK && !(alpha >= U.alpha_cutoff);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1094,17 +1193,24 @@ struct Shaded {
     world_hit: vec3f,
     visibility: f32,
     outside: bool,
+    // The surface's alpha: opacity x base colour texture alpha x vertex colour alpha.
+    alpha: f32,
 }
 
 // twin: relief_render::twin::blinn_phong
-fn shade(in: VsOut) -> Shaded {
+fn shade(in: VsOut, front: bool) -> Shaded {
     // Derivatives first, in uniform control flow; every later sample uses them explicitly.
     let duv_dx = dpdx(in.uv);
     let duv_dy = dpdy(in.uv);
+    let duv1_dx = dpdx(in.uv1);
+    let duv1_dy = dpdy(in.uv1);
     let dp_dx = dpdx(in.world);
     let dp_dy = dpdy(in.world);
 
-    let frame = pixel_frame(in.normal, in.tangent.xyz, in.tangent.w);
+    // A back face (only a double-sided material's reach the fragment stage) is shaded with its
+    // normal and its whole tangent frame turned over, as glTF says.
+    let f = select(-1.0, 1.0, front);
+    let frame = pixel_frame(in.normal * f, in.tangent.xyz * f, in.tangent.w * f);
     let n_geo = frame.on;
     let t_geo = frame.ot;
     let b_geo = frame.ob;
@@ -1128,14 +1234,24 @@ fn shade(in: VsOut) -> Shaded {
         hit = trace(in.uv, v_t, length(U.camera_pos.xyz - in.world), height_lod(duv_dx, duv_dy));
     }
     let world_hit = in.world - v_world * hit.travel * min(world_per_uv, 1e6);
+    // Where the hit lies in the second UV set: the first set's shift carried over.
+    var hit_uv1 = in.uv1;
+    if TECHNIQUE != TECHNIQUE_NORMAL {
+        hit_uv1 = in.uv1 + second_set_shift(hit.uv - in.uv, duv_dx, duv_dy, duv1_dx, duv1_dy);
+    }
 
     var n_t = vec3f(0.0, 0.0, 1.0);
     var shininess = max(U.shininess, 0.0);
     var spec_scale = 1.0;
     if HAS_NORMAL_MAP {
-        let raw = textureSampleGrad(normal_tex, map_sampler, hit.uv, duv_dx, duv_dy).xyz;
+        let ns = U.slots[SLOT_NORMAL];
+        let raw = textureSampleGrad(normal_tex, normal_sampler, slot_uv(ns, hit.uv, hit_uv1),
+            slot_delta(ns, duv_dx, duv1_dx), slot_delta(ns, duv_dy, duv1_dy)).xyz;
         let len = length(raw);
-        let nt = select(vec3f(0.0, 0.0, 1.0), raw / len, len > 1e-6);
+        // The slot's rotation undone (exactly raw where it is the identity).
+        let q = unrotate_normal(raw);
+        let lq = length(q);
+        let nt = select(vec3f(0.0, 0.0, 1.0), q / lq, len > 1e-6 && lq > 1e-6);
         // The synced normal, in the orthonormal frame the lighting uses.
         let n_w = synced_normal(frame, nt);
         n_t = vec3f(dot(n_w, t_geo), dot(n_w, b_geo), dot(n_w, n_geo));
@@ -1150,9 +1266,17 @@ fn shade(in: VsOut) -> Shaded {
     }
 
     var albedo = U.albedo.rgb;
+    var alpha = U.albedo.a;
     if HAS_ALBEDO_MAP {
-        albedo = albedo * textureSampleGrad(albedo_tex, map_sampler, hit.uv, duv_dx, duv_dy).rgb;
+        let bs = U.slots[SLOT_BASE_COLOR];
+        let texel = textureSampleGrad(albedo_tex, base_color_sampler, slot_uv(bs, hit.uv, hit_uv1),
+            slot_delta(bs, duv_dx, duv1_dx), slot_delta(bs, duv_dy, duv1_dy));
+        albedo = albedo * texel.rgb;
+        alpha = alpha * texel.a;
     }
+    // Vertex colours multiply the base colour and its alpha.
+    albedo = albedo * in.color.rgb;
+    alpha = alpha * in.color.a;
 
     var color = albedo * U.ambient.rgb;
     var first_visibility = 1.0;
@@ -1190,6 +1314,7 @@ fn shade(in: VsOut) -> Shaded {
 
     var s: Shaded;
     s.color = vec4f(clamp(color, vec3f(0.0), vec3f(1.0)), 1.0);
+    s.alpha = alpha;
     s.hit = hit;
     s.view_t = v_t;
     s.world_hit = world_hit;
@@ -1199,12 +1324,12 @@ fn shade(in: VsOut) -> Shaded {
 }
 
 @fragment
-fn fs_main(in: VsOut) -> @location(0) vec4f {
-    let s = shade(in);
-    if (SILHOUETTE && s.outside) || (TECHNIQUE == TECHNIQUE_CURVED_RELIEF && curved_leaves) {
+fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4f {
+    let s = shade(in, front);
+    if (SILHOUETTE && s.outside) || (TECHNIQUE == TECHNIQUE_CURVED_RELIEF && curved_leaves) || mask_discards(s.alpha) {
         discard;
     }
-    return s.color;
+    return alpha_output(s.color.rgb, s.alpha);
 }
 
 struct DepthOut {
@@ -1214,13 +1339,13 @@ struct DepthOut {
 
 // As fs_main, and the hit's own depth goes to the depth buffer (depth offset).
 @fragment
-fn fs_depth(in: VsOut) -> DepthOut {
-    let s = shade(in);
-    if (SILHOUETTE && s.outside) || (TECHNIQUE == TECHNIQUE_CURVED_RELIEF && curved_leaves) {
+fn fs_depth(in: VsOut, @builtin(front_facing) front: bool) -> DepthOut {
+    let s = shade(in, front);
+    if (SILHOUETTE && s.outside) || (TECHNIQUE == TECHNIQUE_CURVED_RELIEF && curved_leaves) || mask_discards(s.alpha) {
         discard;
     }
     var out: DepthOut;
-    out.color = s.color;
+    out.color = alpha_output(s.color.rgb, s.alpha);
     let clip = U.view_proj * vec4f(s.world_hit, 1.0);
     out.depth = clamp(clip.z / max(clip.w, 1e-20), 0.0, 1.0);
     return out;
@@ -1236,8 +1361,11 @@ struct ProbeOut {
 
 // What the CPU twins need per pixel: the entry UV and view vector the shader saw, and its answer.
 @fragment
-fn fs_probe(in: VsOut) -> ProbeOut {
-    let s = shade(in);
+fn fs_probe(in: VsOut, @builtin(front_facing) front: bool) -> ProbeOut {
+    let s = shade(in, front);
+    if mask_discards(s.alpha) {
+        discard;
+    }
     var out: ProbeOut;
     out.uv = bitcast<vec4u>(vec4f(s.hit.uv, in.uv));
     out.view = bitcast<vec4u>(vec4f(s.view_t, s.visibility));
@@ -1254,13 +1382,15 @@ struct FrameOut {
 // What the frame's twin test needs per pixel: the interpolated normal and sign, and the synced
 // normal of the normal map's level 0 at the pixel's UV.
 @fragment
-fn fs_frame(in: VsOut) -> FrameOut {
-    let frame = pixel_frame(in.normal, in.tangent.xyz, in.tangent.w);
+fn fs_frame(in: VsOut, @builtin(front_facing) front: bool) -> FrameOut {
+    let f = select(-1.0, 1.0, front);
+    let frame = pixel_frame(in.normal * f, in.tangent.xyz * f, in.tangent.w * f);
     var nt = vec3f(0.0, 0.0, 1.0);
     if HAS_NORMAL_MAP {
-        let raw = textureSampleLevel(normal_tex, map_sampler, in.uv, 0.0).xyz;
-        let len = length(raw);
-        nt = select(vec3f(0.0, 0.0, 1.0), raw / len, len > 1e-6);
+        let raw = textureSampleLevel(normal_tex, normal_sampler, slot_uv(U.slots[SLOT_NORMAL], in.uv, in.uv1), 0.0).xyz;
+        let q = unrotate_normal(raw);
+        let lq = length(q);
+        nt = select(vec3f(0.0, 0.0, 1.0), q / lq, length(raw) > 1e-6 && lq > 1e-6);
     }
     var out: FrameOut;
     out.normal = bitcast<vec4u>(vec4f(synced_normal(frame, nt), select(1.0, -1.0, in.tangent.w < 0.0)));

@@ -55,7 +55,22 @@
 //! One WGSL module (`shaders/relief.wgsl`) holds every technique behind WGSL `override`
 //! constants. Each draw's pipeline is specialised for its [`FeatureSet`], so a normal-mapped mesh
 //! neither compiles nor runs parallax or horizon code. [`variants`] lists every specialisation,
-//! and [`SHADER_SOURCE`] is the source, so tools can validate all of them offline.
+//! and [`SHADER_SOURCE`] is the source, so tools can validate all of them offline. A mesh's
+//! vertex colours and second UV set ([`DrawMesh::with_colors`], [`DrawMesh::with_second_uvs`])
+//! travel in a second vertex buffer that only meshes with them have; the others read one
+//! default element (white, `(0, 0)`) per instance, so they grow by nothing.
+//!
+//! # glTF's material model, mesh side
+//!
+//! Each texture of a [`Material`] has a [`TextureSlot`] ([`Material::slots`]): the UV set it
+//! reads, a [`UvTransform`] (`KHR_texture_transform` through [`UvTransform::from_khr`], its
+//! `v`-down convention folded in) and a [`TextureSampler`]. The parallax hit moves the mesh's
+//! UVs; the second set follows by the screen-space Jacobian between the sets, and each slot
+//! applies its transform to the result. [`AlphaMode`] is glTF's: `Mask` discards below the
+//! cutoff, `Blend` is premultiplied and drawn after every opaque object, back to front by the
+//! world-space bounds' centre, depth tested but not written. [`Material::double_sided`] turns
+//! culling off and shades back faces with their frame turned over. The output image keeps alpha
+//! 1 over the background.
 //!
 //! # Modules
 //!

@@ -344,6 +344,21 @@ mod tests {
     use relief_horizon::{Directions, HorizonMap};
 
     #[test]
+    fn colour_mips_are_means_in_linear_light() {
+        use crate::twin::{srgb_decode, srgb_encode};
+        // 3x2 texels: black and white columns, and alpha 0 / 1; odd width.
+        let t = vec![[0, 0, 0, 0], [255, 255, 255, 255], [255, 0, 0, 255], [0, 0, 0, 0], [255, 255, 255, 255], [255, 0, 0, 255]];
+        let map = crate::ColorMap::new(3, 2, t).unwrap();
+        let mips = super::color_mips(&map);
+        assert_eq!(mips.iter().map(|(w, h, _)| (*w, *h)).collect::<Vec<_>>(), [(3, 2), (1, 1)]);
+        // Level 1 covers texels (0..2, 0..2): half black, half white in linear light is 0.5,
+        // sRGB 188, not the 128 a mean of the bytes would give.
+        let p = mips[1].2[0];
+        assert_eq!(p, [srgb_encode(0.5), srgb_encode(0.5), srgb_encode(0.5), 128]);
+        assert!((srgb_decode(p[0]) - 0.5).abs() < 3e-3);
+    }
+
+    #[test]
     fn half_floats_decode_what_they_encode() {
         for x in [0.0f32, 1.0, -1.0, 0.5, -0.3333, 1e-5, 0.7] {
             let y = f16_to_f32(f16_bits(x));

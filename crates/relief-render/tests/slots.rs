@@ -285,3 +285,24 @@ fn double_sided_materials_shade_back_faces_with_the_normal_turned_over() {
     let ambient = srgb_encode(0.8 * 0.05);
     assert!((0..3).all(|k| (i32::from(p[k]) - i32::from(ambient)).abs() <= 2), "{p:?} vs ambient {ambient}");
 }
+
+#[test]
+fn a_back_faces_normal_map_turns_over_with_its_whole_frame() {
+    let Some(r) = common::renderer("double-sided frame") else { return };
+    if !common::probe_supported(&r) {
+        return;
+    }
+    let texel = Vec3::new(0.5, 0.0, 0.866_025_4);
+    let map = relief_normal::NormalMap::new(4, 4, vec![texel; 16]).unwrap();
+    let m = Material { normal_map: Some(map), double_sided: true, ..Material::default() };
+    let frame = |eye: Vec3| r.render_frame(&scene(&r, &DrawMesh::plane(), &m, eye), SIZE, SIZE).unwrap();
+    // From the front the synced normal is the texel in the world frame (T +x, B +y, N +z); from
+    // behind, glTF's back face turns T, B and N over: the whole normal is turned over.
+    for (eye, want) in [(Vec3::new(0.0, 0.0, 3.0), texel.normalize()), (Vec3::new(0.0, 0.0, -3.0), -texel.normalize())] {
+        let f = frame(eye);
+        let covered: Vec<_> = f.texels.iter().filter(|t| t.covered).collect();
+        assert!(covered.len() > 1000, "{eye}: {} pixels", covered.len());
+        let worst = covered.iter().map(|t| (t.normal - want).length()).fold(0.0f32, f32::max);
+        assert!(worst < 2e-3, "seen from {eye}: worst {worst} off {want}");
+    }
+}

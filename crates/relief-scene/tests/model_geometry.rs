@@ -241,7 +241,7 @@ fn model_two_uv_sets_each_texture_reads_its_own() {
     let q = quad(Vec3::ZERO);
     // TEXCOORD_1: the first set turned a quarter and doubled, so the texture repeats twice.
     let uv1: Vec<[f32; 2]> = q.uvs.iter().map(|uv| [2.0 * uv[1], 1.0 - uv[0]]).collect();
-    let mut f = file(&[q.clone()], vec![material(pbr([1.0; 4], Some((0, 1))))], vec![ImageSource::Embedded { width: 4, height: 4, texels: palette() }]);
+    let mut f = file(std::slice::from_ref(&q), vec![material(pbr([1.0; 4], Some((0, 1))))], vec![ImageSource::Embedded { width: 4, height: 4, texels: palette() }]);
     f.add_uvs(0, 0, 1, &uv1);
     nearest(&mut f);
     let m = unlit(load(&d, "two.glb", &f));
@@ -376,7 +376,7 @@ fn model_alpha_blend_is_alpha_front_plus_one_minus_alpha_back() {
     let back_only = with_camera(load(&d, "back.glb", &make(Opaque, false)));
     // Probe: wherever the front quad is, blended = alpha front + (1 - alpha) back, in linear light.
     let alpha = 0.8 * 160.0 / 255.0;
-    let front_px = with_camera(load(&d, "front-only.glb", &file(&[front.clone()], vec![material(pbr([1.0; 4], None))], vec![])));
+    let front_px = with_camera(load(&d, "front-only.glb", &file(std::slice::from_ref(&front), vec![material(pbr([1.0; 4], None))], vec![])));
     let (mut probed, mut worst) = (0, 0.0f32);
     for k in 0..(SIZE * SIZE) {
         let (x, y) = (k % SIZE, k / SIZE);

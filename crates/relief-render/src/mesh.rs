@@ -106,6 +106,15 @@ impl DrawMesh {
         Ok(self)
     }
 
+    /// The same mesh with every triangle's winding reversed: for a mirroring model matrix
+    /// (negative determinant), under which glTF's front faces turn clockwise on screen while the
+    /// renderer takes counter-clockwise ones as front faces (culling, `doubleSided`'s back faces).
+    #[must_use]
+    pub fn with_winding_reversed(mut self) -> Self {
+        self.indices.chunks_exact_mut(3).for_each(|t| t.swap(1, 2));
+        self
+    }
+
     /// The vertex colours, if the mesh has them.
     #[must_use]
     pub fn colors(&self) -> Option<&[[f32; 4]]> {

@@ -31,7 +31,8 @@
 //!   `OPAQUE` ignores it, `MASK` cuts away what is below `alphaCutoff`, `BLEND` blends over what
 //!   lies behind (drawn after the opaque parts, back to front);
 //! * **doubleSided**: back faces drawn, shaded with the normal and tangent frame turned over;
-//!   single-sided materials cull them.
+//!   single-sided materials cull them. A node whose transform mirrors (negative determinant)
+//!   turns its front faces clockwise, as glTF says.
 //!
 //! A primitive without texture coordinates is drawn untextured (its factors only); one that is
 //! not a triangle list (points, lines, strips, fans) is not drawn, and said in [`Model::notes`].
@@ -73,7 +74,8 @@ pub struct ModelPart {
     pub mesh_index: usize,
     /// The primitive index in its mesh.
     pub primitive: usize,
-    /// The mesh, in its object space.
+    /// The mesh, in its object space (its triangles' winding reversed where `transform`
+    /// mirrors, so that glTF's front faces stay the renderer's).
     pub mesh: DrawMesh,
     /// Object to world (the node hierarchy's transform).
     pub transform: Mat4,
@@ -364,7 +366,9 @@ impl Model {
             };
             for transform in transforms {
                 grow(&mut b, mesh.vertices().iter().map(|v| v.position), &transform);
-                parts.push(ModelPart { mesh_index: m, primitive: p, mesh: mesh.clone(), transform, gltf_material: g.clone(), material: material.clone() });
+                // glTF: a node whose transform mirrors turns its triangles' front faces clockwise.
+                let mesh = if transform.determinant() < 0.0 { mesh.clone().with_winding_reversed() } else { mesh.clone() };
+                parts.push(ModelPart { mesh_index: m, primitive: p, mesh, transform, gltf_material: g.clone(), material: material.clone() });
             }
         }
         let (min, max) = settled(b);

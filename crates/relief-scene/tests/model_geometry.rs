@@ -418,3 +418,22 @@ fn model_double_sided_draws_back_faces_with_the_normal_turned_over() {
     assert!(mean.x > 0.9 * 0.12 * 2.0, "{mean}");
     assert_golden("model-double-sided", &r, &img);
 }
+
+#[test]
+fn a_mirroring_node_keeps_its_front_faces() {
+    let Some(r) = renderer("mirroring node") else { return };
+    let d = dir("mirror");
+    let mut f = file(&[quad(Vec3::ZERO)], vec![material(pbr([0.9, 0.7, 0.3, 1.0], None))], vec![]);
+    let plain = load(&d, "plain.glb", &f).render(&r, SIZE, SIZE).unwrap();
+    // Mirrored in x, the quad (symmetric about x = 0, normal +z) is the same surface: glTF's
+    // winding rule keeps its front face towards +z, so it draws exactly as before.
+    f.json_mut().nodes[0].scale = Some([-1.0, 1.0, 1.0]);
+    let m = load(&d, "mirrored.glb", &f);
+    let mirrored = m.render(&r, SIZE, SIZE).unwrap();
+    let ((n, mean), (want_n, want)) = (lit(&mirrored, 0..SIZE), lit(&plain, 0..SIZE));
+    assert!(n > 500 && n == want_n && (mean - want).abs().max_element() < 2e-3, "{n} vs {want_n}: {mean} vs {want}");
+    // Without the rule the renderer would cull it: the winding the file states, under the mirror.
+    let mut unturned = m.clone();
+    unturned.parts[0].mesh = unturned.parts[0].mesh.clone().with_winding_reversed();
+    assert_eq!(lit(&unturned.render(&r, SIZE, SIZE).unwrap(), 0..SIZE).0, 0);
+}

@@ -55,7 +55,22 @@
 //! One WGSL module (`shaders/relief.wgsl`) holds every technique behind WGSL `override`
 //! constants. Each draw's pipeline is specialised for its [`FeatureSet`], so a normal-mapped mesh
 //! neither compiles nor runs parallax or horizon code. [`variants`] lists every specialisation,
-//! and [`SHADER_SOURCE`] is the source, so tools can validate all of them offline.
+//! and [`SHADER_SOURCE`] is the source, so tools can validate all of them offline. A mesh's
+//! vertex colours and second UV set ([`DrawMesh::with_colors`], [`DrawMesh::with_second_uvs`])
+//! travel in a second vertex buffer that only meshes with them have; the others read one
+//! default element (white, `(0, 0)`) per instance, so they grow by nothing.
+//!
+//! # glTF's material model, mesh side
+//!
+//! Each texture of a [`Material`] has a [`TextureSlot`] ([`Material::slots`]): the UV set it
+//! reads, a [`UvTransform`] (`KHR_texture_transform` through [`UvTransform::from_khr`], its
+//! `v`-down convention folded in) and a [`TextureSampler`]. The parallax hit moves the mesh's
+//! UVs; the second set follows by the screen-space Jacobian between the sets, and each slot
+//! applies its transform to the result. [`AlphaMode`] is glTF's: `Mask` discards below the
+//! cutoff, `Blend` is premultiplied and drawn after every opaque object, back to front by the
+//! world-space bounds' centre, depth tested but not written. [`Material::double_sided`] turns
+//! culling off and shades back faces with their frame turned over. The output image keeps alpha
+//! 1 over the background.
 //!
 //! # Modules
 //!
@@ -66,13 +81,13 @@
 //! ```text
 //! frame     ─▶ draw, timing, resources, pipeline, scene, gpu   (render_to_view, time_frames)
 //! readback  ─▶ draw, resources, pipeline, image, scene, gpu    (render, render_probe, render_frame)
-//! draw      ─▶ timing, uniforms, upload, scene, resources, pipeline, mesh, gpu
+//! draw      ─▶ timing, uniforms, upload, scene, resources, pipeline, material, mesh, gpu
 //! timing    ─▶ gpu                       (FrameTime, the GPU timestamp queries)
 //! scene     ─▶ upload                    (Camera, Light, Lights, Scene)
-//! upload    ─▶ gpu, resources, pipeline, material, technique, texels, mesh   (GpuMesh, GpuMaterial)
+//! upload    ─▶ gpu, resources, pipeline, material, technique, texels, mesh, twin   (GpuMesh, GpuMaterial)
 //! gpu       ─▶ resources, pipeline       (Renderer: adapter, device, error scopes, waits)
-//! resources ─▶ uniforms, pipeline        (formats, bind layout, shader module, textures)
-//! uniforms                               (the uniform block's layout)
+//! resources ─▶ uniforms, pipeline, mesh  (formats, bind layout, shader module, textures)
+//! uniforms  ─▶ material                  (the uniform block's layout)
 //! pipeline  ─▶ material, technique       (FeatureSet, variants, SHADER_SOURCE)
 //! twin      ─▶ material, texels          (CPU twins of the shading and the horizon texture)
 //! material  ─▶ technique, texels         (Material, the maps it carries, HorizonFormat)
@@ -105,7 +120,7 @@ mod upload;
 pub use error::RenderError;
 pub use gpu::{AdapterSummary, GPU_WAIT, Renderer, RendererOptions};
 pub use image::{FrameImage, FrameTexel, ProbeImage, ProbeTexel, RgbaImage};
-pub use material::{ColorMap, HorizonFormat, Material};
+pub use material::{AlphaMode, ColorMap, Filter, HorizonFormat, Material, TextureSampler, TextureSlot, TextureSlots, UvTransform};
 pub use mesh::{DrawMesh, Vertex};
 pub use pipeline::{FeatureSet, SHADER_SOURCE, Variant, variants};
 pub use timing::FrameTime;

@@ -1,5 +1,5 @@
-// relief.wgsl: Blinn-Phong with normal, parallax and horizon mapping, one module for every
-// variant. The pipeline-overridable constants below select what a draw uses; every branch on them
+// relief.wgsl: Blinn-Phong or glTF's metallic-roughness BRDF, with normal, parallax and horizon
+// mapping, one module for every variant. The pipeline-overridable constants below select what a draw uses; every branch on them
 // is constant after specialisation, so a normal-mapped draw carries no parallax or horizon code.
 //
 // Conventions (relief-field's): UV with v up; texture row j holds v = (j + 0.5) / height, so maps
@@ -36,6 +36,16 @@ override TOKSVIG: bool = false;
 override SELF_SHADOW: bool = false;
 override HORIZON: bool = false;
 override SILHOUETTE: bool = false;
+// One of the SHADING_* constants (relief_render::Shading::shader_constant; a test there holds
+// the two equal): a Blinn-Phong draw carries no PBR code.
+override SHADING: u32 = SHADING_BLINN_PHONG;
+// glTF's metallicRoughnessTexture (SHADING_PBR only), occlusionTexture and emissiveTexture.
+override HAS_METALLIC_ROUGHNESS_MAP: bool = false;
+override HAS_OCCLUSION_MAP: bool = false;
+override HAS_EMISSIVE_MAP: bool = false;
+
+const SHADING_BLINN_PHONG: u32 = 0u;
+const SHADING_PBR: u32 = 1u;
 
 struct Light {
     // xyz: direction towards the light (w = 0) or position (w = 1).
@@ -91,6 +101,14 @@ struct Uniforms {
     // How horizon_tex holds sin(alpha): HORIZON_FLOAT (texel loads, filtered by hand) or
     // HORIZON_SIGNED_UNORM (2 v - 1 of a unorm texture, filtered by the sampler).
     horizon_encoding: u32,
+    // Linear emission, added after lighting (times emissive_tex where HAS_EMISSIVE_MAP).
+    emissive: vec3f,
+    // glTF's metallicFactor and roughnessFactor (SHADING_PBR), times metallic_roughness_tex's B
+    // and G where HAS_METALLIC_ROUGHNESS_MAP.
+    metallic: f32,
+    roughness: f32,
+    // The occlusion map's strength: ambient * (1 + strength * (R - 1)).
+    occlusion_strength: f32,
 }
 
 // The edge rules of relief_field::Edge, as `Uniforms::edge` holds them.
@@ -106,6 +124,12 @@ const EDGE_MIRROR: u32 = 2u;
 @group(0) @binding(5) var pyramid_tex: texture_2d<f32>;
 @group(0) @binding(6) var horizon_tex: texture_2d_array<f32>;
 @group(0) @binding(7) var map_sampler: sampler;
+// Linear: G roughness, B metalness.
+@group(0) @binding(8) var metallic_roughness_tex: texture_2d<f32>;
+// Linear: R occlusion.
+@group(0) @binding(9) var occlusion_tex: texture_2d<f32>;
+// sRGB, decoded by the sampler.
+@group(0) @binding(10) var emissive_tex: texture_2d<f32>;
 
 struct VsIn {
     @location(0) position: vec3f,
@@ -1085,7 +1109,61 @@ fn horizon_shadow(uv: vec2f, light: vec3f, duv_dx: vec2f, duv_dy: vec2f) -> f32 
 }
 
 // ---------------------------------------------------------------------------------------------
-// Blinn-Phong.
+// glTF 2.0's metallic-roughness BRDF, as its specification's Appendix B writes it.
+
+const PI: f32 = 3.14159265358979;
+// The smallest alpha = roughness^2: alpha = 0 makes D a delta (the appendix's note asks for a
+// small positive clamp); 1e-3 keeps D <= 1 / (pi alpha^2) ~ 3e5, finite in f32.
+const MIN_ALPHA: f32 = 1e-3;
+
+// f(l, v) * max(n.l, 0) for unit n, l, v: the dielectric's fresnel_mix of a Lambertian base and
+// the GGX layer, the metal's conductor_fresnel, mixed by metalness.
+// twin: relief_render::twin::brdf_pbr
+fn brdf_pbr(n: vec3f, l: vec3f, v: vec3f, base: vec3f, metallic: f32, roughness: f32) -> vec3f {
+    let nl_raw = dot(n, l);
+    if !(nl_raw > 0.0) {
+        return vec3f(0.0);
+    }
+    let nl = min(nl_raw, 1.0);
+    let nv = min(abs(dot(n, v)), 1.0);
+    let h = safe_normalize(l + v, n);
+    let nh = dot(n, h);
+    let vh = dot(v, h);
+    let hl = dot(h, l);
+    let r = clamp(roughness, 0.0, 1.0);
+    let alpha = max(r * r, MIN_ALPHA);
+    let a2 = alpha * alpha;
+    // Trowbridge-Reitz / GGX distribution.
+    // (n.h)^2 (alpha^2 - 1) + 1, summed without cancelling where n.h -> 1.
+    let dd = (1.0 - nh * nh) + nh * nh * a2;
+    let d = select(0.0, a2 / max(PI * dd * dd, 1e-30), nh > 0.0);
+    // Height-correlated Smith-GGX visibility (G / (4 |n.l| |n.v|)); its denominator vanishes
+    // only where n.l and n.v both do.
+    let gv = nv * sqrt(a2 + (1.0 - a2) * nl * nl);
+    let gl = nl * sqrt(a2 + (1.0 - a2) * nv * nv);
+    let vis = select(0.0, 1.0 / max(2.0 * (gv + gl), 1e-12), hl > 0.0 && vh > 0.0);
+    let specular = vis * d;
+    // Schlick's (1 - |v.h|)^5, multiplied out (pow(0, 5) is not defined everywhere).
+    let x = 1.0 - min(abs(vh), 1.0);
+    let x2 = x * x;
+    let w = x2 * x2 * x;
+    let dielectric = mix(base / PI, vec3f(specular), 0.04 + (1.0 - 0.04) * w);
+    let metal = (base + (vec3f(1.0) - base) * w) * specular;
+    return mix(dielectric, metal, clamp(metallic, 0.0, 1.0)) * nl;
+}
+
+// The ambient light's reflectance: a uniform environment reflected by the diffuse part and by
+// the specular lobe with its Fresnel at normal incidence, c_diff * (1 - f0) + f0 (a dielectric
+// 0.96 base + 0.04, a metal its base colour).
+// twin: relief_render::twin::pbr_ambient
+fn pbr_ambient(base: vec3f, metallic: f32) -> vec3f {
+    let m = clamp(metallic, 0.0, 1.0);
+    let f0 = mix(vec3f(0.04), base, m);
+    return base * (1.0 - m) * (vec3f(1.0) - f0) + f0;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Blinn-Phong (or the BRDF above) over every light.
 
 struct Shaded {
     color: vec4f,
@@ -1154,7 +1232,24 @@ fn shade(in: VsOut) -> Shaded {
         albedo = albedo * textureSampleGrad(albedo_tex, map_sampler, hit.uv, duv_dx, duv_dy).rgb;
     }
 
-    var color = albedo * U.ambient.rgb;
+    var metallic = U.metallic;
+    var roughness = U.roughness;
+    if SHADING == SHADING_PBR && HAS_METALLIC_ROUGHNESS_MAP {
+        let mr = textureSampleGrad(metallic_roughness_tex, map_sampler, hit.uv, duv_dx, duv_dy);
+        roughness = roughness * mr.g;
+        metallic = metallic * mr.b;
+    }
+    var color: vec3f;
+    if SHADING == SHADING_PBR {
+        color = pbr_ambient(albedo, metallic) * U.ambient.rgb;
+    } else {
+        color = albedo * U.ambient.rgb;
+    }
+    if HAS_OCCLUSION_MAP {
+        // glTF: occlusion applies to indirect light only, here the ambient term.
+        let o = textureSampleGrad(occlusion_tex, map_sampler, hit.uv, duv_dx, duv_dy).r;
+        color = color * (1.0 + clamp(U.occlusion_strength, 0.0, 1.0) * (o - 1.0));
+    }
     var first_visibility = 1.0;
     let count = min(U.light_count, 8u);
     for (var k = 0u; k < count; k = k + 1u) {
@@ -1181,12 +1276,25 @@ fn shade(in: VsOut) -> Shaded {
         if k == 0u {
             first_visibility = visibility;
         }
-        let diffuse = max(dot(n_t, l_t), 0.0);
-        let h = safe_normalize(l_t + v_t, n_t);
-        let spec = select(0.0, pow(max(dot(n_t, h), 1e-8), shininess) * spec_scale, diffuse > 0.0);
-        let radiance = light.color.rgb * falloff * facing * visibility;
-        color = color + (albedo * diffuse + U.specular * spec) * radiance;
+        if SHADING == SHADING_PBR {
+            // A light's colour is what a white Lambertian surface facing it reflects (as under
+            // Blinn-Phong), so its irradiance is pi times the colour.
+            let radiance = light.color.rgb * falloff * facing * visibility;
+            color = color + PI * brdf_pbr(n_t, l_t, v_t, albedo, metallic, roughness) * radiance;
+        } else {
+            let diffuse = max(dot(n_t, l_t), 0.0);
+            let h = safe_normalize(l_t + v_t, n_t);
+            let spec = select(0.0, pow(max(dot(n_t, h), 1e-8), shininess) * spec_scale, diffuse > 0.0);
+            let radiance = light.color.rgb * falloff * facing * visibility;
+            color = color + (albedo * diffuse + U.specular * spec) * radiance;
+        }
     }
+    // Emission last: no light, shadow or occlusion changes it.
+    var emissive = max(U.emissive, vec3f(0.0));
+    if HAS_EMISSIVE_MAP {
+        emissive = emissive * textureSampleGrad(emissive_tex, map_sampler, hit.uv, duv_dx, duv_dy).rgb;
+    }
+    color = color + emissive;
 
     var s: Shaded;
     s.color = vec4f(clamp(color, vec3f(0.0), vec3f(1.0)), 1.0);

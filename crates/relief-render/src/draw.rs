@@ -137,6 +137,11 @@ impl Renderer {
             fade: p.parallax.fade.map_or([0.0; 2], |f| [f.start, f.end]),
             mip_steps: u32::from(p.parallax.mip_steps),
             horizon_encoding: m.horizon.as_ref().map_or(0, |h| h.2),
+            emissive: p.emissive.to_array(),
+            metallic: p.metallic,
+            roughness: p.roughness,
+            occlusion_strength: p.occlusion_strength,
+            _pad_end: [0; 2],
         }
     }
 
@@ -178,6 +183,11 @@ impl Renderer {
                 entries.push(wgpu::BindGroupEntry { binding: k as u32 + 1, resource: wgpu::BindingResource::TextureView(v) });
             }
             entries.push(wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::Sampler(&m.sampler) });
+            // glTF's metallic-roughness, occlusion and emissive maps (white 1x1s where absent).
+            let gltf_views = [pick(&m.metallic_roughness, &r.dummy_filterable), pick(&m.occlusion, &r.dummy_filterable), pick(&m.emissive, &r.dummy_filterable)];
+            for (k, v) in gltf_views.iter().enumerate() {
+                entries.push(wgpu::BindGroupEntry { binding: k as u32 + 8, resource: wgpu::BindingResource::TextureView(v) });
+            }
             let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("draw"), layout: &r.layout, entries: &entries });
             draws.push((pipeline, bind, obj.mesh.clone()));
         }

@@ -105,7 +105,7 @@ mod upload;
 pub use error::RenderError;
 pub use gpu::{AdapterSummary, GPU_WAIT, Renderer, RendererOptions};
 pub use image::{FrameImage, FrameTexel, ProbeImage, ProbeTexel, RgbaImage};
-pub use material::{ColorMap, HorizonFormat, Material};
+pub use material::{ColorMap, HorizonFormat, Material, Shading};
 pub use mesh::{DrawMesh, Vertex};
 pub use pipeline::{FeatureSet, SHADER_SOURCE, Variant, variants};
 pub use timing::FrameTime;

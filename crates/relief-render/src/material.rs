@@ -20,12 +20,14 @@ fn check_size(what: &'static str, width: u32, height: u32, len: usize) -> Result
     Ok(())
 }
 
-/// An sRGB colour texture (albedo), row 0 at `v = 0`.
+/// An 8-bit RGBA texture, row 0 at `v = 0`: sRGB-encoded colour (albedo, emission), decoded to
+/// linear by the GPU's sampler, or linear data (metallic-roughness, occlusion), read as it is.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ColorMap {
     width: u32,
     height: u32,
     texels: Vec<[u8; 4]>,
+    srgb: bool,
 }
 
 impl ColorMap {
@@ -35,7 +37,22 @@ impl ColorMap {
     /// [`RenderError::Invalid`] for a zero size or a wrong texel count.
     pub fn new(width: u32, height: u32, texels: Vec<[u8; 4]>) -> Result<Self, RenderError> {
         check_size("color map", width, height, texels.len())?;
-        Ok(Self { width, height, texels })
+        Ok(Self { width, height, texels, srgb: true })
+    }
+    /// Wraps linear RGBA texels (byte `b` reads as `b / 255`), row-major, row 0 at `v = 0`: data
+    /// such as glTF's metallic-roughness and occlusion textures.
+    ///
+    /// # Errors
+    /// [`RenderError::Invalid`] for a zero size or a wrong texel count.
+    pub fn linear(width: u32, height: u32, texels: Vec<[u8; 4]>) -> Result<Self, RenderError> {
+        check_size("color map", width, height, texels.len())?;
+        Ok(Self { width, height, texels, srgb: false })
+    }
+    /// Whether the texels are sRGB-encoded ([`ColorMap::new`]) rather than linear
+    /// ([`ColorMap::linear`]).
+    #[must_use]
+    pub fn is_srgb(&self) -> bool {
+        self.srgb
     }
     /// `(width, height)`.
     #[must_use]
@@ -112,24 +129,98 @@ impl HorizonFormat {
     }
 }
 
-/// Everything a surface looks like: Blinn-Phong colours plus optional baked maps.
+/// How a material reflects light.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Shading {
+    /// The lecture's Blinn-Phong: [`Material::albedo`], [`Material::specular`] and
+    /// [`Material::shininess`]; the default, and every procedural scene's.
+    #[default]
+    BlinnPhong,
+    /// glTF 2.0's metallic-roughness BRDF (its specification's Appendix B: GGX distribution,
+    /// height-correlated Smith-GGX visibility, Schlick Fresnel, `fresnel_mix` of a Lambertian
+    /// base and `conductor_fresnel`): [`Material::albedo`] as the base colour,
+    /// [`Material::metallic`] and [`Material::roughness`] ([`crate::twin::brdf_pbr`] states the
+    /// conventions).
+    Pbr,
+}
+
+impl Shading {
+    /// Every shading model.
+    pub const ALL: [Shading; 2] = [Shading::BlinnPhong, Shading::Pbr];
+
+    /// The name scene files use: `blinn-phong`, `pbr`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Shading::BlinnPhong => "blinn-phong",
+            Shading::Pbr => "pbr",
+        }
+    }
+
+    /// The shading called `name` ([`Shading::name`]).
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Shading> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+
+    /// The shader's `SHADING` override for this model (its `SHADING_*` constants).
+    #[must_use]
+    pub fn shader_constant(self) -> u32 {
+        match self {
+            Shading::BlinnPhong => 0,
+            Shading::Pbr => 1,
+        }
+    }
+}
+
+impl std::fmt::Display for Shading {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Everything a surface looks like: Blinn-Phong colours or glTF's metallic-roughness
+/// parameters, plus optional baked maps.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Material {
-    /// Linear albedo colour, multiplied with the albedo map when there is one.
+    /// How the surface reflects light.
+    pub shading: Shading,
+    /// Linear albedo colour (the base colour under [`Shading::Pbr`]), multiplied with the albedo
+    /// map when there is one.
     pub albedo: Vec3,
     /// An sRGB albedo texture.
     pub albedo_map: Option<ColorMap>,
-    /// Linear specular colour.
+    /// Linear specular colour ([`Shading::BlinnPhong`] only).
     pub specular: Vec3,
-    /// Blinn-Phong specular exponent.
+    /// Blinn-Phong specular exponent ([`Shading::BlinnPhong`] only).
     pub shininess: f32,
+    /// Metalness in `[0, 1]` ([`Shading::Pbr`] only; glTF's `metallicFactor`, default 1),
+    /// multiplied with the metallic-roughness map's blue channel.
+    pub metallic: f32,
+    /// Perceptual roughness in `[0, 1]` ([`Shading::Pbr`] only; glTF's `roughnessFactor`,
+    /// default 1), multiplied with the metallic-roughness map's green channel; the BRDF's
+    /// `alpha = roughness^2`, at least [`crate::twin::MIN_ALPHA`].
+    pub roughness: f32,
+    /// glTF's `metallicRoughnessTexture` ([`Shading::Pbr`] only): linear, G roughness, B metalness.
+    pub metallic_roughness_map: Option<ColorMap>,
+    /// glTF's `occlusionTexture`: linear, its R channel the ambient (indirect) light's occlusion.
+    pub occlusion_map: Option<ColorMap>,
+    /// The occlusion map's strength in `[0, 1]`: the ambient term is scaled by
+    /// `1 + strength * (R - 1)` (glTF's `occlusionTexture.strength`).
+    pub occlusion_strength: f32,
+    /// Linear emitted colour (glTF's `emissiveFactor`), multiplied with the emissive map, added
+    /// after lighting and unaffected by shadows.
+    pub emissive: Vec3,
+    /// glTF's `emissiveTexture` (sRGB).
+    pub emissive_map: Option<ColorMap>,
     /// Tangent-space normal map (level 0 of its mip chain); [`Technique::None`] leaves it out.
     pub normal_map: Option<NormalMap>,
     /// The normal map's coarser mip levels, level 1 first, as relief-normal's
     /// `NormalMap::mip_chain` makes them (without its level 0, the map itself); empty for a map
     /// without mips. Level `k` is `max(1, width >> k) x max(1, height >> k)`.
     pub normal_mips: Vec<MipLevel>,
-    /// Widen the highlight by the normal map's mip variance (Toksvig) when it has mips.
+    /// Widen the highlight by the normal map's mip variance (Toksvig) when it has mips
+    /// ([`Shading::BlinnPhong`] only).
     pub toksvig: bool,
     /// The height field with its amplitude (UV units) and edge rule, for parallax.
     pub height: Option<Surface>,
@@ -158,10 +249,18 @@ pub struct Material {
 impl Default for Material {
     fn default() -> Self {
         Self {
+            shading: Shading::BlinnPhong,
             albedo: Vec3::splat(0.8),
             albedo_map: None,
             specular: Vec3::splat(0.5),
             shininess: 64.0,
+            metallic: 1.0,
+            roughness: 1.0,
+            metallic_roughness_map: None,
+            occlusion_map: None,
+            occlusion_strength: 1.0,
+            emissive: Vec3::ZERO,
+            emissive_map: None,
             normal_map: None,
             normal_mips: Vec::new(),
             toksvig: true,
@@ -196,6 +295,14 @@ impl Material {
         }
         if !self.shininess.is_finite() || self.shininess < 0.0 {
             return Err(RenderError::invalid("material", format!("shininess {} must be >= 0", self.shininess)));
+        }
+        for (what, x) in [("metallic", self.metallic), ("roughness", self.roughness), ("occlusion strength", self.occlusion_strength)] {
+            if !(0.0..=1.0).contains(&x) {
+                return Err(RenderError::invalid("material", format!("{what} {x} must be in [0, 1]")));
+            }
+        }
+        if !self.emissive.is_finite() || self.emissive.min_element() < 0.0 {
+            return Err(RenderError::invalid("material", format!("emissive {} must be finite and >= 0", self.emissive)));
         }
         if !self.horizon_softness.is_finite() || self.horizon_softness < 0.0 {
             return Err(RenderError::invalid("material", "horizon softness must be finite and >= 0"));

@@ -1,6 +1,6 @@
 //! Pipeline variants: which override constants and entry point a draw's features select.
 
-use crate::material::Material;
+use crate::material::{Material, Shading};
 use crate::technique::Technique;
 
 /// The WGSL source of every pipeline (`shaders/relief.wgsl`, embedded through the crate's
@@ -26,6 +26,14 @@ pub struct FeatureSet {
     pub depth_offset: bool,
     /// Fragments whose hit leaves the UV square are discarded.
     pub silhouette: bool,
+    /// How the surface reflects light.
+    pub shading: Shading,
+    /// glTF's metallic-roughness map is sampled ([`Shading::Pbr`] only).
+    pub metallic_roughness_map: bool,
+    /// An occlusion map scales the ambient term.
+    pub occlusion_map: bool,
+    /// An emissive map multiplies the emission.
+    pub emissive_map: bool,
 }
 
 impl FeatureSet {
@@ -38,11 +46,16 @@ impl FeatureSet {
             technique: m.technique,
             albedo_map: m.albedo_map.is_some(),
             normal_map,
-            toksvig: normal_map && m.toksvig && !m.normal_mips.is_empty(),
+            // Toksvig widens the Blinn-Phong lobe; the PBR shading has none to widen.
+            toksvig: normal_map && m.toksvig && !m.normal_mips.is_empty() && m.shading == Shading::BlinnPhong,
             self_shadow: parallax && m.parallax.self_shadow,
             horizon: m.horizon_map.is_some(),
             depth_offset: parallax && m.parallax.depth_offset,
             silhouette: parallax && m.parallax.silhouette,
+            shading: m.shading,
+            metallic_roughness_map: m.shading == Shading::Pbr && m.metallic_roughness_map.is_some(),
+            occlusion_map: m.occlusion_map.is_some(),
+            emissive_map: m.emissive_map.is_some(),
         }
     }
 
@@ -59,10 +72,14 @@ impl FeatureSet {
             ("SELF_SHADOW", b(self.self_shadow)),
             ("HORIZON", b(self.horizon)),
             ("SILHOUETTE", b(self.silhouette)),
+            ("SHADING", f64::from(self.shading.shader_constant())),
+            ("HAS_METALLIC_ROUGHNESS_MAP", b(self.metallic_roughness_map)),
+            ("HAS_OCCLUSION_MAP", b(self.occlusion_map)),
+            ("HAS_EMISSIVE_MAP", b(self.emissive_map)),
         ]
     }
 
-    /// A readable name, e.g. `pom+normal+shadow+depth`.
+    /// A readable name, e.g. `pom+normal+shadow+depth` (`+pbr` and its maps where they apply).
     #[must_use]
     pub fn name(&self) -> String {
         let mut s = self.technique.name().to_string();
@@ -74,6 +91,10 @@ impl FeatureSet {
             (self.horizon, "horizon"),
             (self.depth_offset, "depth"),
             (self.silhouette, "silhouette"),
+            (self.shading == Shading::Pbr, "pbr"),
+            (self.metallic_roughness_map, "metalrough"),
+            (self.occlusion_map, "occlusion"),
+            (self.emissive_map, "emissive"),
         ] {
             if on {
                 s.push('+');
@@ -120,15 +141,26 @@ pub struct Variant {
     pub constants: Vec<(&'static str, f64)>,
 }
 
-/// Every pipeline variant the renderer can create, for offline validation of [`SHADER_SOURCE`]
-/// (e.g. with `naga::back::pipeline_constants::process_overrides`): every technique with every
-/// combination of the switches that apply to it, for the colour pass and the two probe passes.
+/// The pipeline variants, for offline validation of [`SHADER_SOURCE`] (e.g. with
+/// `naga::back::pipeline_constants::process_overrides`), for the colour pass and the two probe
+/// passes: every technique with every combination of the switches that apply to it, under both
+/// shadings; and the glTF maps' switches (metallic-roughness, occlusion, emissive), which only
+/// feed the shading's inputs after the trace, in every combination on every technique with its
+/// own switches off and on (the full product would be 8 times as many variants, 50 s of
+/// validation, for code paths that do not meet).
 #[must_use]
 pub fn variants() -> Vec<Variant> {
     let mut out = Vec::new();
     for technique in Technique::ALL {
         let parallax = technique.is_parallax();
-        for bits in 0u32..128 {
+        // Bits 0..8: the technique's switches and the shading; bits 8..11: the glTF maps, with
+        // the technique's switches all off (0) or all on (127).
+        let normal = if technique.uses_normal_map() { 2 } else { 0 };
+        let on = 1 | normal | 8 | if parallax { 16 | 32 | 64 } else { 0 };
+        // Toksvig (4) applies to Blinn-Phong (bit 7 clear) only.
+        let lows = [0, on | if normal != 0 { 4 } else { 0 }, 128, 128 | on];
+        let all: Vec<u32> = (0u32..256).chain((1u32..8).flat_map(|maps| lows.map(|low| low | maps << 8))).collect();
+        for bits in all {
             let bit = |k: u32| bits & (1 << k) != 0;
             let f = FeatureSet {
                 technique,
@@ -139,8 +171,14 @@ pub fn variants() -> Vec<Variant> {
                 self_shadow: bit(4),
                 depth_offset: bit(5),
                 silhouette: bit(6),
+                shading: if bit(7) { Shading::Pbr } else { Shading::BlinnPhong },
+                metallic_roughness_map: bit(8),
+                occlusion_map: bit(9),
+                emissive_map: bit(10),
             };
             if (f.toksvig && !f.normal_map)
+                || (f.metallic_roughness_map && f.shading != Shading::Pbr)
+                || (f.toksvig && f.shading == Shading::Pbr)
                 || (!parallax && (f.self_shadow || f.depth_offset || f.silhouette))
                 || (!technique.uses_normal_map() && f.normal_map)
             {

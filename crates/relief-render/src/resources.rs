@@ -118,6 +118,10 @@ impl Resources {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
+                // glTF's metallic-roughness, occlusion and emissive maps.
+                texture_entry(8, true, D2),
+                texture_entry(9, true, D2),
+                texture_entry(10, true, D2),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

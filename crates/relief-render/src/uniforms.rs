@@ -46,6 +46,12 @@ pub(crate) struct Uniforms {
     pub fade: [f32; 2],
     pub mip_steps: u32,
     pub horizon_encoding: u32,
+    pub emissive: [f32; 3],
+    pub metallic: f32,
+    pub roughness: f32,
+    pub occlusion_strength: f32,
+    /// The WGSL struct's size rounds up to its 16-byte alignment.
+    pub _pad_end: [u32; 2],
 }
 
 /// The shader's number for an edge rule (its `EDGE_*` constants).
@@ -102,6 +108,10 @@ mod tests {
             ("fade", offset_of!(Uniforms, fade)),
             ("mip_steps", offset_of!(Uniforms, mip_steps)),
             ("horizon_encoding", offset_of!(Uniforms, horizon_encoding)),
+            ("emissive", offset_of!(Uniforms, emissive)),
+            ("metallic", offset_of!(Uniforms, metallic)),
+            ("roughness", offset_of!(Uniforms, roughness)),
+            ("occlusion_strength", offset_of!(Uniforms, occlusion_strength)),
         ];
         let (wgsl, span) = wgsl_layout("Uniforms");
         let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| ((*n).to_string(), *o)).collect();
@@ -110,6 +120,16 @@ mod tests {
         let (light, span) = wgsl_layout("Light");
         assert_eq!(light, [("pos_dir".to_string(), offset_of!(GpuLight, pos_dir)), ("color".to_string(), offset_of!(GpuLight, color))]);
         assert_eq!(span, size_of::<GpuLight>());
+    }
+
+    #[test]
+    fn shading_numbers_are_the_shaders_constants() {
+        let module = naga::front::wgsl::parse_str(crate::SHADER_SOURCE).expect("the shader parses");
+        for (name, shading) in [("SHADING_BLINN_PHONG", crate::Shading::BlinnPhong), ("SHADING_PBR", crate::Shading::Pbr)] {
+            let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("no const {name}"));
+            let naga::Expression::Literal(naga::Literal::U32(v)) = module.global_expressions[c.init] else { panic!("{name} is not a u32 literal") };
+            assert_eq!(v, shading.shader_constant(), "{name}");
+        }
     }
 
     #[test]

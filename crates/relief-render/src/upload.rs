@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use crate::gpu::Renderer;
-use crate::material::{HorizonFormat, Material};
+use crate::material::{ColorMap, HorizonFormat, Material, Shading};
 use crate::texels::{f16_bits, horizon_mips};
 use crate::mesh::DrawMesh;
 use crate::pipeline::FeatureSet;
@@ -31,6 +31,10 @@ pub(crate) struct MaterialInner {
     pub features: FeatureSet,
     pub params: Material,
     pub albedo: Option<wgpu::TextureView>,
+    /// glTF's metallic-roughness (uploaded under `Shading::Pbr` only), occlusion and emissive maps.
+    pub metallic_roughness: Option<wgpu::TextureView>,
+    pub occlusion: Option<wgpu::TextureView>,
+    pub emissive: Option<wgpu::TextureView>,
     pub normal: Option<wgpu::TextureView>,
     pub height: Option<wgpu::TextureView>,
     pub cone: Option<wgpu::TextureView>,
@@ -138,8 +142,17 @@ impl Renderer {
         let dev = &self.device;
         let q = &self.queue;
         let d2 = |t: wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
-        if let Some(a) = &m.albedo_map {
-            check_map(self, "albedo map", a.size().0, a.size().1)?;
+        // The metallic-roughness map is read by the PBR shading only.
+        let metallic_roughness_map = m.metallic_roughness_map.as_ref().filter(|_| m.shading == Shading::Pbr);
+        for (what, map) in [
+            ("albedo map", m.albedo_map.as_ref()),
+            ("metallic-roughness map", metallic_roughness_map),
+            ("occlusion map", m.occlusion_map.as_ref()),
+            ("emissive map", m.emissive_map.as_ref()),
+        ] {
+            if let Some(a) = map {
+                check_map(self, what, a.size().0, a.size().1)?;
+            }
         }
         // `Technique::None` draws with the mesh's normals: its normal map is not even uploaded.
         let normal_map = m.normal_map.as_ref().filter(|_| m.technique.uses_normal_map());
@@ -168,11 +181,17 @@ impl Renderer {
             check_map(self, "horizon map", hm.width(), hm.height())?;
         }
         let inner = self.scoped("material upload", || {
-            let albedo = m.albedo_map.as_ref().map(|a| {
+            // An sRGB map is decoded to linear by the sampler; a linear one is read as it is.
+            let color = |label: &str, a: &ColorMap| {
                 let (w, h) = a.size();
                 let bytes: &[u8] = bytemuck::cast_slice(a.texels());
-                d2(create_texture(dev, q, "albedo", wgpu::TextureFormat::Rgba8UnormSrgb, 1, &[Level { width: w, height: h, bytes }]))
-            });
+                let format = if a.is_srgb() { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm };
+                d2(create_texture(dev, q, label, format, 1, &[Level { width: w, height: h, bytes }]))
+            };
+            let albedo = m.albedo_map.as_ref().map(|a| color("albedo", a));
+            let metallic_roughness = metallic_roughness_map.map(|a| color("metallic-roughness", a));
+            let occlusion = m.occlusion_map.as_ref().map(|a| color("occlusion", a));
+            let emissive = m.emissive_map.as_ref().map(|a| color("emissive", a));
             let normal = normal_map.map(|n| {
                 let (w, h) = (n.width(), n.height());
                 let texel = |v: glam::Vec3| [f16_bits(v.x), f16_bits(v.y), f16_bits(v.z), f16_bits(1.0)];
@@ -251,7 +270,20 @@ impl Renderer {
                 mipmap_filter: if has_mips { wgpu::MipmapFilterMode::Linear } else { wgpu::MipmapFilterMode::Nearest },
                 ..Default::default()
             });
-            MaterialInner { features: FeatureSet::of(m), params: m.clone(), albedo, normal, height, cone, pyramid, horizon, sampler }
+            MaterialInner {
+                features: FeatureSet::of(m),
+                params: m.clone(),
+                albedo,
+                metallic_roughness,
+                occlusion,
+                emissive,
+                normal,
+                height,
+                cone,
+                pyramid,
+                horizon,
+                sampler,
+            }
         })?;
         Ok(GpuMaterial { inner: Arc::new(inner) })
     }

@@ -448,3 +448,52 @@ fn the_pixel_frame_matches_its_cpu_twin() {
         assert!(worst < 1e-4, "[{tag}] {}: the shader's synced normal is {worst} from the CPU twin's", c.name);
     }
 }
+
+/// glTF's metallic-roughness BRDF (`brdf_pbr`, `pbr_ambient`) held to its CPU twin: a plane
+/// shaded with `Shading::Pbr` from three eyes and two lights (one putting the highlight in view),
+/// every pixel shaded on the CPU from the view vector the shader saw, for dielectrics and metals,
+/// smooth (roughness 0: the clamped alpha) to rough.
+#[test]
+fn pbr_shading_matches_its_cpu_twin() {
+    let Some(r) = common::renderer("pbr twin") else { return };
+    if !common::probe_supported(&r) {
+        return;
+    }
+    let tag = r.adapter_info().file_tag();
+    let base = Vec3::new(0.8, 0.5, 0.3);
+    let emissive = Vec3::new(0.02, 0.0, 0.05);
+    for (metallic, roughness) in [(0.0, 0.5), (1.0, 0.2), (0.5, 1.0), (0.0, 0.0), (1.0, 0.7)] {
+        let material = Material { shading: relief_render::Shading::Pbr, albedo: base, metallic, roughness, emissive, ..Material::default() };
+        let mut lit = 0usize;
+        for light in [Vec3::new(0.3, 0.5, 0.8), Vec3::new(0.05, -0.1, 1.0)] {
+            for eye in eyes() {
+                let s = scene(&r, &material, eye, light);
+                let probe = r.render_probe(&s, SIZE, SIZE).unwrap();
+                let gpu = r.render(&s, SIZE, SIZE).unwrap();
+                let (mut n, mut off, mut worst) = (0usize, 0usize, 0i32);
+                for (k, p) in probe.texels.iter().enumerate() {
+                    if !p.covered {
+                        continue;
+                    }
+                    let cpu = twin::pbr(base, metallic, roughness, Vec3::splat(0.1), 1.0, emissive, Vec3::Z, light, p.view, Vec3::ONE, 1.0);
+                    let (x, y) = (k as u32 % SIZE, k as u32 / SIZE);
+                    let g = gpu.pixel(x, y);
+                    let d = (0..3).map(|c| (i32::from(g[c]) - i32::from(cpu[c])).abs()).max().unwrap_or(0);
+                    n += 1;
+                    worst = worst.max(d);
+                    if d > 1 {
+                        off += 1;
+                    }
+                    // Brighter than the ambient and emission alone: the light is seen.
+                    if cpu[0] > 120 {
+                        lit += 1;
+                    }
+                }
+                eprintln!("pbr twin metallic {metallic} roughness {roughness} light {light:.2} eye {eye:.2}: {n} px, {off} off by > 1, worst {worst}");
+                assert!(n > 300, "the plane covers {n} pixels");
+                assert!(off * 100 <= n && worst <= 4, "[{tag}] metallic {metallic} roughness {roughness} light {light} eye {eye}: {off} of {n} pixels off by > 1 (worst {worst})");
+            }
+        }
+        assert!(lit > 100, "metallic {metallic} roughness {roughness}: {lit} pixels lit");
+    }
+}

@@ -20,6 +20,9 @@ pub enum HeldBy {
     Shading,
     /// `the_pixel_frame_matches_its_cpu_twin`: the synced normal per pixel (`render_frame`).
     Frame,
+    /// `pbr_shading_matches_its_cpu_twin`: the shaded pixels of glTF's BRDF against
+    /// `relief_render::twin::pbr`.
+    Pbr,
 }
 
 /// One WGSL function of `shaders/relief.wgsl` and its CPU twin, as the shader names it
@@ -41,7 +44,7 @@ const fn pair(wgsl: &'static str, cpu: &'static str, held_by: HeldBy) -> Pair {
 /// Every shader function with a CPU twin (`tests/shaders.rs` checks this list against the
 /// shader's comments, both ways).
 pub const PAIRS: &[Pair] = {
-    use HeldBy::{Frame, Horizon, Parallax, Shading};
+    use HeldBy::{Frame, Horizon, Parallax, Pbr, Shading};
     const fn tech(t: Technique) -> HeldBy {
         HeldBy::Technique(t)
     }
@@ -94,6 +97,8 @@ pub const PAIRS: &[Pair] = {
         pair("horizon_value", "relief_horizon::HorizonMap::sample_bilinear", Horizon),
         pair("horizon_shadow", "relief_horizon::eval::shadow", Horizon),
         pair("shade", "relief_render::twin::blinn_phong", Shading),
+        pair("brdf_pbr", "relief_render::twin::brdf_pbr", Pbr),
+        pair("pbr_ambient", "relief_render::twin::pbr_ambient", Pbr),
         pair("pixel_frame", "relief_render::twin::pixel_frame", Frame),
         pair("synced_normal", "relief_render::twin::synced_normal", Frame),
     ]
@@ -128,7 +133,7 @@ pub fn with_maps(mut m: Material, tracer: &Tracer<'_>) -> Material {
 
 // Each test binary uses some of these (as with the rest of `common`).
 #[allow(unused_imports)]
-pub use relief_render::twin::{blinn_phong, srgb_decode as linear, srgb_encode as srgb};
+pub use relief_render::twin::{blinn_phong, pbr, srgb_decode as linear, srgb_encode as srgb};
 
 // Not every test binary that includes this module colours by height.
 #[allow(unused_imports)]

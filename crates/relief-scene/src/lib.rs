@@ -21,8 +21,9 @@
 //! [`Manifest`] that states every file's channels, encoding, range and conventions.
 //!
 //! [`Model`] opens a glTF file with no scene file: a default camera that frames it, two lights,
-//! and every primitive drawn with its own glTF material (base colour factor and texture, normal
-//! map with its scale); [`model`]'s docs list what of a glTF material is read but not drawn yet.
+//! and every primitive drawn with its own glTF material and glTF's metallic-roughness BRDF (base
+//! colour, metallic-roughness, normal map with its scale, occlusion, emission); [`model`]'s docs
+//! list what of a glTF material is read but not drawn yet.
 //!
 //! Conventions (UV origin, tangent frame, height vs depth, amplitude) are relief-field's.
 //!
@@ -43,6 +44,10 @@
 //!
 //! [material]
 //! albedo = [0.62, 0.3, 0.22]      # linear RGB, or: albedo_texture = "bricks.png"
+//! shading = "blinn-phong"         # default; with specular = 0.5, shininess = 32
+//! # shading = "pbr"               # glTF's metallic-roughness BRDF (its Appendix B), with
+//! # metallic = 0.0                #   metalness in [0, 1] (default 0: a dielectric) and
+//! # roughness = 0.5               #   perceptual roughness in [0, 1] (default 0.5)
 //! amplitude = 0.04                # height of white in UV units
 //! edge = "wrap"                   # wrap | clamp | mirror
 //! # height_map = "bricks_h.png"   # with depth = true for a depth map

@@ -8,30 +8,35 @@
 //! lights, size) as a checked [`Scene`] whose mesh is the file.
 //!
 //! # What is drawn, and what is not yet
-//! relief's renderer is the lecture's Blinn-Phong with one UV set per mesh; from a glTF
-//! material it draws:
+//! Every glTF material is drawn with glTF 2.0's metallic-roughness BRDF (its specification's
+//! Appendix B; [`relief_render::Shading::Pbr`], with the scene's lights and ambient term and
+//! one UV set per mesh). From a glTF material relief draws:
 //! * **base colour**: `baseColorFactor` (linear RGB) times `baseColorTexture` (uploaded as an
 //!   sRGB texture, so the GPU decodes it to linear before the multiply);
+//! * **metallic-roughness**: `metallicFactor` and `roughnessFactor` times
+//!   `metallicRoughnessTexture`'s blue and green channels (a linear texture);
 //! * **normal map**: `normalTexture`, read as the OpenGL-convention (`+Y`, green up the image)
 //!   map glTF defines, its `scale` applied to each texel's x and y before renormalising (glTF's
 //!   `normalize((2 c - 1) * (scale, scale, 1))`), with the mip chain relief's renderer filters;
+//! * **occlusion**: `occlusionTexture`'s red channel (linear) with its `strength`, as
+//!   `1 + strength * (R - 1)` on the ambient term only (glTF: it applies to indirect light);
+//! * **emission**: `emissiveFactor` times `emissiveTexture` (sRGB), added after lighting and
+//!   unaffected by shadows (a zero factor does not read the texture);
 //! * the sampler's wrap mode of the base colour (else normal) texture, as the material's edge
 //!   rule (the renderer has one edge rule for all maps and both directions);
 //! * `KHR_texture_transform`, applied to the mesh's UVs when the textures drawn (base colour and
 //!   normal) share one transform (exact: the transform is affine, and UVs are interpolated
-//!   linearly); the tangents are then MikkTSpace's for the transformed UVs.
+//!   linearly); the tangents are then MikkTSpace's for the transformed UVs. The
+//!   metallic-roughness, occlusion and emissive textures are read at those UVs.
 //!
 //! A primitive without texture coordinates is drawn untextured (its factors only); one that is
 //! not a triangle list (points, lines, strips, fans) is not drawn, and said in [`Model::notes`].
 //!
 //! Read but **not drawn** (the renderer's [`Material`] has no place for them yet; each one a
-//! material uses is listed in [`Model::notes`], never faked): `occlusionTexture`, `emissiveFactor`
-//! and `emissiveTexture`, metallic-roughness (every material is shaded with Blinn-Phong and the
-//! specular strength and exponent a scene without `[material]` gets; not listed per material),
-//! alpha (`MASK` and `BLEND` draw opaque), `doubleSided` (back faces are culled), texture
-//! transforms that differ between a material's drawn textures, vertex colours (`COLOR_0`), and a
-//! texture on a UV set other than the one the mesh is drawn with (the normal texture's
-//! `texCoord`, else `TEXCOORD_0`).
+//! material uses is listed in [`Model::notes`], never faked): alpha (`MASK` and `BLEND` draw
+//! opaque), `doubleSided` (back faces are culled), texture transforms that differ between a
+//! material's drawn textures, vertex colours (`COLOR_0`), and a texture on a UV set other than
+//! the one the mesh is drawn with (the normal texture's `texCoord`, else `TEXCOORD_0`).
 //!
 //! # Default scene
 //! The camera looks at the centre of the model's world-space bounding box along the diagonal
@@ -47,7 +52,7 @@ use relief_field::Edge;
 use relief_io::Limits;
 use relief_io::gltf::{GltfFile, GltfMaterial, TextureImage, TextureTransform, json};
 use relief_normal::NormalMap;
-use relief_render::{Camera, ColorMap, DrawMesh, Light, Lights, Material, RgbaImage, Renderer, Technique};
+use relief_render::{Camera, ColorMap, DrawMesh, Light, Lights, Material, RgbaImage, Renderer, Shading, Technique};
 
 use crate::render::RenderSceneError;
 use crate::{MaterialSource, MeshSource, Scene, SceneError, Shadows, TechniqueParams};
@@ -321,7 +326,8 @@ impl Model {
         };
         for part in &parts {
             let g = &part.gltf_material;
-            for t in [&g.base_color_texture, &g.normal_texture].into_iter().flatten() {
+            let textures = [&g.base_color_texture, &g.normal_texture, &g.metallic_roughness_texture, &g.occlusion_texture, &g.emissive_texture];
+            for t in textures.into_iter().flatten() {
                 if let Some(f) = file.image_path(t.image, Some(&base))
                     && !files.contains(&f)
                 {
@@ -344,8 +350,16 @@ impl Model {
         let what = g.describe();
         let defaults = MaterialSource::default();
         let [r, gr, b, _] = g.base_color_factor;
+        // glTF's factors are in [0, 1] by its schema; a file beyond them is clamped, not refused.
+        let unit = |x: f32| if x.is_finite() { x.clamp(0.0, 1.0) } else { 1.0 };
         let mut out = Material {
+            shading: Shading::Pbr,
             albedo: Vec3::new(r, gr, b),
+            metallic: unit(g.metallic_factor),
+            roughness: unit(g.roughness_factor),
+            occlusion_strength: unit(g.occlusion_strength),
+            emissive: Vec3::from(g.emissive_factor.map(|e| if e.is_finite() { e.max(0.0) } else { 0.0 })),
+            // Not read by the PBR shading; kept so that a scene switching back draws as before.
             specular: Vec3::splat(defaults.specular),
             shininess: defaults.shininess,
             technique: Technique::None,
@@ -379,14 +393,28 @@ impl Model {
             out.normal_map = Some(map);
             out.technique = Technique::Normal;
         }
+        // The mesh's UVs carry the base colour's (else the normal texture's) transform; these
+        // textures are read at those UVs too.
+        let applied = common_transform(g).ok().flatten();
+        let mut gltf_map = |slot: &str, t: &relief_io::gltf::TextureRef, srgb: bool, note: &mut dyn FnMut(String)| -> Result<ColorMap, crate::Cause> {
+            check(slot, t, note);
+            if t.transform != applied && transform_applied {
+                note(format!("{what}: {slot}'s KHR_texture_transform differs from the base colour's; it is read with the base colour's"));
+            }
+            let img = file.texture_image(g, t, Some(base), &limits)?;
+            Ok(if srgb { color_map(img)? } else { ColorMap::linear(img.width, img.height, img.texels)? })
+        };
+        if let Some(t) = g.metallic_roughness_texture.as_ref().filter(|_| has_uv) {
+            out.metallic_roughness_map = Some(gltf_map("metallicRoughnessTexture", t, false, note)?);
+        }
+        if let Some(t) = g.occlusion_texture.as_ref().filter(|_| has_uv) {
+            out.occlusion_map = Some(gltf_map("occlusionTexture", t, false, note)?);
+        }
+        // The emissive texture multiplies the factor: with a zero factor it is not read.
+        if let Some(t) = g.emissive_texture.as_ref().filter(|_| has_uv && out.emissive.max_element() > 0.0) {
+            out.emissive_map = Some(gltf_map("emissiveTexture", t, true, note)?);
+        }
         out.edge = edge.unwrap_or(Edge::Wrap);
-        if g.occlusion_texture.is_some() {
-            note(format!("{what}: occlusionTexture is not drawn"));
-        }
-        // The emissive texture multiplies the factor: a zero factor emits nothing.
-        if g.emissive_factor.iter().any(|&e| e > 0.0) {
-            note(format!("{what}: emission is not drawn"));
-        }
         match g.alpha_mode {
             relief_io::gltf::AlphaMode::Opaque => {}
             relief_io::gltf::AlphaMode::Mask { .. } => note(format!("{what}: alphaMode MASK is drawn opaque")),

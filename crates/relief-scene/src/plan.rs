@@ -273,11 +273,13 @@ pub struct Features {
     pub point_lights: bool,
     /// At least one directional light.
     pub directional_lights: bool,
+    /// glTF's metallic-roughness BRDF instead of Blinn-Phong (`shading = "pbr"`).
+    pub pbr: bool,
 }
 
 impl fmt::Display for Features {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let mut parts: Vec<String> = vec!["blinn-phong".into()];
+        let mut parts: Vec<String> = vec![if self.pbr { "pbr" } else { "blinn-phong" }.into()];
         if self.normal_map {
             parts.push("normal-map".into());
         }
@@ -600,6 +602,7 @@ impl Plan {
                 albedo_texture: matches!(m.albedo, crate::Albedo::Texture(_)),
                 point_lights: scene.lights.lights.iter().any(|l| matches!(l, relief_render::Light::Point { .. })),
                 directional_lights: scene.lights.lights.iter().any(|l| matches!(l, relief_render::Light::Directional { .. })),
+                pbr: m.shading == relief_render::Shading::Pbr,
             };
             maps.variant = match b.plan.variants.iter().position(|v| *v == features) {
                 Some(i) => i,

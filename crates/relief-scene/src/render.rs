@@ -154,8 +154,11 @@ fn albedo_map(path: &Path) -> Result<ColorMap, RenderSceneError> {
 pub fn material(scene: &Scene, maps: &SceneMaps, run: &Baked) -> Result<Material, RenderSceneError> {
     let m = &scene.material;
     let mut out = Material {
+        shading: m.shading,
         specular: Vec3::splat(m.specular),
         shininess: m.shininess,
+        metallic: m.metallic,
+        roughness: m.roughness,
         technique: scene.technique,
         edge: m.edge,
         ..Material::default()

@@ -153,7 +153,11 @@ fn each_primitive_gets_its_own_material() {
     assert_eq!(r.normal_mips.len(), 1);
     assert_eq!(model.scene.technique, Technique::Normal);
     assert_eq!(model.unsupported_extensions, ["KHR_materials_sheen"]);
-    assert!(model.notes.iter().any(|n| n.contains("\"blue\"") && n.contains("occlusionTexture")), "{:?}", model.notes);
+    // The occlusion texture is drawn (its red channel, linear, at strength 0.5), so no note.
+    assert_eq!(r.occlusion_strength, 0.5);
+    assert!(r.occlusion_map.as_ref().is_some_and(|m| !m.is_srgb() && m.texels()[0] == [255, 128, 255, 255]));
+    assert!(model.notes.iter().all(|n| !n.contains("occlusionTexture")), "{:?}", model.notes);
+    assert_eq!((l.shading, r.shading), (relief_render::Shading::Pbr, relief_render::Shading::Pbr));
     // Techniques that trace heights cannot show a glTF material; none and normal can.
     assert!(matches!(model.clone().with_technique(Technique::Occlusion), Err(SceneError::Conflict { .. })));
     let flat = model.with_technique(Technique::None).unwrap();
@@ -307,7 +311,11 @@ fn mirrored_levels(renderer: &Renderer, d: &std::path::Path, tangents: Tangents)
             ambient: Vec3::ZERO,
             lights: vec![relief_render::Light::Directional { towards: Vec3::new(0.0, 1.0, 1.0), color: Vec3::ONE }],
         };
-        model.parts.iter_mut().for_each(|p| p.material.specular = Vec3::ZERO);
+        // (Blinn-Phong with no specular: glTF's BRDF always has a specular layer.)
+        model.parts.iter_mut().for_each(|p| {
+            p.material.shading = relief_render::Shading::BlinnPhong;
+            p.material.specular = Vec3::ZERO;
+        });
         model.render(renderer, 96, 64).unwrap()
     };
     let mean = |img: &relief_render::RgbaImage| {

@@ -8,7 +8,7 @@ use glam::Vec3;
 use relief_field::Edge;
 use relief_field::procedural::{Bricks, Bumps, Generator, Noise, Rocks, WaveShape, Waves};
 use relief_normal::Filter;
-use relief_render::{Camera, HorizonFormat, Light, Lights};
+use relief_render::{Camera, HorizonFormat, Light, Lights, Shading};
 
 use super::raw::{RawCamera, RawLight, RawMaterial, RawMesh, RawOutput, RawProcedural, RawScene, RawShadows, RawTechnique, S};
 use super::{
@@ -469,8 +469,25 @@ fn check_material(src: &Source<'_>, m: &S<RawMaterial>) -> Result<MaterialSource
             choice(src, f, "material.normal_filter", &names)?
         }
     };
+    let shading = match &raw.shading {
+        None => Shading::BlinnPhong,
+        Some(s) => {
+            let names: Vec<(&str, Shading)> = Shading::ALL.iter().map(|s| (s.name(), *s)).collect();
+            choice(src, s, "material.shading", &names)?
+        }
+    };
+    let pbr_only = [("metallic", &raw.metallic), ("roughness", &raw.roughness)];
+    let blinn_only = [("specular", &raw.specular), ("shininess", &raw.shininess)];
+    let (unused, needs) = if shading == Shading::Pbr { (&blinn_only, "blinn-phong") } else { (&pbr_only, "pbr") };
+    if let Some((key, Some(v))) = unused.iter().find(|(_, v)| v.is_some()) {
+        return Err(src.invalid(&v.span(), format!("`material.{key}` applies to shading = \"{needs}\" only")));
+    }
+    let defaults = MaterialSource::default();
     Ok(MaterialSource {
         albedo,
+        shading,
+        metallic: ranged(src, &raw.metallic, "material.metallic", 0.0, 1.0, defaults.metallic)?,
+        roughness: ranged(src, &raw.roughness, "material.roughness", 0.0, 1.0, defaults.roughness)?,
         height,
         depth: raw.depth.unwrap_or(false),
         amplitude,

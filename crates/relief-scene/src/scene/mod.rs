@@ -10,7 +10,7 @@ use glam::Vec3;
 use relief_field::Edge;
 use relief_field::procedural::Generator;
 use relief_normal::Filter;
-use relief_render::{Camera, Light, Lights};
+use relief_render::{Camera, Light, Lights, Shading};
 
 use crate::SceneError;
 use crate::error::{Source, line_column};
@@ -196,10 +196,17 @@ pub struct MaterialSource {
     pub normal_from_mesh: Option<NormalFromMesh>,
     /// The filter for a baked normal map.
     pub normal_filter: Filter,
+    /// How the surface reflects light (`shading = "blinn-phong" | "pbr"`; Blinn-Phong by default).
+    pub shading: Shading,
     /// Specular strength of Blinn-Phong.
     pub specular: f32,
     /// Blinn-Phong exponent.
     pub shininess: f32,
+    /// Metalness of the PBR shading (glTF's metallic-roughness BRDF), in `[0, 1]`; 0 (a
+    /// dielectric) by default.
+    pub metallic: f32,
+    /// Perceptual roughness of the PBR shading, in `[0, 1]`; 0.5 by default.
+    pub roughness: f32,
     /// Texture repeats across the mesh's UV range.
     pub uv_scale: f32,
 }
@@ -216,8 +223,11 @@ impl Default for MaterialSource {
             normal_map: None,
             normal_from_mesh: None,
             normal_filter: Filter::Sobel3,
+            shading: Shading::BlinnPhong,
             specular: 0.5,
             shininess: 32.0,
+            metallic: 0.0,
+            roughness: 0.5,
             uv_scale: 1.0,
         }
     }

@@ -44,6 +44,9 @@ pub(super) struct RawMaterial {
     pub(super) normal_filter: Option<S<String>>,
     pub(super) specular: Option<S<f32>>,
     pub(super) shininess: Option<S<f32>>,
+    pub(super) shading: Option<S<String>>,
+    pub(super) metallic: Option<S<f32>>,
+    pub(super) roughness: Option<S<f32>>,
     pub(super) uv_scale: Option<S<f32>>,
 }
 

@@ -283,3 +283,51 @@ fn render_options_refuse_what_cannot_apply() {
         assert!(message.contains(says) && line > 1, "{to}: {message}");
     }
 }
+
+#[test]
+fn shading_is_blinn_phong_unless_pbr_is_asked_for() {
+    let d = dir("shading");
+    let plain = parse(&d, "[material]\nalbedo = [0.5, 0.5, 0.5]\n").unwrap();
+    assert_eq!(plain.material.shading, relief_render::Shading::BlinnPhong);
+    let pbr = parse(&d, "[material]\nalbedo = [0.5, 0.5, 0.5]\nshading = \"pbr\"\n").unwrap();
+    assert_eq!(pbr.material.shading, relief_render::Shading::Pbr);
+    // Procedural defaults: a dielectric of medium roughness.
+    assert_eq!((pbr.material.metallic, pbr.material.roughness), (0.0, 0.5));
+    let metal = parse(&d, "[material]\nshading = \"pbr\"\nmetallic = 1.0\nroughness = 0.25\n").unwrap();
+    assert_eq!((metal.material.metallic, metal.material.roughness), (1.0, 0.25));
+    assert_eq!(parse(&d, "[material]\nshading = \"blinn-phong\"\n").unwrap().material, Scene::from_toml("", &d.join("s.toml")).unwrap().material);
+    // The renderer's material follows, and the plan's variant says which model it compiles.
+    let cache = relief_scene::Cache::new(d.join("cache"));
+    let plan = relief_scene::Plan::new(&metal, &cache, relief_scene::Purpose::Render).unwrap();
+    assert!(plan.variants.iter().all(|v| v.pbr) && plan.variants[0].to_string().starts_with("pbr"), "{}", plan.variants[0]);
+    for (text, line, column, needle) in [
+        ("[material]\nshading = \"phong\"\n", 2, 11, "`pbr`"),
+        ("[material]\nshading = \"pbr\"\nmetallic = 1.5\n", 3, 12, "[0, 1]"),
+        ("[material]\nshading = \"pbr\"\nroughness = -0.1\n", 3, 13, "[0, 1]"),
+        ("[material]\nmetallic = 0.5\n", 2, 12, "shading = \"pbr\" only"),
+        ("[material]\nshading = \"pbr\"\nshininess = 8\n", 3, 13, "shading = \"blinn-phong\" only"),
+    ] {
+        let e = parse(&d, text).unwrap_err();
+        let (l, c, message) = position(&e);
+        assert_eq!((l, c), (line, column), "{text:?}: {e}");
+        assert!(message.contains(needle), "{text:?}: {message}");
+    }
+}
+
+#[test]
+fn shading_changes_no_bake() {
+    // The shading model is drawn, not baked: the same material's bakes keep their cache keys.
+    let d = dir("shading-keys");
+    let rest = "[material.procedural]\nsize = 16\nbumps = { columns = 2, rows = 2 }\n[technique]\nname = \"pom\"\n[shadows]\nkind = \"horizon\"\n";
+    let base = format!("[material]\namplitude = 0.05\n{rest}");
+    let pbr = format!("[material]\namplitude = 0.05\nshading = \"pbr\"\nroughness = 0.3\n{rest}");
+    let cache = relief_scene::Cache::new(d.join("cache"));
+    let keys = |text: &str| {
+        let scene = parse(&d, text).unwrap();
+        let plan = relief_scene::Plan::new(&scene, &cache, relief_scene::Purpose::Render).unwrap();
+        plan.bakes.iter().map(|b| b.key).collect::<Vec<_>>()
+    };
+    let plain = keys(&base);
+    assert!(plain.len() >= 3, "{plain:?}");
+    assert_eq!(keys(&pbr), plain);
+}

@@ -148,3 +148,40 @@ fn gltf_meshes_go_where_the_files_nodes_place_them() {
     assert!(parts[0].1.transform_vector3(glam::Vec3::X).abs_diff_eq(glam::Vec3::Y, 1e-5));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_pbr_scene_keeps_its_parallax_and_horizon_shadows() {
+    // The same relief (POM, horizon shadows) under Blinn-Phong and under glTF's BRDF as a rough
+    // and a smooth metal: the material carries the scene's shading, and each draws lit.
+    let Some(renderer) = renderer("a_pbr_scene_keeps_its_parallax_and_horizon_shadows") else { return };
+    let dir = std::env::temp_dir().join(format!("relief-scene-pbr-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cache = temp_cache("pbr-scene");
+    let rest = "[mesh]\nprimitive = \"plane\"\n[material.procedural]\nsize = 32\nbumps = { columns = 4, rows = 4 }\n[technique]\nname = \"pom\"\n[shadows]\nkind = \"horizon\"\n[camera]\neye = [0.0, 1.6, 2.6]\ntarget = [0.0, 0.0, 0.0]\n[[light]]\nkind = \"directional\"\ndirection = [-0.3, -0.6, -0.5]\n";
+    let draw = |material: &str| {
+        let scene = Scene::from_toml(&format!("[material]\nalbedo = [0.9, 0.6, 0.3]\n{material}{rest}"), &dir.join("s.toml")).unwrap();
+        let plan = Plan::new(&scene, &cache, Purpose::Render).unwrap();
+        let run = execute(&plan, &cache, &StageBakers, &mut |_, _| {}).unwrap();
+        let prepared = prepare(&scene, &plan, 0, &run).unwrap();
+        (prepared.material.clone(), prepared.render(&renderer, 64, 64).unwrap())
+    };
+    let (blinn, b) = draw("");
+    let (rough, r) = draw("shading = \"pbr\"\nmetallic = 1.0\nroughness = 0.8\n");
+    let (smooth, s) = draw("shading = \"pbr\"\nmetallic = 1.0\nroughness = 0.2\n");
+    assert_eq!(blinn.shading, relief_render::Shading::BlinnPhong);
+    assert_eq!((rough.shading, rough.metallic, rough.roughness), (relief_render::Shading::Pbr, 1.0, 0.8));
+    assert!(rough.horizon_map.is_some() && rough.technique == relief_render::Technique::Occlusion);
+    let stats = |img: &relief_render::RgbaImage| {
+        let bg = img.pixel(0, 0);
+        let px: Vec<[u8; 4]> = (0..64 * 64).map(|k| img.pixel(k % 64, k / 64)).filter(|p| *p != bg).collect();
+        let brightest = px.iter().map(|p| p[0]).max().unwrap_or(0);
+        (px.len(), brightest)
+    };
+    let ((nb, _), (nr, br), (ns, bs)) = (stats(&b), stats(&r), stats(&s));
+    eprintln!("pbr scene: blinn {nb} px, rough metal {nr} px brightest {br}, smooth metal {ns} px brightest {bs}");
+    assert!(nb > 300 && nr == nb && ns == nb, "{nb} {nr} {ns}");
+    assert!(b.as_bytes() != r.as_bytes() && r.as_bytes() != s.as_bytes());
+    assert!(br > 60, "the rough metal is dark: {br}");
+    let _ = std::fs::remove_dir_all(cache.dir());
+    let _ = std::fs::remove_dir_all(&dir);
+}

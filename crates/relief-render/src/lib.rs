@@ -1,5 +1,7 @@
 //! A headless wgpu renderer for relief: the lecture's Blinn-Phong sphere, made rough by normal
-//! mapping, parallax mapping and horizon mapping, drawn offscreen and read back as an image.
+//! mapping, parallax mapping and horizon mapping, drawn offscreen and read back as an image; or,
+//! for glTF assets, glTF 2.0's metallic-roughness BRDF ([`Shading::Pbr`]) with its
+//! metallic-roughness, occlusion and emissive maps, under the same parallax and shadows.
 //!
 //! The renderer *bakes nothing*. It takes the algorithm crates' baked products as they are
 //! (`relief_normal::NormalMap` with its `MipLevel`s, the height field's `relief_field::Surface`,

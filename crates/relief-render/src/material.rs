@@ -140,7 +140,10 @@ pub enum Shading {
     /// height-correlated Smith-GGX visibility, Schlick Fresnel, `fresnel_mix` of a Lambertian
     /// base and `conductor_fresnel`): [`Material::albedo`] as the base colour,
     /// [`Material::metallic`] and [`Material::roughness`] ([`crate::twin::brdf_pbr`] states the
-    /// conventions).
+    /// conventions). A light's colour means what it means under Blinn-Phong, the light a white
+    /// Lambertian surface facing it reflects, so the BRDF is lit by `pi` times it; the ambient
+    /// term is reflected as [`crate::twin::pbr_ambient`] says, scaled by the occlusion map.
+    /// Toksvig's widening does not apply.
     Pbr,
 }
 

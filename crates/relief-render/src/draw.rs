@@ -169,6 +169,11 @@ impl Renderer {
                 _ => 0.0,
             },
             _pad_tail: [0.0; 3],
+            emissive: p.emissive.to_array(),
+            metallic: p.metallic,
+            roughness: p.roughness,
+            occlusion_strength: p.occlusion_strength,
+            _pad_end: [0; 2],
         }
     }
 
@@ -230,6 +235,11 @@ impl Renderer {
             entries.push(wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::Sampler(&m.sampler) });
             for (k, s) in m.slot_samplers.iter().enumerate() {
                 entries.push(wgpu::BindGroupEntry { binding: SLOT_SAMPLER_BINDING + k as u32, resource: wgpu::BindingResource::Sampler(s) });
+            }
+            // glTF's metallic-roughness, occlusion and emissive maps (white 1x1s where absent).
+            let gltf_views = [pick(&m.metallic_roughness, &r.dummy_filterable), pick(&m.occlusion, &r.dummy_filterable), pick(&m.emissive, &r.dummy_filterable)];
+            for (k, v) in gltf_views.iter().enumerate() {
+                entries.push(wgpu::BindGroupEntry { binding: k as u32 + 8, resource: wgpu::BindingResource::TextureView(v) });
             }
             let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("draw"), layout: &r.layout, entries: &entries });
             draws.push((pipeline, bind, obj.mesh.clone()));

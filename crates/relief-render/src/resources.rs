@@ -134,6 +134,10 @@ impl Resources {
                 sampler_entry(SLOT_SAMPLER_BINDING + 2),
                 sampler_entry(SLOT_SAMPLER_BINDING + 3),
                 sampler_entry(SLOT_SAMPLER_BINDING + 4),
+                // glTF's metallic-roughness, occlusion and emissive maps.
+                texture_entry(8, true, D2),
+                texture_entry(9, true, D2),
+                texture_entry(10, true, D2),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

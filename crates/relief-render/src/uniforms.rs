@@ -49,8 +49,14 @@ pub(crate) struct Uniforms {
     pub slots: [GpuSlot; 5],
     pub normal_rotation: [f32; 4],
     pub alpha_cutoff: f32,
-    /// WGSL rounds the struct's size up to its 16-byte alignment.
+    /// WGSL aligns the vec3 below to 16 bytes.
     pub _pad_tail: [f32; 3],
+    pub emissive: [f32; 3],
+    pub metallic: f32,
+    pub roughness: f32,
+    pub occlusion_strength: f32,
+    /// The WGSL struct's size rounds up to its 16-byte alignment.
+    pub _pad_end: [u32; 2],
 }
 
 /// One texture slot as the shader reads it: the rows of its UV transform (relief's `v` up) and,
@@ -126,6 +132,10 @@ mod tests {
             ("slots", offset_of!(Uniforms, slots)),
             ("normal_rotation", offset_of!(Uniforms, normal_rotation)),
             ("alpha_cutoff", offset_of!(Uniforms, alpha_cutoff)),
+            ("emissive", offset_of!(Uniforms, emissive)),
+            ("metallic", offset_of!(Uniforms, metallic)),
+            ("roughness", offset_of!(Uniforms, roughness)),
+            ("occlusion_strength", offset_of!(Uniforms, occlusion_strength)),
         ];
         let (wgsl, span) = wgsl_layout("Uniforms");
         let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| ((*n).to_string(), *o)).collect();
@@ -137,6 +147,16 @@ mod tests {
         let (slot, span) = wgsl_layout("TexSlot");
         assert_eq!(slot, [("u".to_string(), offset_of!(GpuSlot, u)), ("v".to_string(), offset_of!(GpuSlot, v))]);
         assert_eq!(span, size_of::<GpuSlot>());
+    }
+
+    #[test]
+    fn shading_numbers_are_the_shaders_constants() {
+        let module = naga::front::wgsl::parse_str(crate::SHADER_SOURCE).expect("the shader parses");
+        for (name, shading) in [("SHADING_BLINN_PHONG", crate::Shading::BlinnPhong), ("SHADING_PBR", crate::Shading::Pbr)] {
+            let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("no const {name}"));
+            let naga::Expression::Literal(naga::Literal::U32(v)) = module.global_expressions[c.init] else { panic!("{name} is not a u32 literal") };
+            assert_eq!(v, shading.shader_constant(), "{name}");
+        }
     }
 
     #[test]

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use crate::gpu::Renderer;
-use crate::material::{ColorMap, Filter, HorizonFormat, Material, TextureSampler};
+use crate::material::{ColorMap, Filter, HorizonFormat, Material, Shading, TextureSampler, TextureSlot};
 use crate::texels::{f16_bits, horizon_mips};
 use crate::mesh::DrawMesh;
 use crate::pipeline::FeatureSet;
@@ -36,6 +36,10 @@ pub(crate) struct MaterialInner {
     pub features: FeatureSet,
     pub params: Material,
     pub albedo: Option<wgpu::TextureView>,
+    /// glTF's metallic-roughness (uploaded under `Shading::Pbr` only), occlusion and emissive maps.
+    pub metallic_roughness: Option<wgpu::TextureView>,
+    pub occlusion: Option<wgpu::TextureView>,
+    pub emissive: Option<wgpu::TextureView>,
     pub normal: Option<wgpu::TextureView>,
     pub height: Option<wgpu::TextureView>,
     pub cone: Option<wgpu::TextureView>,
@@ -117,15 +121,19 @@ fn slot_sampler(dev: &wgpu::Device, s: &TextureSampler, edge: Edge) -> wgpu::Sam
     })
 }
 
-/// The mip chain of an sRGB colour map, level 0 first: each coarser texel the mean of the (up
-/// to) 2x2 texels above it in linear light (alpha linear), encoded back to sRGB; level `k` is
+/// The mip chain of a colour map, level 0 first: each coarser texel the mean of the (up to) 2x2
+/// texels above it in linear light (alpha linear), encoded back to sRGB for an sRGB map (a
+/// linear map is averaged as it is stored); level `k` is
 /// `max(1, w >> k) x max(1, h >> k)`.
 pub(crate) fn color_mips(map: &ColorMap) -> Vec<(u32, u32, Vec<[u8; 4]>)> {
     use crate::twin::{srgb_decode, srgb_encode};
+    // A linear map (metallic-roughness, occlusion) is averaged as it is stored.
+    let srgb = map.is_srgb();
+    let decode = |c: u8| if srgb { srgb_decode(c) } else { f32::from(c) / 255.0 };
+    let encode = |v: f32| if srgb { srgb_encode(v) } else { (v.clamp(0.0, 1.0) * 255.0).round() as u8 };
     let (w, h) = map.size();
     let mut out = vec![(w, h, map.texels().to_vec())];
-    let mut linear: Vec<[f32; 4]> =
-        map.texels().iter().map(|t| [srgb_decode(t[0]), srgb_decode(t[1]), srgb_decode(t[2]), f32::from(t[3]) / 255.0]).collect();
+    let mut linear: Vec<[f32; 4]> = map.texels().iter().map(|t| [decode(t[0]), decode(t[1]), decode(t[2]), f32::from(t[3]) / 255.0]).collect();
     let (mut cw, mut ch) = (w, h);
     while cw > 1 || ch > 1 {
         let (nw, nh) = ((cw / 2).max(1), (ch / 2).max(1));
@@ -144,7 +152,7 @@ pub(crate) fn color_mips(map: &ColorMap) -> Vec<(u32, u32, Vec<[u8; 4]>)> {
                 next[(j * nw + i) as usize] = sum.map(|s| s / n);
             }
         }
-        let bytes = next.iter().map(|t| [srgb_encode(t[0]), srgb_encode(t[1]), srgb_encode(t[2]), (t[3].clamp(0.0, 1.0) * 255.0).round() as u8]).collect();
+        let bytes = next.iter().map(|t| [encode(t[0]), encode(t[1]), encode(t[2]), (t[3].clamp(0.0, 1.0) * 255.0).round() as u8]).collect();
         out.push((nw, nh, bytes));
         linear = next;
         (cw, ch) = (nw, nh);
@@ -214,8 +222,17 @@ impl Renderer {
         let dev = &self.device;
         let q = &self.queue;
         let d2 = |t: wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
-        if let Some(a) = &m.albedo_map {
-            check_map(self, "albedo map", a.size().0, a.size().1)?;
+        // The metallic-roughness map is read by the PBR shading only.
+        let metallic_roughness_map = m.metallic_roughness_map.as_ref().filter(|_| m.shading == Shading::Pbr);
+        for (what, map) in [
+            ("albedo map", m.albedo_map.as_ref()),
+            ("metallic-roughness map", metallic_roughness_map),
+            ("occlusion map", m.occlusion_map.as_ref()),
+            ("emissive map", m.emissive_map.as_ref()),
+        ] {
+            if let Some(a) = map {
+                check_map(self, what, a.size().0, a.size().1)?;
+            }
         }
         // `Technique::None` draws with the mesh's normals: its normal map is not even uploaded.
         let normal_map = m.normal_map.as_ref().filter(|_| m.technique.uses_normal_map());
@@ -244,12 +261,18 @@ impl Renderer {
             check_map(self, "horizon map", hm.width(), hm.height())?;
         }
         let inner = self.scoped("material upload", || {
-            let albedo = m.albedo_map.as_ref().map(|a| {
-                // glTF's images carry no mips: make them where the sampler filters between mips.
-                let chain = if m.slots.base_color.sampler.mipmap_filter.is_some() { color_mips(a) } else { vec![(a.size().0, a.size().1, a.texels().to_vec())] };
+            // glTF's images carry no mips: make them where the slot's sampler filters between
+            // mips. An sRGB map is decoded to linear by the sampler; a linear one is read as it is.
+            let color = |label: &str, a: &ColorMap, slot: &TextureSlot| {
+                let chain = if slot.sampler.mipmap_filter.is_some() { color_mips(a) } else { vec![(a.size().0, a.size().1, a.texels().to_vec())] };
                 let levels: Vec<Level<'_>> = chain.iter().map(|(w, h, t)| Level { width: *w, height: *h, bytes: bytemuck::cast_slice(t) }).collect();
-                d2(create_texture(dev, q, "albedo", wgpu::TextureFormat::Rgba8UnormSrgb, 1, &levels))
-            });
+                let format = if a.is_srgb() { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm };
+                d2(create_texture(dev, q, label, format, 1, &levels))
+            };
+            let albedo = m.albedo_map.as_ref().map(|a| color("albedo", a, &m.slots.base_color));
+            let metallic_roughness = metallic_roughness_map.map(|a| color("metallic-roughness", a, &m.slots.metallic_roughness));
+            let occlusion = m.occlusion_map.as_ref().map(|a| color("occlusion", a, &m.slots.occlusion));
+            let emissive = m.emissive_map.as_ref().map(|a| color("emissive", a, &m.slots.emissive));
             let normal = normal_map.map(|n| {
                 let (w, h) = (n.width(), n.height());
                 let texel = |v: glam::Vec3| [f16_bits(v.x), f16_bits(v.y), f16_bits(v.z), f16_bits(1.0)];
@@ -330,7 +353,21 @@ impl Renderer {
             });
             let edge = m.effective_edge();
             let slot_samplers = m.slots.all().map(|s| slot_sampler(dev, &s.sampler, edge));
-            MaterialInner { features: FeatureSet::of(m), params: m.clone(), albedo, normal, height, cone, pyramid, horizon, sampler, slot_samplers }
+            MaterialInner {
+                features: FeatureSet::of(m),
+                params: m.clone(),
+                albedo,
+                metallic_roughness,
+                occlusion,
+                emissive,
+                normal,
+                height,
+                cone,
+                pyramid,
+                horizon,
+                sampler,
+                slot_samplers,
+            }
         })?;
         Ok(GpuMaterial { inner: Arc::new(inner) })
     }

@@ -8,23 +8,30 @@
 //! lights, size) as a checked [`Scene`] whose mesh is the file.
 //!
 //! # What is drawn, and what is not yet
-//! relief's renderer is the lecture's Blinn-Phong; from a glTF material and its primitive it
-//! draws:
+//! Every glTF material is drawn with glTF 2.0's metallic-roughness BRDF (its specification's
+//! Appendix B; [`relief_render::Shading::Pbr`], with the scene's lights and ambient term). From
+//! a glTF material and its primitive relief draws:
 //! * **base colour**: `baseColorFactor` (linear RGB) times `baseColorTexture` (uploaded as an
 //!   sRGB texture, so the GPU decodes it to linear before the multiply);
+//! * **metallic-roughness**: `metallicFactor` and `roughnessFactor` times
+//!   `metallicRoughnessTexture`'s blue and green channels (a linear texture);
 //! * **normal map**: `normalTexture`, read as the OpenGL-convention (`+Y`, green up the image)
 //!   map glTF defines, its `scale` applied to each texel's x and y before renormalising (glTF's
 //!   `normalize((2 c - 1) * (scale, scale, 1))`), with the mip chain relief's renderer filters;
+//! * **occlusion**: `occlusionTexture`'s red channel (linear) with its `strength`, as
+//!   `1 + strength * (R - 1)` on the ambient term only (glTF: it applies to indirect light);
+//! * **emission**: `emissiveFactor` times `emissiveTexture` (sRGB), added after lighting and
+//!   unaffected by shadows (a zero factor does not read the texture);
 //! * each texture with its own **texture slot** ([`relief_render::TextureSlot`]): its UV set
 //!   (`texCoord`, or the `KHR_texture_transform`'s override), its `KHR_texture_transform` (stated
 //!   on glTF's UVs, `v` down, and applied by the renderer to relief's, `v` up, as one affine map)
 //!   and its sampler (wrapS and wrapT, the mag, min and mipmap filters; mips are made for the
-//!   base colour texture, 2x2 means in linear light, where the min filter asks for them or
-//!   states none). The mesh carries two UV sets at most: the normal texture's (else
-//!   `TEXCOORD_0`), which the tangents belong to (the file's `TANGENT`s, else MikkTSpace on it),
-//!   and one other the textures use. The normal texture's transform is undone on the normals
-//!   it gives ([`relief_render::UvTransform::normal_rotation`]: its rotation exactly, as the
-//!   extension asks, a mirror mirrored, its scale divided out);
+//!   colour textures, 2x2 means in linear light, where the min filter asks for them or states
+//!   none). The mesh carries two UV sets at most: the normal texture's (else `TEXCOORD_0`),
+//!   which the tangents belong to (the file's `TANGENT`s, else MikkTSpace on it), and one other
+//!   the textures use. The normal texture's transform is undone on the normals it gives
+//!   ([`relief_render::UvTransform::normal_rotation`]: its rotation exactly, as the extension
+//!   asks, a mirror mirrored, its scale divided out);
 //! * **vertex colours** (`COLOR_0`, RGB or RGBA, float or normalised bytes or shorts),
 //!   multiplying the base colour and its alpha;
 //! * **alpha**: `baseColorFactor`'s alpha times the texture's times the vertex colour's;
@@ -37,11 +44,8 @@
 //! A primitive without texture coordinates is drawn untextured (its factors only); one that is
 //! not a triangle list (points, lines, strips, fans) is not drawn, and said in [`Model::notes`].
 //!
-//! Read but **not drawn** (the renderer's [`Material`] has no place for them yet; each one a
-//! material uses is listed in [`Model::notes`], never faked): `occlusionTexture`, `emissiveFactor`
-//! and `emissiveTexture`, metallic-roughness (every material is shaded with Blinn-Phong and the
-//! specular strength and exponent a scene without `[material]` gets; not listed per material),
-//! and textures on a third UV set (they read the second).
+//! Read but **not drawn** (each one a material uses is listed in [`Model::notes`], never faked):
+//! textures on a third UV set (they read the second).
 //!
 //! # Default scene
 //! The camera looks at the centre of the model's world-space bounding box along the diagonal
@@ -58,7 +62,8 @@ use relief_io::Limits;
 use relief_io::gltf::{GltfFile, GltfMaterial, TextureImage, TextureRef, json};
 use relief_normal::NormalMap;
 use relief_render::{
-    AlphaMode, Camera, ColorMap, DrawMesh, Filter, Light, Lights, Material, RgbaImage, Renderer, Technique, TextureSampler, TextureSlot, UvTransform,
+    AlphaMode, Camera, ColorMap, DrawMesh, Filter, Light, Lights, Material, RgbaImage, Renderer, Shading, Technique, TextureSampler, TextureSlot,
+    UvTransform,
 };
 
 use crate::render::RenderSceneError;
@@ -380,7 +385,8 @@ impl Model {
         };
         for part in &parts {
             let g = &part.gltf_material;
-            for t in [&g.base_color_texture, &g.normal_texture].into_iter().flatten() {
+            let textures = [&g.base_color_texture, &g.normal_texture, &g.metallic_roughness_texture, &g.occlusion_texture, &g.emissive_texture];
+            for t in textures.into_iter().flatten() {
                 if let Some(f) = file.image_path(t.image, Some(&base))
                     && !files.contains(&f)
                 {
@@ -415,7 +421,10 @@ impl Model {
         if let Some(set) = further.first() {
             note(format!("{what}: a texture uses TEXCOORD_{set}, a third UV set; it reads the second"));
         }
+        // glTF's factors are in [0, 1] by its schema; a file beyond them is clamped, not refused.
+        let unit = |x: f32| if x.is_finite() { x.clamp(0.0, 1.0) } else { 1.0 };
         let mut out = Material {
+            shading: Shading::Pbr,
             albedo: Vec3::new(r, gr, b),
             opacity: if a.is_finite() { a.clamp(0.0, 1.0) } else { 1.0 },
             alpha_mode: match g.alpha_mode {
@@ -425,6 +434,11 @@ impl Model {
             },
             double_sided: g.double_sided,
             slots,
+            metallic: unit(g.metallic_factor),
+            roughness: unit(g.roughness_factor),
+            occlusion_strength: unit(g.occlusion_strength),
+            emissive: Vec3::from(g.emissive_factor.map(|e| if e.is_finite() { e.max(0.0) } else { 0.0 })),
+            // Not read by the PBR shading; kept so that a scene switching back draws as before.
             specular: Vec3::splat(defaults.specular),
             shininess: defaults.shininess,
             technique: Technique::None,
@@ -444,14 +458,22 @@ impl Model {
             out.normal_map = Some(map);
             out.technique = Technique::Normal;
         }
+        // Each texture is read through its own slot (UV set, transform, sampler).
+        let linear_map = |t: &TextureRef| -> Result<ColorMap, crate::Cause> {
+            let img = file.texture_image(g, t, Some(base), &limits)?;
+            Ok(ColorMap::linear(img.width, img.height, img.texels)?)
+        };
+        if let Some(t) = g.metallic_roughness_texture.as_ref().filter(|_| has_uv) {
+            out.metallic_roughness_map = Some(linear_map(t)?);
+        }
+        if let Some(t) = g.occlusion_texture.as_ref().filter(|_| has_uv) {
+            out.occlusion_map = Some(linear_map(t)?);
+        }
+        // The emissive texture multiplies the factor: with a zero factor it is not read.
+        if let Some(t) = g.emissive_texture.as_ref().filter(|_| has_uv && out.emissive.max_element() > 0.0) {
+            out.emissive_map = Some(color_map(file.texture_image(g, t, Some(base), &limits)?)?);
+        }
         out.edge = edge.unwrap_or(Edge::Wrap);
-        if g.occlusion_texture.is_some() {
-            note(format!("{what}: occlusionTexture is not drawn"));
-        }
-        // The emissive texture multiplies the factor: a zero factor emits nothing.
-        if g.emissive_factor.iter().any(|&e| e > 0.0) {
-            note(format!("{what}: emission is not drawn"));
-        }
         out.validate()?;
         Ok(out)
     }

@@ -142,9 +142,14 @@ fn load(d: &Path, name: &str, f: &GltfFile) -> Model {
     Model::load(&path).unwrap()
 }
 
-/// Unlit: ambient 1 and no lights, so a pixel is its base colour (what the probes compute).
+/// Unlit: ambient 1 and no lights, shaded with Blinn-Phong (whose ambient term is the base
+/// colour; glTF's BRDF adds its Fresnel reflectance), so a pixel is its base colour (what the
+/// probes compute).
 fn unlit(mut m: Model) -> Model {
     m.scene.lights = Lights { ambient: Vec3::ONE, lights: vec![] };
+    for p in &mut m.parts {
+        p.material.shading = relief_render::Shading::BlinnPhong;
+    }
     m
 }
 

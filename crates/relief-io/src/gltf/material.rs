@@ -146,6 +146,61 @@ pub struct GltfMaterial {
     pub alpha_mode: AlphaMode,
     /// Whether back faces are drawn (lit with the normal flipped).
     pub double_sided: bool,
+    /// relief's own keys in the material's `extras` (`"extras": {"relief": {...}}`), if any.
+    pub relief: Option<ReliefExtras>,
+}
+
+/// relief's keys in a glTF material's `extras`, under `"relief"` (glTF has no height-map slot):
+///
+/// ```json
+/// "extras": { "relief": { "height_map": "bricks_h.png", "amplitude": 0.02, "depth": false } }
+/// ```
+///
+/// * `height_map`: an image file (PNG, JPEG, EXR) of the material's heights, a URI relative to
+///   the glTF file's folder, laid out like the material's other textures (the same UVs);
+/// * `amplitude`: the displacement of a height of 1, in UV units (relief-field's convention);
+/// * `depth`: `true` when the image stores depth (white = deep) rather than height.
+///
+/// Other keys under `"relief"` are ignored (a later relief may write more); keys outside it are
+/// the file's own business.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ReliefExtras {
+    /// The height map's URI as written (percent-encoded characters decoded).
+    pub height_map: Option<String>,
+    /// Displacement of a height of 1 in UV units, when stated.
+    pub amplitude: Option<f32>,
+    /// The image stores depth.
+    pub depth: bool,
+}
+
+impl ReliefExtras {
+    /// relief's keys from a material's `extras` text: `Ok(None)` without a `"relief"` object.
+    ///
+    /// # Errors
+    /// A message when `"relief"` is there but its keys have the wrong types or values.
+    pub fn parse(extras: &str) -> Result<Option<ReliefExtras>, String> {
+        let v: json::Value = json::deserialize::from_str(extras).map_err(|e| format!("extras are not JSON: {e}"))?;
+        let Some(r) = v.get("relief") else { return Ok(None) };
+        let r = r.as_object().ok_or("extras.relief must be an object")?;
+        let height_map = match r.get("height_map") {
+            None => None,
+            Some(json::Value::String(s)) => Some(percent_decode(s).ok_or("extras.relief.height_map is not a valid URI")?),
+            Some(_) => return Err("extras.relief.height_map must be a string (a URI relative to the glTF file)".into()),
+        };
+        let amplitude = match r.get("amplitude") {
+            None => None,
+            Some(a) => match a.as_f64() {
+                Some(a) if a.is_finite() && a >= 0.0 && a <= 1.0 => Some(a as f32),
+                _ => return Err(format!("extras.relief.amplitude must be a number in [0, 1] (UV units), got {a}")),
+            },
+        };
+        let depth = match r.get("depth") {
+            None => false,
+            Some(json::Value::Bool(b)) => *b,
+            Some(d) => return Err(format!("extras.relief.depth must be true or false, got {d}")),
+        };
+        Ok(Some(ReliefExtras { height_map, amplitude, depth }))
+    }
 }
 
 impl Default for GltfMaterial {
@@ -167,6 +222,7 @@ impl Default for GltfMaterial {
             emissive_texture: None,
             alpha_mode: AlphaMode::Opaque,
             double_sided: false,
+            relief: None,
         }
     }
 }
@@ -389,6 +445,10 @@ impl GltfFile {
             _ => AlphaMode::Opaque,
         };
         let finite = |v: f32, d: f32| if v.is_finite() { v } else { d };
+        let relief = match &m.extras {
+            Some(raw) => ReliefExtras::parse(raw.get()).map_err(|e| bad(format!("{what}: {e}")))?,
+            None => None,
+        };
         Ok(GltfMaterial {
             index: Some(index),
             name: m.name.clone(),
@@ -405,6 +465,7 @@ impl GltfFile {
             emissive_texture: info(&m.emissive_texture)?,
             alpha_mode,
             double_sided: m.double_sided,
+            relief,
         })
     }
 
@@ -623,6 +684,25 @@ mod tests {
         let img = f.texture_image(&m, base, None, &Limits::default()).unwrap();
         assert_eq!((img.width, img.height), (2, 2));
         assert_eq!(img.texels, [[255, 0, 0, 255], [0, 255, 0, 255], [0, 0, 255, 255], [255, 255, 255, 128]]);
+    }
+
+    #[test]
+    fn relief_extras_survive_a_glb_and_bad_ones_name_the_material() {
+        let mesh = shapes::plane(1, 1);
+        let with = |extras: &str| {
+            let mut f = GltfFile::from_primitives(&[PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(&mesh) }]);
+            let raw = json::extras::RawValue::from_string(extras.to_string()).unwrap();
+            let m = f.add_material(json::Material { name: Some("brick".into()), extras: Some(raw), ..Default::default() });
+            f.set_material(0, 0, Some(m));
+            GltfFile::from_slice(&f.to_bytes(true).unwrap(), None).unwrap().primitive_material(0, 0)
+        };
+        let m = with(r#"{"relief": {"height_map": "h%20x.png", "amplitude": 0.02, "depth": true, "later": 1}, "other": 2}"#).unwrap();
+        assert_eq!(m.relief, Some(ReliefExtras { height_map: Some("h x.png".into()), amplitude: Some(0.02), depth: true }));
+        assert_eq!(with(r#"{"author": "someone"}"#).unwrap().relief, None);
+        for bad in [r#"{"relief": 3}"#, r#"{"relief": {"height_map": 4}}"#, r#"{"relief": {"amplitude": -1}}"#, r#"{"relief": {"depth": "yes"}}"#] {
+            let e = with(bad).unwrap_err().to_string();
+            assert!(e.contains("material") && e.contains("\"brick\"") && e.contains("extras.relief"), "{bad}: {e}");
+        }
     }
 
     #[test]

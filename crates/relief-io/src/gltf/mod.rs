@@ -49,7 +49,8 @@ mod write;
 pub use build::{ImageSource, IndexFormat, PrimitiveSpec, encode_png};
 pub use instances::MeshInstance;
 pub use material::{
-    AlphaMode, GltfMaterial, SUPPORTED_EXTENSIONS, Sampler, TextureError, TextureImage, TextureRef, TextureTransform,
+    AlphaMode, GltfMaterial, ReliefExtras, SUPPORTED_EXTENSIONS, Sampler, TextureError, TextureImage, TextureRef,
+    TextureTransform,
 };
 pub use probe::{GltfInfo, PrimitiveInfo, probe};
 pub use tangents::{PrimitiveAction, PrimitiveReport, TangentOptions};

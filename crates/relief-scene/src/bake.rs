@@ -266,6 +266,17 @@ fn run_one(bake: &Bake, done: &[ProductData], bakers: &dyn Bakers) -> Result<Pro
             let map = bakers.normal_file(path, *y_down)?;
             ProductData::Height(bakers.height_from_normals(&map, *edge)?)
         }
+        Recipe::HeightFromModelNormals { gltf, primitive: (m, p), edge } => {
+            let file = relief_io::gltf::GltfFile::read(gltf)?;
+            let g = file.primitive_material(*m, *p)?;
+            let t = g.normal_texture.as_ref().ok_or_else(|| {
+                BakeError::Custom(format!("{}: {} has no normalTexture to integrate", gltf.display(), g.describe()).into())
+            })?;
+            let base = gltf.parent().filter(|b| !b.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            let img = file.texture_image(&g, t, Some(base), &relief_io::Limits::default())?;
+            let map = crate::model::normal_map(&img, g.normal_scale)?;
+            ProductData::Height(bakers.height_from_normals(&map, *edge)?)
+        }
         Recipe::NormalMap { height, amplitude, edge, filter } => {
             ProductData::NormalMap(bakers.normal_map(&surface(*height, *amplitude, *edge)?, *filter)?)
         }

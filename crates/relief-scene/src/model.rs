@@ -49,6 +49,7 @@ use relief_io::gltf::{GltfFile, GltfMaterial, TextureImage, TextureTransform, js
 use relief_normal::NormalMap;
 use relief_render::{Camera, ColorMap, DrawMesh, Light, Lights, Material, RgbaImage, Renderer, Technique};
 
+use crate::model_height::MaterialRelief;
 use crate::render::RenderSceneError;
 use crate::{MaterialSource, MeshSource, Scene, SceneError, Shadows, TechniqueParams};
 
@@ -89,6 +90,9 @@ pub struct Model {
     /// What the materials ask for that relief does not draw yet, one line each, each once
     /// (e.g. `material 1 ("glass"): alphaMode BLEND is drawn opaque`).
     pub notes: Vec<String>,
+    /// Each material's relief (where its heights come from), in the order the parts first use
+    /// them ([`crate::model_height`]).
+    pub reliefs: Vec<MaterialRelief>,
 }
 
 fn bad_file(path: &Path, source: impl Into<crate::Cause>) -> SceneError {
@@ -253,7 +257,7 @@ fn color_map(img: TextureImage) -> Result<ColorMap, relief_render::RenderError> 
 /// A glTF normal texture (OpenGL convention, `+Y`: relief's own) as unit normals, x and y
 /// scaled by the material's `scale` before renormalising, as glTF's sampling formula does per
 /// texel.
-fn normal_map(img: &TextureImage, scale: f32) -> Result<NormalMap, relief_normal::NormalError> {
+pub(crate) fn normal_map(img: &TextureImage, scale: f32) -> Result<NormalMap, relief_normal::NormalError> {
     let n = img
         .texels
         .iter()
@@ -329,7 +333,15 @@ impl Model {
                 }
             }
         }
-        Ok(Model { scene, parts, unsupported_extensions: file.unsupported_extensions(), files, notes })
+        let reliefs = crate::model_height::reliefs(path, &file, &parts, &base, &files)?;
+        for r in &reliefs {
+            if let crate::model_height::ModelHeight::File { path, .. } = &r.height
+                && !files.contains(path)
+            {
+                files.push(path.clone());
+            }
+        }
+        Ok(Model { scene, parts, unsupported_extensions: file.unsupported_extensions(), files, notes, reliefs })
     }
 
     /// The renderer's material for one glTF material.
@@ -399,29 +411,45 @@ impl Model {
         Ok(out)
     }
 
-    /// The same model drawn with another technique: `none` (vertex normals only) or `normal`
-    /// (each part with its normal map where it has one). The parallax techniques trace a height
-    /// map, which a glTF material does not carry.
+    /// The same model drawn with another technique: `none` (vertex normals only), `normal`
+    /// (each part with its normal map where it has one), or a parallax technique, which every
+    /// part whose material has a height (named, or rebuilt from its normal map:
+    /// [`crate::model_height`]) traces once [`Model::plan`]'s bakes are in
+    /// ([`Model::use_bakes`]); [`Model::notes`] says which parts stay normal-mapped.
     ///
     /// # Errors
-    /// [`SceneError::Conflict`] for any other technique.
+    /// [`SceneError::Conflict`] for a parallax technique when no part has a height to trace.
     pub fn with_technique(mut self, technique: Technique) -> Result<Model, SceneError> {
-        match technique {
-            Technique::None | Technique::Normal => {}
-            t => {
-                return Err(SceneError::Conflict {
-                    message: format!(
-                        "{}: technique `{t}` traces a height map, but a glTF material has none; use `none` or `normal`",
-                        self.scene.path.display()
-                    ),
-                });
-            }
+        if technique.is_parallax() && !self.any_traceable() {
+            return Err(SceneError::Conflict {
+                message: format!(
+                    "{}: technique `{technique}` traces a height map, but no material of the model has one or a normal map to rebuild one from; name one with --height-map MATERIAL=FILE, or use `none` or `normal`",
+                    self.scene.path.display()
+                ),
+            });
         }
         self.scene.technique = technique;
         for p in &mut self.parts {
-            p.material.technique = if technique == Technique::Normal && p.material.normal_map.is_some() { Technique::Normal } else { Technique::None };
+            // Parallax arrives with the bakes (use_bakes); until then a part draws normal-mapped.
+            p.material.technique = if technique != Technique::None && p.material.normal_map.is_some() { Technique::Normal } else { Technique::None };
+        }
+        if technique.is_parallax() {
+            self.note_untraced(&format!("technique `{technique}`"));
         }
         Ok(self)
+    }
+
+    /// Plans, runs (with the cache) and puts in every material's bakes: [`Model::plan`], then
+    /// [`crate::execute`] with `bakers`, then [`Model::use_bakes`]. Returns the plan and the run
+    /// (whose outcomes say what came from the cache).
+    ///
+    /// # Errors
+    /// As the three steps.
+    pub fn bake(&mut self, cache: &crate::Cache, bakers: &dyn crate::Bakers) -> Result<(crate::Plan, crate::Baked), SceneError> {
+        let plan = self.plan(cache)?;
+        let run = crate::execute(&plan, cache, bakers, &mut |_, _| {})?;
+        self.use_bakes(&plan, &run)?;
+        Ok((plan, run))
     }
 
     /// Uploads every part with its material and draws a `width x height` picture from the
@@ -430,6 +458,12 @@ impl Model {
     /// # Errors
     /// [`RenderSceneError::Render`] as the renderer reports it.
     pub fn render(&self, renderer: &Renderer, width: u32, height: u32) -> Result<RgbaImage, RenderSceneError> {
+        if self.scene.technique.is_parallax() && !self.parts.iter().any(|p| p.material.height.is_some()) {
+            return Err(RenderSceneError::Map {
+                what: format!("technique `{}`", self.scene.technique),
+                source: "the model's height bakes are not in: call Model::bake (or Model::plan and Model::use_bakes) first".into(),
+            });
+        }
         let mut scene = relief_render::Scene::new(self.scene.camera, self.scene.lights.clone());
         // Parts of one glTF material share one upload.
         let mut uploaded: Vec<(Option<usize>, relief_render::GpuMaterial)> = Vec::new();

@@ -122,6 +122,17 @@ pub enum Recipe {
         /// The boundary condition of the integration (the material's edge rule).
         edge: Edge,
     },
+    /// Heights integrated from a glTF material's own normal texture (relief-normal's inverse, as
+    /// [`Recipe::HeightFromNormals`]), scaled to `[0, 1]`.
+    HeightFromModelNormals {
+        /// The glTF file.
+        gltf: PathBuf,
+        /// A primitive drawn with the material, `(mesh, primitive)`: its material's
+        /// `normalTexture` (with its `scale`) is the map.
+        primitive: (usize, usize),
+        /// The boundary condition of the integration (the material's edge rule).
+        edge: Edge,
+    },
     /// A normal map the scene supplies, decoded into relief's Y+ frame.
     NormalFile {
         /// The image.
@@ -215,7 +226,10 @@ impl Recipe {
     #[must_use]
     pub fn product(&self) -> Product {
         match self {
-            Recipe::HeightFile { .. } | Recipe::HeightProcedural { .. } | Recipe::HeightFromNormals { .. } => Product::Height,
+            Recipe::HeightFile { .. }
+            | Recipe::HeightProcedural { .. }
+            | Recipe::HeightFromNormals { .. }
+            | Recipe::HeightFromModelNormals { .. } => Product::Height,
             Recipe::NormalFile { .. } | Recipe::NormalMap { .. } | Recipe::NormalFromMesh { .. } => Product::NormalMap,
             Recipe::ConeMap { relaxed, .. } => Product::ConeMap { relaxed: *relaxed },
             Recipe::MinMaxPyramid { .. } => Product::MinMaxPyramid,
@@ -352,7 +366,14 @@ fn height_key(h: &mut KeyHasher, source: &HeightSource, depth: bool, m: &crate::
     match source {
         HeightSource::None => {}
         HeightSource::FromNormalMap => {
-            if let Some(n) = &m.normal_map {
+            if let Some(n) = &m.model_normal {
+                // The material is named by its primitive; the texels by the files' contents.
+                h.str("source", "from-model-normals").str("edge", m.edge.name());
+                h.u64("mesh", n.primitive.0 as u64).u64("primitive", n.primitive.1 as u64);
+                for f in &n.files {
+                    h.file("file", f).map_err(|e| SceneError::BadFile { file: f.clone(), source: e.into() })?;
+                }
+            } else if let Some(n) = &m.normal_map {
                 h.str("source", "from-normal-map").bool("y_down", n.y_down).str("edge", m.edge.name());
                 h.file("file", &n.path).map_err(|e| SceneError::BadFile { file: n.path.clone(), source: e.into() })?;
             }
@@ -492,7 +513,8 @@ impl Plan {
             };
             let parallax_shadows = matches!(scene.shadows, Shadows::Parallax { .. })
                 || (scene.options.parallax_shadows && matches!(scene.shadows, Shadows::Horizon { .. }));
-            let wants_normal = t.uses_normal_map() && m.normal_map.is_none() && m.normal_from_mesh.is_none();
+            let wants_normal =
+                t.uses_normal_map() && m.normal_map.is_none() && m.normal_from_mesh.is_none() && m.model_normal.is_none();
             let traces = t.is_parallax() || parallax_shadows;
             let needs_height =
                 traces || wants_normal || t.needs_cone_map() || t.needs_min_max() || horizon_dirs.is_some();
@@ -502,11 +524,11 @@ impl Plan {
                 HeightSource::Procedural { generator, size } => {
                     Some(Recipe::HeightProcedural { generator: *generator, size: *size })
                 }
-                HeightSource::FromNormalMap => m.normal_map.as_ref().map(|n| Recipe::HeightFromNormals {
-                    path: n.path.clone(),
-                    y_down: n.y_down,
-                    edge: m.edge,
-                }),
+                HeightSource::FromNormalMap => match (&m.model_normal, &m.normal_map) {
+                    (Some(n), _) => Some(Recipe::HeightFromModelNormals { gltf: n.gltf.clone(), primitive: n.primitive, edge: m.edge }),
+                    (None, Some(n)) => Some(Recipe::HeightFromNormals { path: n.path.clone(), y_down: n.y_down, edge: m.edge }),
+                    (None, None) => None,
+                },
                 HeightSource::None => None,
             };
             let height = match recipe {

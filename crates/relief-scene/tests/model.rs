@@ -154,8 +154,11 @@ fn each_primitive_gets_its_own_material() {
     assert_eq!(model.scene.technique, Technique::Normal);
     assert_eq!(model.unsupported_extensions, ["KHR_materials_sheen"]);
     assert!(model.notes.iter().any(|n| n.contains("\"blue\"") && n.contains("occlusionTexture")), "{:?}", model.notes);
-    // Techniques that trace heights cannot show a glTF material; none and normal can.
-    assert!(matches!(model.clone().with_technique(Technique::Occlusion), Err(SceneError::Conflict { .. })));
+    // A technique that traces heights reaches the normal-mapped part (its heights rebuilt from
+    // the map); the red part has nothing to trace and stays as it is, said in the notes.
+    let pom = model.clone().with_technique(Technique::Occlusion).unwrap();
+    assert!(pom.notes.iter().any(|n| n.contains("\"red\"") && n.contains("technique `pom`")), "{:?}", pom.notes);
+    assert!(!pom.notes.iter().any(|n| n.contains("\"blue\"") && n.contains("technique")), "{:?}", pom.notes);
     let flat = model.with_technique(Technique::None).unwrap();
     assert!(flat.parts.iter().all(|p| p.material.technique == Technique::None));
 }

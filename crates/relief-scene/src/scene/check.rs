@@ -477,6 +477,7 @@ fn check_material(src: &Source<'_>, m: &S<RawMaterial>) -> Result<MaterialSource
         edge,
         normal_map,
         normal_from_mesh,
+        model_normal: None,
         normal_filter,
         specular: ranged(src, &raw.specular, "material.specular", 0.0, 100.0, 0.5)?,
         shininess: ranged(src, &raw.shininess, "material.shininess", 1.0, 10000.0, 32.0)?,

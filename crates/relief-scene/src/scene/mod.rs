@@ -167,6 +167,20 @@ pub struct NormalFromMesh {
     pub size: u32,
 }
 
+/// A glTF material's own normal texture, which a [`crate::Model`] draws (so that the planner bakes
+/// and decodes no normal map for it) and from which `height = "from-normal-map"` integrates
+/// heights (`Recipe::HeightFromModelNormals`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelNormalMap {
+    /// The glTF file.
+    pub gltf: PathBuf,
+    /// A primitive drawn with the material: `(mesh, primitive)` indices.
+    pub primitive: (usize, usize),
+    /// The files the texture's texels come from (the glTF file, its buffers, an external image):
+    /// the cache key hashes their contents.
+    pub files: Vec<PathBuf>,
+}
+
 /// The colour of the surface.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Albedo {
@@ -194,6 +208,8 @@ pub struct MaterialSource {
     pub normal_map: Option<NormalMapFile>,
     /// A normal map to bake from a detailed mesh, if any (not with `normal_map`).
     pub normal_from_mesh: Option<NormalFromMesh>,
+    /// A glTF material's own normal texture (a model's material; not with `normal_map`).
+    pub model_normal: Option<ModelNormalMap>,
     /// The filter for a baked normal map.
     pub normal_filter: Filter,
     /// Specular strength of Blinn-Phong.
@@ -215,6 +231,7 @@ impl Default for MaterialSource {
             edge: Edge::Wrap,
             normal_map: None,
             normal_from_mesh: None,
+            model_normal: None,
             normal_filter: Filter::Sobel3,
             specular: 0.5,
             shininess: 32.0,

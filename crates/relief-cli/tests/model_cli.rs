@@ -140,3 +140,105 @@ fn a_tracing_technique_on_a_model_is_a_usage_error() {
     assert!(!o.status.success());
     assert!(GltfFile::read(&model).is_ok());
 }
+
+/// One unit quad with material `wall`: a checker base colour and, with `normal`, a normal texture of
+/// ridges along u (so its heights can be rebuilt).
+fn wall(normal: bool) -> GltfFile {
+    let mut f = GltfFile::from_primitives(&[PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(&shapes::plane(1, 1)) }]);
+    // A 4x4 checker: parallax moves its edges.
+    let checker = (0..16u32).map(|k| if (k % 4 + k / 4) % 2 == 0 { [230, 230, 230, 255] } else { [60, 60, 60, 255] }).collect();
+    f.add_texture(ImageSource::Embedded { width: 4, height: 4, texels: checker }, None).unwrap();
+    let mut m = material("wall", [1.0; 4], Some(0));
+    if normal {
+        // Slopes +-0.3 in u, alternating every 8 texels: a triangle wave of ridges.
+        let texels = (0..32 * 32).map(|k| if (k % 32) / 8 % 2 == 0 { [166, 128, 244, 255] } else { [89, 128, 244, 255] }).collect();
+        let t = f.add_texture(ImageSource::Embedded { width: 32, height: 32, texels }, None).unwrap();
+        m.normal_texture = Some(json::material::NormalTexture {
+            index: json::Index::new(t as u32),
+            scale: 1.0,
+            tex_coord: 0,
+            extensions: None,
+            extras: Default::default(),
+        });
+    }
+    let k = f.add_material(m);
+    f.set_material(0, 0, Some(k));
+    f
+}
+
+#[test]
+fn parallax_and_horizon_shadows_on_a_normal_mapped_model_bake_once() {
+    let d = dir("pom");
+    let model = d.join("wall.glb");
+    wall(true).write(&model).unwrap();
+    let cache = d.join("cache");
+    let draw = |out: &Path, extra: &[&str]| {
+        let mut a = vec!["render", s(&model), "-o", s(out), "--size", "64x64", "--cache", s(&cache)];
+        a.extend_from_slice(extra);
+        relief(&a)
+    };
+    let normal = d.join("normal.png");
+    let o = draw(&normal, &["--technique", "normal"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    if !o.status.success() && stderr.contains("no graphics adapter") {
+        relief_testkit::skip(&format!("SKIPPED parallax_and_horizon_shadows_on_a_normal_mapped_model_bake_once: {}", stderr.trim()));
+        return;
+    }
+    assert!(o.status.success(), "{stderr}");
+    let pom = d.join("pom.png");
+    let o = draw(&pom, &["--technique", "pom", "--shadows", "horizon"]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("`pom`") && stdout.contains("baked height field") && stdout.contains("horizon maps"), "{stdout}");
+    // The same again: every bake from the cache.
+    let o = draw(&d.join("again.png"), &["--technique", "pom", "--shadows", "horizon"]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && stdout.contains("baked nothing"), "{stdout}");
+    assert_eq!(std::fs::read(&pom).unwrap(), std::fs::read(d.join("again.png")).unwrap());
+    // Parallax and shadows change the picture.
+    let (a, b) = (
+        relief_io::read_raster(&normal, &relief_io::Limits::default()).unwrap(),
+        relief_io::read_raster(&pom, &relief_io::Limits::default()).unwrap(),
+    );
+    let changed = a.data.chunks(4).zip(b.data.chunks(4)).filter(|(x, y)| x.iter().zip(*y).any(|(p, q)| (p - q).abs() > 2.5 / 255.0)).count();
+    let drawn = a.data.chunks(4).filter(|x| *x != &a.data[..4]).count();
+    eprintln!("pom with horizon shadows changes {changed} of the model's {drawn} pixels");
+    assert!(changed * 4 > drawn, "{changed} of {drawn}");
+}
+
+#[test]
+fn height_map_flag_names_a_material_and_its_file() {
+    let d = dir("height-flag");
+    let model = d.join("plain.glb");
+    wall(false).write(&model).unwrap();
+    let out = d.join("out.png");
+    let cache = d.join("cache");
+    // A missing file: one line naming the file and the material, exit 1.
+    let missing = d.join("gone.png");
+    let flag = format!("wall={}", s(&missing));
+    let o = relief(&["render", s(&model), "-o", s(&out), "--technique", "pom", "--height-map", &flag, "--cache", s(&cache)]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("gone.png") && stderr.contains("\"wall\""), "{stderr}");
+    // No such material, or no `=`: usage errors.
+    let o = relief(&["render", s(&model), "-o", s(&out), "--height-map", "brick=h.png"]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = relief(&["render", s(&model), "-o", s(&out), "--height-map", "h.png"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!out.exists());
+    // With the file there, pom draws (by name or by index).
+    let png = relief_io::gltf::encode_png(2, 1, &[[0, 0, 0, 255], [255, 255, 255, 255]]).unwrap();
+    std::fs::write(&missing, png).unwrap();
+    for key in ["wall", "0"] {
+        let flag = format!("{key}={}", s(&missing));
+        let o = relief(&["render", s(&model), "-o", s(&out), "--size", "32x32", "--technique", "pom", "--height-map", &flag, "--cache", s(&cache)]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        if !o.status.success() && stderr.contains("no graphics adapter") {
+            relief_testkit::skip(&format!("SKIPPED height_map_flag_names_a_material_and_its_file: {}", stderr.trim()));
+            return;
+        }
+        assert!(o.status.success(), "{stderr}");
+        assert!(String::from_utf8_lossy(&o.stdout).contains("`pom`"));
+    }
+}

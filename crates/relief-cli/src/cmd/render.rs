@@ -1,14 +1,15 @@
-//! `relief render SCENE -o OUT.png [--size WxH] [--technique T] [--depth-offset] [--silhouette]
-//! [--fade S,E] [--mip-steps] [--parallax-shadows] [--horizon-format F]`: plan a scene, bake what the
-//! cache lacks, draw it on the GPU (or Mesa's software rasteriser) and write the picture. A
-//! `.glb` or `.gltf` instead of a scene is drawn with its own materials (`cmd::model`).
+//! `relief render SCENE -o OUT.png [--size WxH] [--technique T] [--shadows KIND] [--depth-offset]
+//! [--silhouette] [--fade S,E] [--mip-steps] [--parallax-shadows] [--horizon-format F]`: plan a
+//! scene, bake what the cache lacks, draw it on the GPU (or Mesa's software rasteriser) and write
+//! the picture. A `.glb` or `.gltf` instead of a scene is drawn with its own materials
+//! (`cmd::model`), `--height-map MATERIAL=FILE` naming heights for them.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use relief_render::{Renderer, RendererOptions};
-use relief_scene::{Albedo, Baked, Cache, HeightSource, Outcome, Plan, Purpose, Scene, StageBakers};
+use relief_scene::{Albedo, Baked, Cache, HeightSource, Outcome, Plan, Purpose, Scene, Shadows, StageBakers};
 
 use crate::cmd::plan::{cache_arg, technique_arg, with_technique_arg};
 use crate::error::{CliError, CliResult};
@@ -29,6 +30,13 @@ pub struct Args {
     /// slope-iterated, curved-relief).
     #[arg(long)]
     pub technique: Option<String>,
+    /// Self-shadowing instead of the scene's: none, parallax, or horizon (8 directions).
+    #[arg(long, value_name = "KIND")]
+    pub shadows: Option<String>,
+    /// For a glTF model: the height map of one of its materials, by name or index (repeatable;
+    /// heights are otherwise read from the material's extras or rebuilt from its normal map).
+    #[arg(long = "height-map", value_name = "MATERIAL=FILE")]
+    pub height_maps: Vec<String>,
     /// The bake cache [default: $RELIEF_CACHE, else the user's cache folder /relief].
     #[arg(long, value_name = "DIR")]
     pub cache: Option<PathBuf>,
@@ -117,20 +125,41 @@ pub fn scene_inputs(scene: &Scene, scene_file: &Path) -> Vec<PathBuf> {
     inputs
 }
 
+/// `--shadows KIND`: the scene file's defaults for each kind (softness 0.05, 8 directions).
+pub fn shadows_arg(text: &str) -> Result<Shadows, CliError> {
+    match text {
+        "none" => Ok(Shadows::None),
+        "parallax" => Ok(Shadows::Parallax { softness: 0.05 }),
+        "horizon" => Ok(Shadows::Horizon { directions: 8, softness: 0.05, max_distance: None }),
+        _ => Err(CliError::usage(format!("--shadows `{text}` is not one of none, parallax, horizon"))),
+    }
+}
+
 /// Runs `relief render`.
 pub fn run(args: Args) -> CliResult {
+    let shadows = args.shadows.as_deref().map(shadows_arg).transpose()?;
     if crate::cmd::model::is_model(&args.scene) {
-        let f = &args.flags;
-        if f.depth_offset || f.silhouette || f.fade.is_some() || f.mip_steps || f.parallax_shadows || f.horizon_format.is_some() {
-            return Err(CliError::usage(
-                "the parallax and shadow flags apply to scenes; a glTF model is drawn with its own materials (technique none or normal)",
-            ));
-        }
-        return crate::cmd::model::render(&args.scene, &args.output, args.size.as_deref(), args.technique.as_deref());
+        let opts = crate::cmd::model::ModelArgs {
+            technique: args.technique.as_deref(),
+            shadows,
+            height_maps: &args.height_maps,
+            flags: &args.flags,
+            cache: args.cache,
+        };
+        return crate::cmd::model::render(&args.scene, &args.output, args.size.as_deref(), opts);
+    }
+    if !args.height_maps.is_empty() {
+        return Err(CliError::usage("--height-map names a glTF model's material; a scene names its heights in [material] or [materials.NAME]"));
     }
     let technique = args.technique.as_deref().map(technique_arg).transpose()?;
     let size = args.size.as_deref().map(size_arg).transpose()?;
-    let scene = with_technique_arg(Scene::load(&args.scene).map_err(CliError::failed)?, technique)?;
+    let mut scene = Scene::load(&args.scene).map_err(CliError::failed)?;
+    if let Some(s) = shadows {
+        scene.shadows = s;
+    }
+    // A shadows override is checked against the technique as a technique override is.
+    let technique = if shadows.is_some() { Some(technique.unwrap_or(scene.technique)) } else { technique };
+    let scene = with_technique_arg(scene, technique)?;
     let scene = args.flags.apply(scene)?;
     let (width, height) = size.unwrap_or(scene.size);
     let inputs = scene_inputs(&scene, &args.scene);

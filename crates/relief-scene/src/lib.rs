@@ -23,6 +23,10 @@
 //! [`Model`] opens a glTF file with no scene file: a default camera that frames it, two lights,
 //! and every primitive drawn with its own glTF material (base colour factor and texture, normal
 //! map with its scale); [`model`]'s docs list what of a glTF material is read but not drawn yet.
+//! [`model_height`] gives a model's materials parallax and horizon shadows: heights named in a
+//! scene's `[materials.X]` tables, on the command line, in the material's `extras`
+//! (`"relief": {"height_map": ..., "amplitude": ..., "depth": ...}`), or rebuilt from its
+//! normal map; their bakes planned and cached like a scene's.
 //!
 //! Conventions (UV origin, tangent frame, height vs depth, amplitude) are relief-field's.
 //!
@@ -48,6 +52,11 @@
 //! # height_map = "bricks_h.png"   # with depth = true for a depth map
 //! # normal_map = "bricks_n.png"   # supplied: no normal map is baked; normal_y = "up" | "down"
 //! # normal_filter = "sobel3"      # central | sobel3 | sobel5 | scharr | prewitt
+//!
+//! # [materials."Brick"]           # instead of [material], with [mesh] gltf = "...": the file's
+//! # height_map = "bricks_h.png"   # own materials, heights named per material name (or
+//! # amplitude = 0.02              # [materials.0] by index); an empty [materials] draws the
+//! # depth = false                 # file's materials as they are (model_height's docs)
 //!
 //! [material.procedural]           # instead of height_map
 //! size = 512

@@ -227,6 +227,7 @@ fn default_scene(path: &Path, min: Vec3, max: Vec3, technique: Technique) -> Res
         lights: model_lights(),
         camera: framing_camera(min, max),
         size: crate::scene::DEFAULT_SIZE,
+        model_materials: None,
     })
 }
 

@@ -84,8 +84,9 @@ impl std::fmt::Display for MaterialKey {
 pub struct HeightOverride {
     /// The material.
     pub material: MaterialKey,
-    /// The image (PNG, JPEG, EXR), laid out like the material's textures.
-    pub height_map: PathBuf,
+    /// The image (PNG, JPEG, EXR), laid out like the material's textures; `None` keeps the
+    /// material's heights (from its extras or its normal map) and sets only their amplitude.
+    pub height_map: Option<PathBuf>,
     /// The image stores depth (white = deep).
     pub depth: bool,
     /// Displacement of a height of 1 in UV units; `None` keeps the extras' or the default.
@@ -195,21 +196,23 @@ impl Model {
                     message: format!("{}: the model has no {}; its materials: {}", self.scene.path.display(), o.material, known.join(", ")),
                 });
             };
-            if !o.height_map.is_file() {
-                return Err(missing(&o.height_map, &r.describe, "named for it"));
+            if let Some(h) = o.height_map.as_ref().filter(|h| !h.is_file()) {
+                return Err(missing(h, &r.describe, "named for it"));
             }
             if let Some(a) = o.amplitude {
                 if !(a.is_finite() && (0.0..=1.0).contains(&a)) {
                     return Err(SceneError::BadFile {
-                        file: o.height_map.clone(),
+                        file: o.height_map.clone().unwrap_or_else(|| self.scene.path.clone()),
                         source: format!("{}: amplitude must be in [0, 1] (UV units), got {a}", r.describe).into(),
                     });
                 }
                 r.amplitude = a;
             }
-            r.height = ModelHeight::File { path: o.height_map.clone(), depth: o.depth };
-            if !self.files.contains(&o.height_map) {
-                self.files.push(o.height_map.clone());
+            if let Some(h) = &o.height_map {
+                r.height = ModelHeight::File { path: h.clone(), depth: o.depth };
+                if !self.files.contains(h) {
+                    self.files.push(h.clone());
+                }
             }
         }
         Ok(self)
@@ -309,6 +312,31 @@ impl Model {
             }
         }
         Ok(())
+    }
+
+    /// A scene whose `[mesh]` is a glTF file and which has `[materials]` tables: the model
+    /// drawn with its own materials and the scene's camera, lights, output size, technique,
+    /// shadows and switches, the tables' heights in place of the extras' or the rebuilt ones.
+    ///
+    /// # Errors
+    /// [`SceneError::Conflict`] when the scene has no `[materials]` or no glTF mesh, a table
+    /// names no material of the file, or the technique or shadows have nothing to trace; and as
+    /// [`Model::load`] and [`Model::with_heights`].
+    pub fn from_scene(scene: &Scene) -> Result<Model, SceneError> {
+        let (Some(overrides), MeshSource::Gltf { path, .. }) = (&scene.model_materials, &scene.mesh) else {
+            return Err(SceneError::Conflict {
+                message: format!("{}: only a scene with [mesh] gltf and [materials] draws a model's own materials", scene.path.display()),
+            });
+        };
+        let mut model = Model::load(path)?;
+        let s = &mut model.scene;
+        (s.camera, s.lights, s.size, s.params, s.options) = (scene.camera, scene.lights.clone(), scene.size, scene.params, scene.options);
+        let in_scene = |e: SceneError| match e {
+            SceneError::Conflict { message } => SceneError::Conflict { message: format!("{}: {message}", scene.path.display()) },
+            e => e,
+        };
+        let model = model.with_heights(overrides).map_err(in_scene)?;
+        model.with_technique(scene.technique).map_err(in_scene)?.with_shadows(scene.shadows).map_err(in_scene)
     }
 
     /// Notes the parts a technique or shadows cannot reach: no height to trace and none to

@@ -124,7 +124,7 @@ fn a_named_height_map_shifts_the_picture_by_the_offset_equation() {
     // All texels at height 0: the whole texture lies `amplitude` below the quad.
     write_height(&d.join("deep.png"), 16, 16, |_, _| 0.0);
     let amplitude = 0.2;
-    let over = HeightOverride { material: MaterialKey::Name("wall".into()), height_map: d.join("deep.png"), depth: false, amplitude: Some(amplitude) };
+    let over = HeightOverride { material: MaterialKey::Name("wall".into()), height_map: Some(d.join("deep.png")), depth: false, amplitude: Some(amplitude) };
     let (w, h) = (128, 96);
     let eye = Vec3::new(0.8, 0.0, 1.6);
     let cache = Cache::new(d.join("cache"));
@@ -184,7 +184,7 @@ fn heights_rebuilt_from_the_normal_map_parallax_like_the_true_ones_and_cache() {
     assert!(run.baked() > 0);
     let rebuilt_image = rebuilt.render(&renderer, 96, 96).unwrap();
     let amplitude = (hi - lo) * 0.05;
-    let over = HeightOverride { material: MaterialKey::Index(0), height_map: d.join("true.png"), depth: false, amplitude: Some(amplitude) };
+    let over = HeightOverride { material: MaterialKey::Index(0), height_map: Some(d.join("true.png")), depth: false, amplitude: Some(amplitude) };
     let mut truth = stage(loaded.clone().with_heights(&[over]).unwrap().with_technique(Technique::Occlusion).unwrap(), eye, light);
     truth.bake(&cache, &StageBakers).unwrap();
     let truth_image = truth.render(&renderer, 96, 96).unwrap();
@@ -276,7 +276,7 @@ fn a_missing_height_map_names_the_file_and_the_material() {
     quad(vec![grey], false, None).write(&path).unwrap();
     let model = Model::load(&path).unwrap();
     assert_eq!(model.reliefs[0].height, ModelHeight::None);
-    let over = |k: MaterialKey, f: &str| HeightOverride { material: k, height_map: d.join(f), depth: false, amplitude: None };
+    let over = |k: MaterialKey, f: &str| HeightOverride { material: k, height_map: Some(d.join(f)), depth: false, amplitude: None };
     let line = error_chain(&model.clone().with_heights(&[over(MaterialKey::Name("wall".into()), "lost.png")]).unwrap_err());
     assert!(line.contains("lost.png") && line.contains("\"wall\""), "{line}");
     let line = error_chain(&model.clone().with_heights(&[over(MaterialKey::parse("brick"), "lost.png")]).unwrap_err());
@@ -286,5 +286,55 @@ fn a_missing_height_map_names_the_file_and_the_material() {
     let shadows = Shadows::Horizon { directions: 8, softness: 0.02, max_distance: None };
     assert!(matches!(model.with_shadows(shadows), Err(SceneError::Conflict { .. })));
     assert_eq!(MaterialKey::parse("3"), MaterialKey::Index(3));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_scene_names_heights_for_the_models_own_materials() {
+    let d = dir("scene");
+    quad(vec![red_blue()], false, None).write(&d.join("m.glb")).unwrap();
+    write_height(&d.join("deep.png"), 16, 16, |_, _| 0.0);
+    let scene = |tables: &str| {
+        let text = format!(
+            "[mesh]\ngltf = \"m.glb\"\n{tables}\n[technique]\nname = \"pom\"\n[camera]\neye = [0.8, 0.0, 1.6]\ntarget = [0.0, 0.0, 0.0]\n[output]\nsize = [64, 48]\n"
+        );
+        relief_scene::Scene::from_toml(&text, &d.join("s.toml"))
+    };
+    let s = scene("[materials.\"wall\"]\nheight_map = \"deep.png\"\namplitude = 0.2\n").unwrap();
+    let over = s.model_materials.clone().unwrap();
+    assert_eq!(over, [HeightOverride { material: MaterialKey::Name("wall".into()), height_map: Some(d.join("deep.png")), depth: false, amplitude: Some(0.2) }]);
+    let model = Model::from_scene(&s).unwrap();
+    assert_eq!(model.reliefs[0].height, ModelHeight::File { path: d.join("deep.png"), depth: false });
+    assert_eq!((model.reliefs[0].amplitude, model.scene.technique, model.scene.size), (0.2, Technique::Occlusion, (64, 48)));
+    assert_eq!(model.scene.camera.eye, Vec3::new(0.8, 0.0, 1.6));
+    // By index, the same material.
+    let s0 = scene("[materials.0]\nheight_map = \"deep.png\"\namplitude = 0.2\n").unwrap();
+    assert_eq!(Model::from_scene(&s0).unwrap().reliefs, model.reliefs);
+    // What is refused: a missing file (with its line), an unknown material, one [material] as
+    // well, [materials] on a built-in mesh, depth without a height map.
+    let e = scene("[materials.wall]\nheight_map = \"gone.png\"\n").unwrap_err().to_string();
+    assert!(e.contains("s.toml:4:") && e.contains("gone.png") && e.contains("materials.\"wall\".height_map"), "{e}");
+    let e = error_chain(&Model::from_scene(&scene("[materials.brick]\nheight_map = \"deep.png\"\n").unwrap()).unwrap_err());
+    assert!(e.contains("s.toml") && e.contains("no material \"brick\"") && e.contains("\"wall\""), "{e}");
+    assert!(scene("[material]\nalbedo = [1.0, 1.0, 1.0]\n[materials.wall]\n").unwrap_err().to_string().contains("[materials]"));
+    let text = "[mesh]\nprimitive = \"plane\"\n[materials.wall]\nheight_map = \"deep.png\"\n";
+    assert!(relief_scene::Scene::from_toml(text, &d.join("s.toml")).unwrap_err().to_string().contains("gltf"));
+    assert!(scene("[materials.wall]\ndepth = true\n").unwrap_err().to_string().contains("depth"));
+    // No [materials]: the whole mesh with the scene's one material, as before.
+    let plain = relief_scene::Scene::from_toml("[mesh]\ngltf = \"m.glb\"\n", &d.join("s.toml")).unwrap();
+    assert_eq!(plain.model_materials, None);
+    assert!(matches!(Model::from_scene(&plain), Err(SceneError::Conflict { .. })));
+    // Drawn, the scene's model shows the same shift as the one set up in code.
+    if let Some(renderer) = renderer("a_scene_names_heights_for_the_models_own_materials") {
+        let cache = Cache::new(d.join("cache"));
+        let mut from_scene = model;
+        from_scene.bake(&cache, &StageBakers).unwrap();
+        let over = HeightOverride { material: MaterialKey::Index(0), height_map: Some(d.join("deep.png")), depth: false, amplitude: Some(0.2) };
+        let mut by_hand = Model::load(&d.join("m.glb")).unwrap().with_heights(&[over]).unwrap().with_technique(Technique::Occlusion).unwrap();
+        (by_hand.scene.camera, by_hand.scene.lights) = (from_scene.scene.camera, from_scene.scene.lights.clone());
+        let (plan, run) = by_hand.bake(&cache, &StageBakers).unwrap();
+        assert_eq!((plan.to_bake(), run.baked()), (0, 0), "{plan}");
+        assert_eq!(from_scene.render(&renderer, 64, 48).unwrap().as_bytes(), by_hand.render(&renderer, 64, 48).unwrap().as_bytes());
+    }
     let _ = std::fs::remove_dir_all(&d);
 }

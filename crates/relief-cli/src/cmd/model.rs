@@ -38,7 +38,7 @@ pub fn height_map_arg(text: &str) -> Result<HeightOverride, CliError> {
         .split_once('=')
         .filter(|(k, f)| !k.is_empty() && !f.is_empty())
         .ok_or_else(|| CliError::usage(format!("--height-map wants MATERIAL=FILE (a material's name or index), got `{text}`")))?;
-    Ok(HeightOverride { material: MaterialKey::parse(k), height_map: PathBuf::from(f), depth: false, amplitude: None })
+    Ok(HeightOverride { material: MaterialKey::parse(k), height_map: Some(PathBuf::from(f)), depth: false, amplitude: None })
 }
 
 /// Loads the model with the heights, technique, shadows and switches asked for, and says once on
@@ -93,13 +93,19 @@ pub fn view_scene(path: &Path) -> Result<relief_scene::Scene, CliError> {
 /// where they are.
 pub fn render(path: &Path, output: &Path, size: Option<&str>, args: ModelArgs<'_>) -> CliResult {
     let size = size.map(size_arg).transpose()?;
-    let mut model = load(path, &args)?;
+    let model = load(path, &args)?;
+    draw(model, &[], output, size, args.cache)
+}
+
+/// Bakes what the model's materials need (from the cache where it can), draws it and writes
+/// the picture; `also` are more files no output may replace (a scene file).
+pub fn draw(mut model: Model, also: &[PathBuf], output: &Path, size: Option<(u32, u32)>, cache: Option<PathBuf>) -> CliResult {
     let (width, height) = size.unwrap_or(model.scene.size);
-    let refs: Vec<&Path> = model.files.iter().map(PathBuf::as_path).collect();
+    let refs: Vec<&Path> = model.files.iter().chain(also).map(PathBuf::as_path).collect();
     relief_io::ensure_not_input(output, &refs).map_err(CliError::failed)?;
     let start = Instant::now();
     let renderer = renderer()?;
-    let cache = cache_arg(args.cache)?;
+    let cache = cache_arg(cache)?;
     let plan = model.plan(&cache).map_err(CliError::failed)?;
     let run = bake(&plan, &cache)?;
     model.use_bakes(&plan, &run).map_err(CliError::failed)?;

@@ -161,6 +161,17 @@ pub fn run(args: Args) -> CliResult {
     let technique = if shadows.is_some() { Some(technique.unwrap_or(scene.technique)) } else { technique };
     let scene = with_technique_arg(scene, technique)?;
     let scene = args.flags.apply(scene)?;
+    if scene.model_materials.is_some() {
+        // [materials] tables: the glTF mesh with its own materials, under the scene's settings.
+        let model = relief_scene::Model::from_scene(&scene).map_err(|e| match e {
+            relief_scene::SceneError::Conflict { .. } => CliError::usage(e),
+            e => CliError::failed(e),
+        })?;
+        for note in &model.notes {
+            eprintln!("relief: {}: {note}", args.scene.display());
+        }
+        return crate::cmd::model::draw(model, &[args.scene.clone()], &args.output, size, args.cache);
+    }
     let (width, height) = size.unwrap_or(scene.size);
     let inputs = scene_inputs(&scene, &args.scene);
     let refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();

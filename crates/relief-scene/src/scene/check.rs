@@ -10,7 +10,10 @@ use relief_field::procedural::{Bricks, Bumps, Generator, Noise, Rocks, WaveShape
 use relief_normal::Filter;
 use relief_render::{Camera, HorizonFormat, Light, Lights};
 
-use super::raw::{RawCamera, RawLight, RawMaterial, RawMesh, RawOutput, RawProcedural, RawScene, RawShadows, RawTechnique, S};
+use super::raw::{
+    RawCamera, RawLight, RawMaterial, RawMesh, RawModelMaterial, RawOutput, RawProcedural, RawScene, RawShadows, RawTechnique, S,
+};
+use crate::model_height::{HeightOverride, MaterialKey};
 use super::{
     Albedo, DEFAULT_SIZE, HeightSource, MaterialSource, MeshSource, NormalFromMesh, NormalMapFile, Primitive, RenderOptions, Scene, Shadows, Technique,
     TechniqueParams, default_camera, default_light, default_lights,
@@ -84,7 +87,12 @@ impl RawScene {
             None => MaterialSource::default(),
             Some(m) => check_material(src, m)?,
         };
-        let (technique, params, technique_span) = check_technique(src, self.technique.as_ref(), &material)?;
+        let model_materials = check_model_materials(src, self.materials.as_ref(), &mesh, self.material.as_ref())?;
+        let (mut technique, params, technique_span) = check_technique(src, self.technique.as_ref(), &material)?;
+        if model_materials.is_some() && self.technique.is_none() {
+            // The model's own default: each part normal-mapped where its material has a map.
+            technique = Technique::Normal;
+        }
         let (shadows, shadow_span) = match &self.shadows {
             None => (Shadows::None, at_start()),
             Some(s) => (check_shadows(src, s.get_ref())?, s.get_ref().kind.span()),
@@ -114,6 +122,7 @@ impl RawScene {
             lights: Lights { lights, ..default_lights() },
             camera,
             size,
+            model_materials,
         };
         if let Some(message) = scene.conflict() {
             // Point at what asked for the impossible: shadows when they are the problem, else the
@@ -128,6 +137,40 @@ impl RawScene {
         }
         Ok(scene)
     }
+}
+
+/// `[materials.X]` tables: the glTF mesh drawn with its own materials, heights named for some.
+fn check_model_materials(
+    src: &Source<'_>,
+    raw: Option<&S<std::collections::BTreeMap<String, S<RawModelMaterial>>>>,
+    mesh: &MeshSource,
+    material: Option<&S<RawMaterial>>,
+) -> Result<Option<Vec<HeightOverride>>, SceneError> {
+    let Some(tables) = raw else { return Ok(None) };
+    if !matches!(mesh, MeshSource::Gltf { .. }) {
+        return Err(src.invalid(&tables.span(), "[materials] names a glTF mesh's own materials; it needs [mesh] gltf = \"FILE\""));
+    }
+    if let Some(m) = material {
+        return Err(src.invalid(
+            &m.span(),
+            "[material] draws the whole mesh with one material, [materials] with the glTF file's own: give one of them",
+        ));
+    }
+    let mut out = Vec::new();
+    for (name, t) in tables.get_ref() {
+        let raw = t.get_ref();
+        let key = format!("materials.\"{name}\"");
+        let height_map = raw.height_map.as_ref().map(|h| file(src, h, &format!("{key}.height_map"))).transpose()?;
+        let amplitude = match &raw.amplitude {
+            None => None,
+            Some(_) => Some(ranged(src, &raw.amplitude, &format!("{key}.amplitude"), 0.0, 1.0, 0.0)?),
+        };
+        if raw.depth.is_some() && height_map.is_none() {
+            return Err(src.invalid(&t.span(), format!("{key}: `depth` describes a height_map; the table has none")));
+        }
+        out.push(HeightOverride { material: MaterialKey::parse(name), height_map, depth: raw.depth.unwrap_or(false), amplitude });
+    }
+    Ok(Some(out))
 }
 
 fn check_mesh(src: &Source<'_>, mesh: Option<&S<RawMesh>>) -> Result<MeshSource, SceneError> {

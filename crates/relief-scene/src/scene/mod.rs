@@ -285,6 +285,10 @@ pub struct Scene {
     pub camera: Camera,
     /// Output size in pixels, `(width, height)`.
     pub size: (u32, u32),
+    /// `Some` where the scene draws its glTF mesh with the file's own materials (`[materials]`
+    /// tables; [`crate::Model::from_scene`]), with the heights the tables name; `None` where
+    /// `material` covers the whole mesh.
+    pub model_materials: Option<Vec<crate::HeightOverride>>,
 }
 
 impl Scene {
@@ -337,6 +341,7 @@ impl Scene {
             lights: default_lights(),
             camera: default_camera(),
             size: DEFAULT_SIZE,
+            model_materials: None,
         };
         if !amplitude.is_finite() || amplitude < 0.0 {
             return Err(SceneError::Conflict { message: format!("amplitude must be finite and >= 0, got {amplitude}") });
@@ -378,6 +383,10 @@ impl Scene {
                 "technique `{t}` works in tangent space, which needs texture coordinates, but {what}; \
                  use technique = \"none\" or a mesh with UVs"
             ));
+        }
+        if self.model_materials.is_some() {
+            // The file's own materials decide what can trace (Model::from_scene says).
+            return None;
         }
         if t.is_parallax() && !self.has_height() {
             return Some(format!(

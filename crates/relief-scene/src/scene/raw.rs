@@ -11,6 +11,7 @@ pub(super) type S<T> = Spanned<T>;
 pub(super) struct RawScene {
     pub(super) mesh: Option<S<RawMesh>>,
     pub(super) material: Option<S<RawMaterial>>,
+    pub(super) materials: Option<S<std::collections::BTreeMap<String, S<RawModelMaterial>>>>,
     pub(super) technique: Option<S<RawTechnique>>,
     pub(super) shadows: Option<S<RawShadows>>,
     #[serde(default)]
@@ -45,6 +46,15 @@ pub(super) struct RawMaterial {
     pub(super) specular: Option<S<f32>>,
     pub(super) shininess: Option<S<f32>>,
     pub(super) uv_scale: Option<S<f32>>,
+}
+
+/// `[materials."NAME"]` / `[materials.INDEX]`: one of a glTF mesh's own materials.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawModelMaterial {
+    pub(super) height_map: Option<S<String>>,
+    pub(super) depth: Option<bool>,
+    pub(super) amplitude: Option<S<f32>>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -42,6 +42,10 @@ pub(crate) struct App {
     gpu: Option<Gpu>,
     meshes: Vec<(GpuMesh, Mat4)>,
     material: Option<GpuMaterial>,
+    /// A model's materials, one per glTF material, and which one each mesh is drawn with
+    /// (empty for a scene: every mesh with `material`).
+    part_materials: Vec<GpuMaterial>,
+    of_mesh: Vec<usize>,
     /// The settings the uploaded material shows, and their request number.
     shown: Option<(u64, Scene)>,
     requested: u64,
@@ -69,6 +73,8 @@ impl App {
             gpu: None,
             meshes: Vec::new(),
             material: None,
+            part_materials: Vec::new(),
+            of_mesh: Vec::new(),
             shown: None,
             requested: 0,
             announced: 0,
@@ -129,7 +135,7 @@ impl App {
         }
         self.gpu = Some(Gpu { window, surface, renderer, config, view_format, overlay });
         let proxy = self.proxy.clone();
-        let baker = Baker::spawn(self.options.cache.clone(), move |u| {
+        let baker = Baker::spawn_for(self.options.cache.clone(), self.options.model.clone(), move |u| {
             // Fails only once the event loop is gone; the update is then moot.
             let _ = proxy.send_event(u);
         });
@@ -168,8 +174,9 @@ impl App {
     fn scene(&self) -> relief_render::Scene {
         let mut scene = relief_render::Scene::new(self.state.camera(), self.state.lights());
         if let Some(m) = &self.material {
-            for (mesh, transform) in &self.meshes {
-                scene.add(mesh.clone(), m.clone(), *transform);
+            for (i, (mesh, transform)) in self.meshes.iter().enumerate() {
+                let material = self.of_mesh.get(i).and_then(|&k| self.part_materials.get(k)).unwrap_or(m);
+                scene.add(mesh.clone(), material.clone(), *transform);
             }
         }
         scene
@@ -205,7 +212,7 @@ impl App {
                     self.redraw();
                 }
             }
-            Update::Ready { generation, scene, result, baked, cached } => {
+            Update::Ready { generation, scene, result, baked, cached, parts } => {
                 if self.shown.as_ref().is_some_and(|s| s.0 > generation) {
                     return;
                 }
@@ -222,11 +229,22 @@ impl App {
                             .collect::<Result<_, _>>()
                             .map_err(|e| relief_scene::error_chain(&e))?;
                     }
-                    g.renderer.upload_material(&p.material).map_err(|e| relief_scene::error_chain(&e))
+                    let own = match &parts {
+                        Some(parts) => parts
+                            .materials
+                            .iter()
+                            .map(|m| g.renderer.upload_material(m))
+                            .collect::<Result<Vec<_>, _>>()
+                            .map_err(|e| relief_scene::error_chain(&e))?,
+                        None => Vec::new(),
+                    };
+                    g.renderer.upload_material(&p.material).map(|m| (m, own)).map_err(|e| relief_scene::error_chain(&e))
                 });
                 match uploaded {
-                    Ok(m) => {
+                    Ok((m, own)) => {
                         self.material = Some(m);
+                        self.part_materials = own;
+                        self.of_mesh = parts.map(|p| p.of_mesh).unwrap_or_default();
                         self.shown = Some((generation, *scene));
                         if self.options.echo && generation == self.requested {
                             println!("relief view: maps ready for {} (baked {baked}, from the cache {cached})", self.state.technique_line());
@@ -322,6 +340,7 @@ impl App {
                 // A variant this device cannot build: say so and draw without the material.
                 self.state.notice = Some(e.to_string());
                 self.material = None;
+                self.part_materials.clear();
                 g.window.request_redraw();
                 return;
             }
@@ -417,6 +436,7 @@ impl ApplicationHandler<Update> for App {
         // Drop the surface before the window it draws into, and stop the baker.
         self.baker = None;
         self.material = None;
+        self.part_materials.clear();
         self.meshes.clear();
         self.gpu = None;
     }

@@ -91,6 +91,10 @@ pub struct ViewOptions {
     /// Print a line on stdout when the window opens, when maps are ready and when a new setting
     /// is first on screen (`relief view: showing ...`), for scripts and tests.
     pub echo: bool,
+    /// A glTF model to draw with its own materials, each part with its own (`scene` then gives
+    /// the camera, lights, technique, shadows and switches the keys change, and its amplitude
+    /// scales every material's); `None` draws `scene`'s meshes with its one material.
+    pub model: Option<relief_scene::Model>,
 }
 
 impl ViewOptions {
@@ -107,6 +111,7 @@ impl ViewOptions {
             // GPU timestamps where the adapter has them: the frame time is then the GPU's own.
             renderer: RendererOptions { timestamps: true, ..RendererOptions::default() },
             echo: true,
+            model: None,
         }
     }
 }

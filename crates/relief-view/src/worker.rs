@@ -1,12 +1,23 @@
 //! The background baker: plans a scene, takes what it can from the cache, bakes the rest and
 //! prepares the renderer's material, on its own thread, so that the window keeps drawing the
-//! maps it has meanwhile.
+//! maps it has meanwhile. A glTF model ([`Baker::spawn_for`]) is baked per material, each part
+//! drawn with its own.
 
 use std::sync::mpsc;
 use std::thread;
 
 use relief_scene::render::{Prepared, prepare};
-use relief_scene::{Cache, Outcome, Plan, Purpose, Scene, StageBakers, error_chain, execute};
+use relief_render::Material;
+use relief_scene::{Cache, Model, Outcome, Plan, Purpose, Scene, StageBakers, error_chain, execute};
+
+/// A model's materials: each of [`Prepared::meshes`] is drawn with `materials[of_mesh[i]]`.
+#[derive(Debug, Clone)]
+pub struct PartMaterials {
+    /// One per glTF material the parts use.
+    pub materials: Vec<Material>,
+    /// For each mesh, the index of its material.
+    pub of_mesh: Vec<usize>,
+}
 
 /// What the baker reports.
 #[derive(Debug)]
@@ -31,6 +42,9 @@ pub enum Update {
         baked: usize,
         /// Bakes taken from the cache.
         cached: usize,
+        /// A model's per-part materials; `None` for a scene (every mesh with
+        /// [`Prepared::material`]).
+        parts: Option<PartMaterials>,
     },
 }
 
@@ -46,6 +60,13 @@ impl Baker {
     /// Starts the thread. `report` is called on it with every [`Update`].
     #[must_use]
     pub fn spawn(cache: Cache, report: impl Fn(Update) + Send + 'static) -> Baker {
+        Baker::spawn_for(cache, None, report)
+    }
+
+    /// Starts the thread for `model` (each part with its own material, the requested scene's
+    /// technique, shadows, switches and amplitude applied to it), or for scenes where `None`.
+    #[must_use]
+    pub fn spawn_for(cache: Cache, model: Option<Model>, report: impl Fn(Update) + Send + 'static) -> Baker {
         let (tx, rx) = mpsc::channel::<(u64, Scene)>();
         let thread = thread::Builder::new()
             .name("relief-view baker".into())
@@ -55,7 +76,10 @@ impl Baker {
                         job = newer;
                     }
                     let (generation, scene) = job;
-                    let update = bake(generation, scene, &cache, &report);
+                    let update = match &model {
+                        Some(m) => bake_model(generation, scene, m, &cache, &report),
+                        None => bake(generation, scene, &cache, &report),
+                    };
                     report(update);
                 }
             })
@@ -89,7 +113,7 @@ impl Drop for Baker {
 }
 
 fn bake(generation: u64, scene: Scene, cache: &Cache, report: &impl Fn(Update)) -> Update {
-    let fail = |scene: Scene, e: String| Update::Ready { generation, scene: Box::new(scene), result: Err(e), baked: 0, cached: 0 };
+    let fail = |scene: Scene, e: String| Update::Ready { generation, scene: Box::new(scene), result: Err(e), baked: 0, cached: 0, parts: None };
     let plan = match Plan::new(&scene, cache, Purpose::Render) {
         Ok(p) => p,
         Err(e) => return fail(scene, error_chain(&e)),
@@ -108,7 +132,63 @@ fn bake(generation: u64, scene: Scene, cache: &Cache, report: &impl Fn(Update)) 
     let count = |o: Outcome| run.outcomes.iter().filter(|x| **x == o).count();
     let (baked, cached) = (count(Outcome::Baked), count(Outcome::Cached));
     let result = prepare(&scene, &plan, 0, &run).map(Box::new).map_err(|e| error_chain(&e));
-    Update::Ready { generation, scene: Box::new(scene), result, baked, cached }
+    Update::Ready { generation, scene: Box::new(scene), result, baked, cached, parts: None }
+}
+
+/// `model` under the viewer's settings: the technique, shadows, step counts and switches of
+/// `scene`, every material's amplitude scaled by the scene's amplitude over the default one (the
+/// amplitude keys scale the whole model's relief).
+fn model_under(model: &Model, scene: &Scene) -> Result<Model, String> {
+    let mut m = model.clone();
+    let gain = scene.material.amplitude / relief_scene::model_height::DEFAULT_AMPLITUDE;
+    m.reliefs.iter_mut().for_each(|r| r.amplitude = (r.amplitude * gain).clamp(0.0, 1.0));
+    (m.scene.params, m.scene.options) = (scene.params, scene.options);
+    let m = m.with_technique(scene.technique).map_err(|e| error_chain(&e))?;
+    m.with_shadows(scene.shadows).map_err(|e| error_chain(&e))
+}
+
+fn bake_model(generation: u64, scene: Scene, model: &Model, cache: &Cache, report: &impl Fn(Update)) -> Update {
+    let fail = |scene: Scene, e: String| Update::Ready { generation, scene: Box::new(scene), result: Err(e), baked: 0, cached: 0, parts: None };
+    let mut m = match model_under(model, &scene) {
+        Ok(m) => m,
+        Err(e) => return fail(scene, e),
+    };
+    let plan = match m.plan(cache) {
+        Ok(p) => p,
+        Err(e) => return fail(scene, error_chain(&e)),
+    };
+    let pending: Vec<String> = plan.bakes.iter().filter(|b| !b.cached).map(|b| b.product.to_string()).collect();
+    report(Update::Baking { generation, what: pending.join(", ") });
+    let run = match execute(&plan, cache, &StageBakers, &mut |_, _| {}) {
+        Ok(r) => r,
+        Err(e) => return fail(scene, error_chain(&e)),
+    };
+    if let Err(e) = m.use_bakes(&plan, &run) {
+        return fail(scene, error_chain(&e));
+    }
+    let (baked, cached) = (run.baked(), run.cached());
+    // Parts of one glTF material share one material (and one upload).
+    let mut keys: Vec<Option<usize>> = Vec::new();
+    let mut parts = PartMaterials { materials: Vec::new(), of_mesh: Vec::new() };
+    for p in &m.parts {
+        let k = match keys.iter().position(|k| *k == p.gltf_material.index) {
+            Some(k) => k,
+            None => {
+                keys.push(p.gltf_material.index);
+                parts.materials.push(p.material.clone());
+                keys.len() - 1
+            }
+        };
+        parts.of_mesh.push(k);
+    }
+    let Some(first) = parts.materials.first().cloned() else { return fail(scene, "the model has no parts".into()) };
+    let prepared = Prepared {
+        meshes: m.parts.iter().map(|p| (p.mesh.clone(), p.transform)).collect(),
+        material: first,
+        camera: scene.camera,
+        lights: scene.lights.clone(),
+    };
+    Update::Ready { generation, scene: Box::new(scene), result: Ok(Box::new(prepared)), baked, cached, parts: Some(parts) }
 }
 
 #[cfg(test)]
@@ -162,6 +242,83 @@ mod tests {
         assert!(baked >= 1 && cached >= 1, "baked {baked}, cached {cached}");
         let m = result.unwrap().material;
         assert!((m.height.as_ref().unwrap().amplitude() - 0.04).abs() < 1e-7);
+        drop(baker);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Two quads: `plain` (no maps) and `ridged` (a normal texture of ridges along u).
+    fn two_material_model(dir: &Path) -> Model {
+        use relief_io::gltf::{GltfFile, ImageSource, PrimitiveSpec, json};
+        let quad = |dx: f32| {
+            let mut m = relief_tangent::shapes::plane(1, 1);
+            m.positions.iter_mut().for_each(|p| p[0] += dx);
+            m
+        };
+        let (a, b) = (quad(-0.6), quad(0.6));
+        let spec = |m| PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(m) };
+        let mut f = GltfFile::from_primitives(&[spec(&a), spec(&b)]);
+        let texels = (0..16 * 16).map(|k| if (k % 16) / 4 % 2 == 0 { [166, 128, 244, 255] } else { [89, 128, 244, 255] }).collect();
+        let t = f.add_texture(ImageSource::Embedded { width: 16, height: 16, texels }, None).unwrap();
+        let plain = f.add_material(json::Material { name: Some("plain".into()), ..Default::default() });
+        let ridged = f.add_material(json::Material {
+            name: Some("ridged".into()),
+            normal_texture: Some(json::material::NormalTexture {
+                index: json::Index::new(t as u32),
+                scale: 1.0,
+                tex_coord: 0,
+                extensions: None,
+                extras: Default::default(),
+            }),
+            ..Default::default()
+        });
+        f.set_material(0, 0, Some(plain));
+        f.set_material(0, 1, Some(ridged));
+        let path = dir.join("two.glb");
+        f.write(&path).unwrap();
+        Model::load(&path).unwrap()
+    }
+
+    #[test]
+    fn a_model_bakes_per_material_and_each_part_keeps_its_own() {
+        let dir = std::env::temp_dir().join(format!("relief-view-worker-model-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let model = two_material_model(&dir);
+        let mut scene = Scene { model_materials: Some(Vec::new()), ..model.scene.clone() };
+        scene.technique = relief_render::Technique::Occlusion;
+        scene.shadows = relief_scene::Shadows::Horizon { directions: 4, softness: 0.05, max_distance: None };
+        let (tx, rx) = mpsc::channel();
+        let baker = Baker::spawn_for(Cache::new(dir.join("cache")), Some(model), move |u| {
+            let _ = tx.send(u);
+        });
+        let parts = |rx: &mpsc::Receiver<Update>| loop {
+            match rx.recv_timeout(Duration::from_secs(300)).expect("the baker answers") {
+                Update::Ready { result, baked, parts, .. } => return (result.map(|p| p.meshes.len()), baked, parts),
+                Update::Baking { .. } => {}
+            }
+        };
+        baker.request(1, scene.clone());
+        let (meshes, baked, p) = parts(&rx);
+        assert_eq!(meshes, Ok(2));
+        assert!(baked > 0);
+        let p = p.expect("per-part materials");
+        assert_eq!((p.materials.len(), p.of_mesh.clone()), (2, vec![0, 1]));
+        let (plain, ridged) = (&p.materials[0], &p.materials[1]);
+        // The ridged part traces heights rebuilt from its normal map and is shadowed; the plain
+        // one has nothing to trace and stays flat.
+        assert_eq!(ridged.technique, relief_render::Technique::Occlusion);
+        assert!(ridged.height.is_some() && ridged.horizon_map.is_some() && ridged.normal_map.is_some());
+        assert_eq!(plain.technique, relief_render::Technique::None);
+        assert!(plain.height.is_none() && plain.normal_map.is_none());
+        // Again: all from the cache. Twice the amplitude: the horizon maps are baked again.
+        baker.request(2, scene.clone());
+        assert_eq!(parts(&rx).1, 0);
+        scene.material.amplitude *= 2.0;
+        baker.request(3, scene);
+        let (_, baked, p) = parts(&rx);
+        assert!(baked >= 1);
+        let h = p.unwrap().materials[1].height.clone().unwrap();
+        assert!((h.amplitude() - 2.0 * relief_scene::model_height::DEFAULT_AMPLITUDE).abs() < 1e-6);
         drop(baker);
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -71,21 +71,18 @@ pub fn load(path: &Path, args: &ModelArgs<'_>) -> Result<Model, CliError> {
     Ok(model)
 }
 
-/// The scene `relief view MODEL` shows: the model framed by the default camera and lights.
-/// relief-view draws one material for the whole scene, so the model's own materials are not
-/// shown there yet; a line on stderr says so (and lists the extensions relief does not read).
-pub fn view_scene(path: &Path) -> Result<relief_scene::Scene, CliError> {
-    let scene = relief_scene::Scene::from_gltf(path).map_err(CliError::failed)?;
-    let file = relief_io::gltf::GltfFile::read(path).map_err(CliError::failed)?;
-    let unsupported = file.unsupported_extensions();
-    if !unsupported.is_empty() {
-        eprintln!("relief: {} uses extensions relief does not read: {}", path.display(), unsupported.join(", "));
-    }
-    eprintln!(
-        "relief: {}: the viewer draws a model with one grey material for now; `relief render` draws its own materials",
-        path.display()
-    );
-    Ok(scene)
+/// What `relief view MODEL` shows: the model, each part with its own material, and the scene
+/// the viewer's keys change (the model's framing camera and lights, its technique), which lets
+/// every technique be asked for (the model says per part what it can trace).
+pub fn view_model(path: &Path) -> Result<(relief_scene::Scene, Model), CliError> {
+    let args = ModelArgs { technique: None, shadows: None, height_maps: &[], flags: &Default::default(), cache: None };
+    let model = load(path, &args)?;
+    Ok((view_scene_of(&model), model))
+}
+
+/// The viewer's scene for `model`: its own, marked as drawing the model's materials.
+pub fn view_scene_of(model: &Model) -> relief_scene::Scene {
+    relief_scene::Scene { model_materials: Some(Vec::new()), ..model.scene.clone() }
 }
 
 /// `relief render MODEL -o OUT.png [--size WxH] [--technique T] [--shadows KIND]

@@ -47,12 +47,24 @@ fn demo_sphere() -> Result<Scene, CliError> {
 pub fn run(args: Args) -> CliResult {
     let technique = args.technique.as_deref().map(technique_arg).transpose()?;
     let size = args.size.as_deref().map(size_arg).transpose()?;
+    let mut model = None;
     let (scene, title) = match &args.scene {
         Some(path) => {
             let scene = if crate::cmd::model::is_model(path) {
-                crate::cmd::model::view_scene(path)?
+                let (scene, m) = crate::cmd::model::view_model(path)?;
+                model = Some(m);
+                scene
             } else {
-                Scene::load(path).map_err(CliError::failed)?
+                let scene = Scene::load(path).map_err(CliError::failed)?;
+                if scene.model_materials.is_some() {
+                    // [materials] tables: the glTF mesh with its own materials.
+                    let m = relief_scene::Model::from_scene(&scene).map_err(CliError::failed)?;
+                    let scene = crate::cmd::model::view_scene_of(&m);
+                    model = Some(m);
+                    scene
+                } else {
+                    scene
+                }
             };
             let name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
             (scene, name)
@@ -60,6 +72,7 @@ pub fn run(args: Args) -> CliResult {
         None => (demo_sphere()?, "demo sphere".to_string()),
     };
     let mut options = relief_view::ViewOptions::new(with_technique_arg(scene, technique)?, title);
+    options.model = model;
     options.size = size;
     options.cache = cache_arg(args.cache)?;
     options.screenshots = args.screenshots;

@@ -170,7 +170,7 @@ pub fn run(args: Args) -> CliResult {
         for note in &model.notes {
             eprintln!("relief: {}: {note}", args.scene.display());
         }
-        return crate::cmd::model::draw(model, &[args.scene.clone()], &args.output, size, args.cache);
+        return crate::cmd::model::draw(model, std::slice::from_ref(&args.scene), &args.output, size, args.cache);
     }
     let (width, height) = size.unwrap_or(scene.size);
     let inputs = scene_inputs(&scene, &args.scene);

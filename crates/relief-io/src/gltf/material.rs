@@ -190,7 +190,7 @@ impl ReliefExtras {
         let amplitude = match r.get("amplitude") {
             None => None,
             Some(a) => match a.as_f64() {
-                Some(a) if a.is_finite() && a >= 0.0 && a <= 1.0 => Some(a as f32),
+                Some(a) if (0.0..=1.0).contains(&a) => Some(a as f32),
                 _ => return Err(format!("extras.relief.amplitude must be a number in [0, 1] (UV units), got {a}")),
             },
         };

@@ -6,7 +6,9 @@
 //! shows exactly the picture `relief render` writes) and gets its maps from [`relief_scene`]'s
 //! planner and on-disk cache. A change that needs new maps (a technique with a cone map, horizon
 //! shadows, a new amplitude) is planned and baked on a background thread; the window keeps
-//! drawing the maps it has until the new ones are uploaded.
+//! drawing the maps it has until the new ones are uploaded. A glTF model
+//! ([`ViewOptions::model`]) is drawn with each part's own material; the keys change its
+//! technique, shadows and amplitude for every material that has (or can rebuild) heights.
 //!
 //! # Controls
 //!

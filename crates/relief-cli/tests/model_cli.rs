@@ -242,3 +242,43 @@ fn height_map_flag_names_a_material_and_its_file() {
         assert!(String::from_utf8_lossy(&o.stdout).contains("`pom`"));
     }
 }
+
+#[test]
+fn a_scene_with_materials_tables_draws_the_models_own_materials() {
+    let d = dir("scene-materials");
+    wall(false).write(&d.join("wall.glb")).unwrap();
+    let png = relief_io::gltf::encode_png(2, 1, &[[0, 0, 0, 255], [255, 255, 255, 255]]).unwrap();
+    std::fs::write(d.join("h.png"), png).unwrap();
+    let scene = d.join("s.toml");
+    let write = |tables: &str| {
+        std::fs::write(&scene, format!("[mesh]\ngltf = \"wall.glb\"\n{tables}[technique]\nname = \"pom\"\n[output]\nsize = [48, 32]\n")).unwrap();
+    };
+    let out = d.join("out.png");
+    let cache = d.join("cache");
+    // Without [materials], `pom` needs the scene's [material] heights: refused as before.
+    write("");
+    let o = relief(&["render", s(&scene), "-o", s(&out), "--cache", s(&cache)]);
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    // A table naming a material that is not in the file: a usage error naming both.
+    write("[materials.brick]\nheight_map = \"h.png\"\n");
+    let o = relief(&["render", s(&scene), "-o", s(&out), "--cache", s(&cache)]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("\"brick\"") && stderr.contains("\"wall\""), "{stderr}");
+    write("[materials.wall]\nheight_map = \"h.png\"\namplitude = 0.04\n");
+    let o = relief(&["render", s(&scene), "-o", s(&out), "--cache", s(&cache)]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    if !o.status.success() && stderr.contains("no graphics adapter") {
+        relief_testkit::skip(&format!("SKIPPED a_scene_with_materials_tables_draws_the_models_own_materials: {}", stderr.trim()));
+        return;
+    }
+    assert!(o.status.success(), "{stderr}");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("48x32 `pom` 1 part(s)") && stdout.contains("baked height field"), "{stdout}");
+    // The scene file and the height map are inputs: neither may be the output.
+    for input in [&scene, &d.join("h.png")] {
+        let o = relief(&["render", s(&scene), "-o", s(input), "--cache", s(&cache)]);
+        assert!(!o.status.success());
+    }
+    assert!(std::fs::read_to_string(&scene).unwrap().contains("[materials.wall]"));
+}

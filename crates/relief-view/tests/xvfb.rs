@@ -24,6 +24,8 @@ use x11rb::protocol::xtest::ConnectionExt as _;
 const CHILD_SCENE: &str = "RELIEF_VIEW_CHILD_SCENE";
 const CHILD_CACHE: &str = "RELIEF_VIEW_CHILD_CACHE";
 const CHILD_SHOTS: &str = "RELIEF_VIEW_CHILD_SHOTS";
+/// Set (to anything) when the child's scene file is a glTF model to draw with its own materials.
+const CHILD_MODEL: &str = "RELIEF_VIEW_CHILD_MODEL";
 /// The window's size: small, so that the software rasteriser keeps the test quick.
 const SIZE: (u32, u32) = (256, 256);
 /// The largest FLIP mean accepted between the window and the headless render of the same view.
@@ -46,9 +48,10 @@ fn main() {
     if let Some(scene) = std::env::var_os(CHILD_SCENE) {
         child(Path::new(&scene));
     }
-    let tests: [(&str, fn()); 2] = [
+    let tests: [(&str, fn()); 3] = [
         ("without a display the viewer says so in one line", no_display_is_one_line),
         ("the window under Xvfb shows the headless render after key presses", window_matches_headless_render),
+        ("a model in the window shows each part in its own material", model_parts_keep_their_materials),
     ];
     for (name, test) in tests {
         eprintln!("test {name} ...");
@@ -59,7 +62,12 @@ fn main() {
 
 /// The viewer itself, as `relief view` runs it.
 fn child(scene: &Path) -> ! {
-    let loaded = match Scene::load(scene) {
+    let model = std::env::var_os(CHILD_MODEL).map(|_| relief_scene::Model::load(scene).expect("the model loads"));
+    let loaded = match &model {
+        Some(m) => Ok(Scene { model_materials: Some(Vec::new()), ..m.scene.clone() }),
+        None => Scene::load(scene),
+    };
+    let loaded = match loaded {
         Ok(s) => s,
         Err(e) => {
             eprintln!("relief: {e}");
@@ -67,6 +75,7 @@ fn child(scene: &Path) -> ! {
         }
     };
     let mut options = relief_view::ViewOptions::new(loaded, "xvfb.toml");
+    options.model = model;
     options.size = Some(SIZE);
     if let Some(c) = std::env::var_os(CHILD_CACHE) {
         options.cache = Cache::new(PathBuf::from(c));
@@ -473,4 +482,89 @@ fn window_matches_headless_render() {
     assert!(status.success(), "the viewer exited with {status}");
     drop(viewer);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Two quads side by side, the left red, the right blue (each by its own material's factor).
+fn red_and_blue(path: &Path) {
+    use relief_io::gltf::{GltfFile, PrimitiveSpec, json};
+    let quad = |dx: f32| {
+        let mut m = relief_tangent::shapes::plane(1, 1);
+        m.positions.iter_mut().for_each(|p| p[0] += dx);
+        m
+    };
+    let (a, b) = (quad(-0.6), quad(0.6));
+    let spec = |m| PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(m) };
+    let mut f = GltfFile::from_primitives(&[spec(&a), spec(&b)]);
+    let colour = |name: &str, c: [f32; 4]| json::Material {
+        name: Some(name.into()),
+        pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+            base_color_factor: json::material::PbrBaseColorFactor(c),
+            metallic_factor: json::material::StrengthFactor(0.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let (l, r) = (f.add_material(colour("red", [1.0, 0.0, 0.0, 1.0])), f.add_material(colour("blue", [0.0, 0.0, 1.0, 1.0])));
+    f.set_material(0, 0, Some(l));
+    f.set_material(0, 1, Some(r));
+    f.write(path).unwrap();
+}
+
+fn model_parts_keep_their_materials() {
+    if !on_path("Xvfb") {
+        relief_testkit::skip("SKIP model under Xvfb: `Xvfb` is not on PATH (Debian: apt-get install xvfb); the window was not tested");
+        return;
+    }
+    let renderer = match Renderer::new(&RendererOptions::default()) {
+        Ok(r) => r,
+        Err(e @ RenderError::NoAdapter { .. }) => {
+            relief_testkit::skip(&format!("SKIP model under Xvfb: no graphics adapter ({e})"));
+            return;
+        }
+        Err(e) => panic!("renderer: {e}"),
+    };
+    let dir = scratch("xvfb-model");
+    let file = dir.join("two.glb");
+    red_and_blue(&file);
+    let (_xvfb, display) = start_xvfb();
+    let mut viewer = Reaper(
+        Command::new(std::env::current_exe().unwrap())
+            .env(CHILD_SCENE, &file)
+            .env(CHILD_MODEL, "1")
+            .env(CHILD_CACHE, dir.join("cache"))
+            .env(CHILD_SHOTS, &dir)
+            .env("DISPLAY", &display)
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("start the viewer"),
+        "the viewer",
+    );
+    let lines = lines_of(&mut viewer.0);
+    wait_for(&lines, &mut viewer, "showing none");
+    let (conn, screen) = x11rb::connect(Some(&display)).expect("connect to Xvfb");
+    let root = conn.setup().roots[screen].root;
+    let window = find_window(&conn, root).expect("the viewer's window");
+    let shot = settled(&conn, window, SIZE);
+    let headless = relief_scene::Model::load(&file).unwrap().render(&renderer, SIZE.0, SIZE.1).unwrap();
+    let band = 16;
+    let d = flip_mean(&top(&headless, SIZE.1 - band), &top(&shot, SIZE.1 - band));
+    // Each half in its own colour: one material for the whole model could not pass.
+    let background = shot.pixel(0, 0);
+    let mean = |img: &RgbaImage, xs: std::ops::Range<u32>| {
+        let (mut r, mut b) = (0.0, 0.0);
+        for y in 0..SIZE.1 - band {
+            for x in xs.clone() {
+                let p = img.pixel(x, y);
+                if p != background {
+                    r += f32::from(p[0]);
+                    b += f32::from(p[2]);
+                }
+            }
+        }
+        (r, b)
+    };
+    let ((lr, lb), (rr, rb)) = (mean(&shot, 0..SIZE.0 * 2 / 5), mean(&shot, SIZE.0 * 3 / 5..SIZE.0));
+    eprintln!("  model: FLIP mean window vs headless {d:.5}; left red/blue {:.2}, right blue/red {:.2}", lr / lb.max(1.0), rb / rr.max(1.0));
+    assert!(d <= FLIP_MEAN_MAX, "the model's window differs from its headless render: FLIP mean {d}");
+    assert!(lr > 3.0 * lb && rb > 3.0 * rr, "left ({lr}, {lb}) should be red, right ({rr}, {rb}) blue");
 }

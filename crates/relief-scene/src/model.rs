@@ -275,8 +275,8 @@ impl Model {
     ///
     /// # Errors
     /// [`SceneError::BadFile`] naming the file: it cannot be read, a primitive cannot be drawn,
-    /// or a texture a material uses is missing or corrupt (the message names the material and
-    /// the image file).
+    /// a texture a material uses is missing or corrupt (the message names the material and the
+    /// image file), or a height map a material's extras name does not exist (naming both).
     pub fn load(path: &Path) -> Result<Model, SceneError> {
         let file = GltfFile::read(path).map_err(|e| bad_file(path, e))?;
         let base: PathBuf = path.parent().map_or_else(|| PathBuf::from("."), |p| if p.as_os_str().is_empty() { PathBuf::from(".") } else { p.to_path_buf() });

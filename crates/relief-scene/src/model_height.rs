@@ -11,7 +11,10 @@
 //!    `[0, 1]`.
 //!
 //! The depth of a height of 1 ([`MaterialRelief::amplitude`], UV units as everywhere in relief)
-//! is the one named with the height map, else [`DEFAULT_AMPLITUDE`].
+//! is the one named (with the height map, in the extras' `amplitude`, a scene table's
+//! `amplitude`); else, for heights rebuilt from the normal map, the relief that map describes
+//! ([`natural_relief`]: the parallax then agrees with the normal map's shading); else
+//! [`DEFAULT_AMPLITUDE`].
 //!
 //! A material with none of these (no height named and no normal map) stays as
 //! [`Model::material`](crate::Model) made it; [`Model::with_technique`](crate::Model::with_technique)
@@ -42,6 +45,24 @@ use crate::{HeightSource, MaterialSource, MeshSource, ModelNormalMap, Primitive,
 /// The depth of a height of 1 (UV units) of a model material's heights when none is named: what
 /// a scene's `[material]` gets.
 pub const DEFAULT_AMPLITUDE: f32 = 0.05;
+
+/// The largest side of the normal-map level [`natural_relief`] integrates.
+const RELIEF_LEVEL_SIDE: u32 = 128;
+
+/// The height, in UV units, of the relief a normal map describes: the map (or its first mip
+/// level at most 128 texels a side, so that loading a model stays quick) integrated by
+/// relief-normal's inverse with the material's edge rule, tallest minus lowest. Mip levels
+/// average away detail finer than their texels, so for a larger map this is a slight
+/// underestimate. `None` for a flat map or when the inverse fails.
+#[must_use]
+pub fn natural_relief(material: &relief_render::Material) -> Option<f32> {
+    let map = material.normal_map.as_ref()?;
+    let small = |m: &relief_normal::NormalMap| m.width().max(m.height()) <= RELIEF_LEVEL_SIDE;
+    let level = if small(map) { map } else { material.normal_mips.iter().map(|l| &l.normals).find(|m| small(m))? };
+    let opts = relief_normal::InverseOptions { edge: material.edge, ..Default::default() };
+    let relief = relief_normal::height_from_normals(level, &opts).ok()?.relief();
+    (relief.is_finite() && relief > 1e-6).then_some(relief.min(1.0))
+}
 
 /// One of a model's materials, as a scene or the command line names it.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -165,7 +186,10 @@ pub(crate) fn reliefs(path: &Path, file: &GltfFile, parts: &[ModelPart], base: &
                 }
                 (ModelHeight::File { path: file, depth: extras.is_some_and(|r| r.depth) }, extras.and_then(|r| r.amplitude))
             }
-            None if normal.is_some() => (ModelHeight::FromNormalMap, extras.and_then(|r| r.amplitude)),
+            None if normal.is_some() => {
+                let named = extras.and_then(|r| r.amplitude);
+                (ModelHeight::FromNormalMap, named.or_else(|| natural_relief(&part.material)))
+            }
             None => (ModelHeight::None, None),
         };
         out.push(MaterialRelief {
@@ -392,5 +416,35 @@ impl Model {
             self.note_untraced("self-shadowing");
         }
         Ok(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::natural_relief;
+    use relief_field::procedural::Bumps;
+    use relief_field::{Edge, Surface};
+    use relief_normal::{Filter, NormalOptions, Threads};
+
+    fn material(side: u32, amplitude: f32) -> relief_render::Material {
+        let field = Bumps::default().generate(side, side).unwrap();
+        let map = relief_normal::normal_map(&Surface::new(field, amplitude, Edge::Wrap).unwrap(), &NormalOptions { filter: Filter::Central, depth: false, threads: Threads::All });
+        let normal_mips = map.mip_chain().into_iter().skip(1).collect();
+        relief_render::Material { normal_map: Some(map), normal_mips, edge: Edge::Wrap, ..Default::default() }
+    }
+
+    #[test]
+    fn a_large_map_is_measured_on_a_small_level_close_to_its_full_relief() {
+        let m = material(256, 0.05);
+        let full = relief_normal::height_from_normals(m.normal_map.as_ref().unwrap(), &relief_normal::InverseOptions { edge: Edge::Wrap, ..Default::default() })
+            .unwrap()
+            .relief();
+        let small = natural_relief(&m).unwrap();
+        eprintln!("relief of a 256^2 bumps map: {small:.5} from its 128^2 level, {full:.5} at full size");
+        assert!(small <= full * 1.02 && small > 0.8 * full, "{small} vs {full}");
+        // Twice the amplitude, twice the relief; a flat map has none.
+        let twice = natural_relief(&material(256, 0.1)).unwrap();
+        assert!((twice / small - 2.0).abs() < 0.05, "{twice} vs {small}");
+        assert_eq!(natural_relief(&material(16, 0.0)), None);
     }
 }

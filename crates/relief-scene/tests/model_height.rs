@@ -174,6 +174,11 @@ fn heights_rebuilt_from_the_normal_map_parallax_like_the_true_ones_and_cache() {
     let loaded = Model::load(&path).unwrap();
     assert_eq!(loaded.reliefs.len(), 1);
     assert_eq!(loaded.reliefs[0].height, ModelHeight::FromNormalMap);
+    // The depth the map was made with, (hi - lo) * 0.05 UV units, found again from the map.
+    let amplitude = (hi - lo) * 0.05;
+    let found = loaded.reliefs[0].amplitude;
+    eprintln!("relief of the normal map: {found:.5} UV units, true {amplitude:.5}");
+    assert!((found - amplitude).abs() < 0.2 * amplitude, "{found} vs {amplitude}");
     let normal = stage(loaded.clone(), eye, light).render(&renderer, 96, 96).unwrap();
     let cache = Cache::new(d.join("cache"));
     let mut rebuilt = stage(loaded.clone().with_technique(Technique::Occlusion).unwrap(), eye, light);
@@ -183,24 +188,26 @@ fn heights_rebuilt_from_the_normal_map_parallax_like_the_true_ones_and_cache() {
     assert!(plan.bakes.iter().all(|b| b.product != Product::NormalMap), "{plan}");
     assert!(run.baked() > 0);
     let rebuilt_image = rebuilt.render(&renderer, 96, 96).unwrap();
-    let amplitude = (hi - lo) * 0.05;
     let over = HeightOverride { material: MaterialKey::Index(0), height_map: Some(d.join("true.png")), depth: false, amplitude: Some(amplitude) };
     let mut truth = stage(loaded.clone().with_heights(&[over]).unwrap().with_technique(Technique::Occlusion).unwrap(), eye, light);
     truth.bake(&cache, &StageBakers).unwrap();
     let truth_image = truth.render(&renderer, 96, 96).unwrap();
-    let mut rebuilt_deep = stage(loaded, eye, light);
-    rebuilt_deep.reliefs[0].amplitude = amplitude;
-    let mut rebuilt_deep = rebuilt_deep.with_technique(Technique::Occlusion).unwrap();
-    rebuilt_deep.bake(&cache, &StageBakers).unwrap();
-    let rebuilt_deep_image = rebuilt_deep.render(&renderer, 96, 96).unwrap();
-    let (shift, error) = (mean_abs_diff(&normal, &truth_image), mean_abs_diff(&rebuilt_deep_image, &truth_image));
+    // Twice as deep as the map says: the check below can fail.
+    let mut too_deep = stage(loaded, eye, light);
+    too_deep.reliefs[0].amplitude = 2.0 * amplitude;
+    let mut too_deep = too_deep.with_technique(Technique::Occlusion).unwrap();
+    too_deep.bake(&cache, &StageBakers).unwrap();
+    let too_deep = mean_abs_diff(&too_deep.render(&renderer, 96, 96).unwrap(), &truth_image);
+    let (shift, error) = (mean_abs_diff(&normal, &truth_image), mean_abs_diff(&rebuilt_image, &truth_image));
     eprintln!(
-        "pom with the true heights vs normal mapping: {shift:.2}; with the rebuilt heights: {error:.2} (mean |byte| difference) on {}",
+        "pom with the true heights vs normal mapping: {shift:.2}; with the rebuilt heights: {error:.2}; rebuilt twice as deep: {too_deep:.2} (mean |byte| difference) on {}",
         renderer.adapter_info().summary()
     );
-    // Parallax moves the picture, and the rebuilt heights move it as the true ones do.
+    // Parallax moves the picture, and the rebuilt heights at the map's own depth move it as
+    // the true ones do.
     assert!(shift > 2.0, "{shift}");
     assert!(error < 0.35 * shift, "{error} vs {shift}");
+    assert!(too_deep > 3.0 * error, "{too_deep} vs {error}");
     assert!(mean_abs_diff(&rebuilt_image, &normal) > 0.5 * shift);
     // A second render bakes nothing: every bake comes from the cache.
     let mut again = stage(Model::load(&path).unwrap().with_technique(Technique::Occlusion).unwrap(), eye, light);

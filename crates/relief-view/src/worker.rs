@@ -284,6 +284,9 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let model = two_material_model(&dir);
+        // The ridged material's depth: the relief its normal map describes.
+        let depth = model.reliefs[1].amplitude;
+        assert!(depth > 0.01 && depth != relief_scene::model_height::DEFAULT_AMPLITUDE, "{depth}");
         let mut scene = Scene { model_materials: Some(Vec::new()), ..model.scene.clone() };
         scene.technique = relief_render::Technique::Occlusion;
         scene.shadows = relief_scene::Shadows::Horizon { directions: 4, softness: 0.05, max_distance: None };
@@ -318,7 +321,7 @@ mod tests {
         let (_, baked, p) = parts(&rx);
         assert!(baked >= 1);
         let h = p.unwrap().materials[1].height.clone().unwrap();
-        assert!((h.amplitude() - 2.0 * relief_scene::model_height::DEFAULT_AMPLITUDE).abs() < 1e-6);
+        assert!((h.amplitude() - 2.0 * depth).abs() < 1e-6);
         drop(baker);
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -110,7 +110,8 @@ pub struct HeightOverride {
     pub height_map: Option<PathBuf>,
     /// The image stores depth (white = deep).
     pub depth: bool,
-    /// Displacement of a height of 1 in UV units; `None` keeps the extras' or the default.
+    /// Displacement of a height of 1 in UV units; `None` keeps the material's (its extras', else
+    /// its normal map's relief, else [`DEFAULT_AMPLITUDE`]).
     pub amplitude: Option<f32>,
 }
 

@@ -22,8 +22,13 @@
 //!
 //! [`Model`] opens a glTF file with no scene file: a default camera that frames it, two lights,
 //! and every primitive drawn with its own glTF material and glTF's metallic-roughness BRDF (base
-//! colour, metallic-roughness, normal map with its scale, occlusion, emission); [`model`]'s docs
-//! list what of a glTF material is read but not drawn yet.
+//! colour, metallic-roughness, normal map with its scale, occlusion, emission, alpha, each texture
+//! with its own UV set, transform and sampler); [`model`]'s docs list what of a glTF material is
+//! read but not drawn yet.
+//! [`model_height`] gives a model's materials parallax and horizon shadows: heights named in a
+//! scene's `[materials.X]` tables, on the command line, in the material's `extras`
+//! (`"relief": {"height_map": ..., "amplitude": ..., "depth": ...}`), or rebuilt from its
+//! normal map; their bakes planned and cached like a scene's.
 //!
 //! Conventions (UV origin, tangent frame, height vs depth, amplitude) are relief-field's.
 //!
@@ -53,6 +58,11 @@
 //! # height_map = "bricks_h.png"   # with depth = true for a depth map
 //! # normal_map = "bricks_n.png"   # supplied: no normal map is baked; normal_y = "up" | "down"
 //! # normal_filter = "sobel3"      # central | sobel3 | sobel5 | scharr | prewitt
+//!
+//! # [materials."Brick"]           # instead of [material], with [mesh] gltf = "...": the file's
+//! # height_map = "bricks_h.png"   # own materials, heights named per material name (or
+//! # amplitude = 0.02              # [materials.0] by index); an empty [materials] draws the
+//! # depth = false                 # file's materials as they are (model_height's docs)
 //!
 //! [material.procedural]           # instead of height_map
 //! size = 512
@@ -108,6 +118,7 @@ pub mod export;
 pub mod hash;
 pub mod mesh_bake;
 pub mod model;
+pub mod model_height;
 pub mod plan;
 pub mod product;
 pub mod render;
@@ -118,6 +129,7 @@ pub use cache::{Cache, CacheUsage, Map, MapShapeError, SizeError, parse_size};
 pub use error::{Cause, SceneError, error_chain, line_column};
 pub use export::{ExportOptions, Manifest, RenderSettings, export, export_with};
 pub use model::{Model, ModelPart};
+pub use model_height::{HeightOverride, MaterialKey, MaterialRelief, ModelHeight};
 pub use plan::{Bake, Features, Plan, Product, Purpose, Recipe, SceneMaps};
 pub use product::{AmbientOcclusionMap, ProductData};
 pub use scene::*;

@@ -158,8 +158,11 @@ fn each_primitive_gets_its_own_material() {
     assert!(r.occlusion_map.as_ref().is_some_and(|m| !m.is_srgb() && m.texels()[0] == [255, 128, 255, 255]));
     assert!(model.notes.iter().all(|n| !n.contains("occlusionTexture")), "{:?}", model.notes);
     assert_eq!((l.shading, r.shading), (relief_render::Shading::Pbr, relief_render::Shading::Pbr));
-    // Techniques that trace heights cannot show a glTF material; none and normal can.
-    assert!(matches!(model.clone().with_technique(Technique::Occlusion), Err(SceneError::Conflict { .. })));
+    // A technique that traces heights reaches the normal-mapped part (its heights rebuilt from
+    // the map); the red part has nothing to trace and stays as it is, said in the notes.
+    let pom = model.clone().with_technique(Technique::Occlusion).unwrap();
+    assert!(pom.notes.iter().any(|n| n.contains("\"red\"") && n.contains("technique `pom`")), "{:?}", pom.notes);
+    assert!(!pom.notes.iter().any(|n| n.contains("\"blue\"") && n.contains("technique")), "{:?}", pom.notes);
     let flat = model.with_technique(Technique::None).unwrap();
     assert!(flat.parts.iter().all(|p| p.material.technique == Technique::None));
 }

@@ -6,7 +6,9 @@
 //! shows exactly the picture `relief render` writes) and gets its maps from [`relief_scene`]'s
 //! planner and on-disk cache. A change that needs new maps (a technique with a cone map, horizon
 //! shadows, a new amplitude) is planned and baked on a background thread; the window keeps
-//! drawing the maps it has until the new ones are uploaded.
+//! drawing the maps it has until the new ones are uploaded. A glTF model
+//! ([`ViewOptions::model`]) is drawn with each part's own material; the keys change its
+//! technique, shadows and amplitude for every material that has (or can rebuild) heights.
 //!
 //! # Controls
 //!
@@ -91,6 +93,10 @@ pub struct ViewOptions {
     /// Print a line on stdout when the window opens, when maps are ready and when a new setting
     /// is first on screen (`relief view: showing ...`), for scripts and tests.
     pub echo: bool,
+    /// A glTF model to draw with its own materials, each part with its own (`scene` then gives
+    /// the camera, lights, technique, shadows and switches the keys change, and its amplitude
+    /// scales every material's); `None` draws `scene`'s meshes with its one material.
+    pub model: Option<relief_scene::Model>,
 }
 
 impl ViewOptions {
@@ -107,6 +113,7 @@ impl ViewOptions {
             // GPU timestamps where the adapter has them: the frame time is then the GPU's own.
             renderer: RendererOptions { timestamps: true, ..RendererOptions::default() },
             echo: true,
+            model: None,
         }
     }
 }

@@ -167,6 +167,20 @@ pub struct NormalFromMesh {
     pub size: u32,
 }
 
+/// A glTF material's own normal texture, which a [`crate::Model`] draws (so that the planner bakes
+/// and decodes no normal map for it) and from which `height = "from-normal-map"` integrates
+/// heights (`Recipe::HeightFromModelNormals`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelNormalMap {
+    /// The glTF file.
+    pub gltf: PathBuf,
+    /// A primitive drawn with the material: `(mesh, primitive)` indices.
+    pub primitive: (usize, usize),
+    /// The files the texture's texels come from (the glTF file, its buffers, an external image):
+    /// the cache key hashes their contents.
+    pub files: Vec<PathBuf>,
+}
+
 /// The colour of the surface.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Albedo {
@@ -194,6 +208,8 @@ pub struct MaterialSource {
     pub normal_map: Option<NormalMapFile>,
     /// A normal map to bake from a detailed mesh, if any (not with `normal_map`).
     pub normal_from_mesh: Option<NormalFromMesh>,
+    /// A glTF material's own normal texture (a model's material; not with `normal_map`).
+    pub model_normal: Option<ModelNormalMap>,
     /// The filter for a baked normal map.
     pub normal_filter: Filter,
     /// How the surface reflects light (`shading = "blinn-phong" | "pbr"`; Blinn-Phong by default).
@@ -222,6 +238,7 @@ impl Default for MaterialSource {
             edge: Edge::Wrap,
             normal_map: None,
             normal_from_mesh: None,
+            model_normal: None,
             normal_filter: Filter::Sobel3,
             shading: Shading::BlinnPhong,
             specular: 0.5,
@@ -278,6 +295,10 @@ pub struct Scene {
     pub camera: Camera,
     /// Output size in pixels, `(width, height)`.
     pub size: (u32, u32),
+    /// `Some` where the scene draws its glTF mesh with the file's own materials (`[materials]`
+    /// tables; [`crate::Model::from_scene`]), with the heights the tables name; `None` where
+    /// `material` covers the whole mesh.
+    pub model_materials: Option<Vec<crate::HeightOverride>>,
 }
 
 impl Scene {
@@ -330,6 +351,7 @@ impl Scene {
             lights: default_lights(),
             camera: default_camera(),
             size: DEFAULT_SIZE,
+            model_materials: None,
         };
         if !amplitude.is_finite() || amplitude < 0.0 {
             return Err(SceneError::Conflict { message: format!("amplitude must be finite and >= 0, got {amplitude}") });
@@ -371,6 +393,10 @@ impl Scene {
                 "technique `{t}` works in tangent space, which needs texture coordinates, but {what}; \
                  use technique = \"none\" or a mesh with UVs"
             ));
+        }
+        if self.model_materials.is_some() {
+            // The file's own materials decide what can trace (Model::from_scene says).
+            return None;
         }
         if t.is_parallax() && !self.has_height() {
             return Some(format!(

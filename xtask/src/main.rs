@@ -186,7 +186,11 @@ fn trade(rest: &[String]) -> Result<(), String> {
 fn bless(_rest: &[String]) -> Result<(), String> {
     let mut t = cargo();
     t.env("RELIEF_BLESS", "1").args(["test", "--package", "relief-render", "--test", "golden", "golden"]);
-    run("rewrite golden images", t)
+    run("rewrite golden images", t)?;
+    // The glTF model goldens (tests/golden/model-*.png) are drawn through relief-scene's Model.
+    let mut m = cargo();
+    m.env("RELIEF_BLESS", "1").args(["test", "--package", "relief-scene", "--test", "model_geometry", "--test", "model_shading"]);
+    run("rewrite the model golden images", m)
 }
 
 /// Whether `program` is an executable file in a folder of `PATH`.

@@ -41,8 +41,9 @@
 //!   single-sided materials cull them. A node whose transform mirrors (negative determinant)
 //!   turns its front faces clockwise, as glTF says.
 //!
-//! A primitive without texture coordinates is drawn untextured (its factors only); one that is
-//! not a triangle list (points, lines, strips, fans) is not drawn, and said in [`Model::notes`].
+//! A primitive without texture coordinates is drawn untextured (its factors only); triangle
+//! strips and fans are drawn as the triangle lists glTF defines them to be; points and lines
+//! have no surface and are not drawn, said in [`Model::notes`].
 //!
 //! Read but **not drawn** (each one a material uses is listed in [`Model::notes`], never faked):
 //! textures on a third UV set (they read the second).
@@ -131,15 +132,16 @@ fn placements(path: &Path, file: &GltfFile, skipped: &mut Vec<String>) -> Result
         }
         for (p, prim) in mesh.primitives.iter().enumerate() {
             // Points and lines have no surface to shade; strips and fans are not read yet.
-            if prim.mode == json::validation::Checked::Valid(json::mesh::Mode::Triangles) {
+            use json::mesh::Mode;
+            if let json::validation::Checked::Valid(Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) = prim.mode {
                 out.push((m, p, placed.clone()));
             } else {
-                skipped.push(format!("mesh {m} primitive {p}: not a triangle list; not drawn"));
+                skipped.push(format!("mesh {m} primitive {p}: points or lines, which have no surface; not drawn"));
             }
         }
     }
     if out.is_empty() {
-        return Err(bad_file(path, "the file's scene places no triangle-list primitive"));
+        return Err(bad_file(path, "the file's scene places no triangles (a list, strip or fan)"));
     }
     Ok(out)
 }

@@ -468,12 +468,12 @@ fn a_line_primitive_is_skipped_and_said() {
     f.write(&path).unwrap();
     let model = Model::load(&path).unwrap();
     assert_eq!(model.parts.len(), 1);
-    assert!(model.notes.iter().any(|n| n.contains("primitive 1: not a triangle list")), "{:?}", model.notes);
+    assert!(model.notes.iter().any(|n| n.contains("primitive 1: points or lines")), "{:?}", model.notes);
     // Only lines: nothing to draw is an error naming the file.
     f.json_mut().meshes[0].primitives[0].mode = json::validation::Checked::Valid(json::mesh::Mode::Lines);
     f.write(&path).unwrap();
     let e = Model::load(&path).unwrap_err();
-    assert!(error_chain(&e).contains("m.glb") && error_chain(&e).contains("no triangle-list primitive"), "{}", error_chain(&e));
+    assert!(error_chain(&e).contains("m.glb") && error_chain(&e).contains("no triangles"), "{}", error_chain(&e));
     assert!(Scene::from_gltf(&path).is_err());
 }
 
@@ -508,4 +508,60 @@ fn the_top_of_the_image_shows_at_the_top_of_the_model() {
     let (ry, by) = (red.0 / red.1 as f32, blue.0 / blue.1 as f32);
     // Picture rows grow downwards: red (the image's top) sits above blue.
     assert!(ry + 5.0 < by, "red at row {ry}, blue at row {by}");
+}
+
+/// A unit quad facing +Z, corners (0,0) (1,0) (0,1) (1,1) in that order, as a `.gltf` with an
+/// external buffer, drawn in glTF `mode` (4 list, 5 strip, 6 fan) with `indices`.
+fn quad_in_mode(d: &std::path::Path, name: &str, mode: u32, indices: &[u32]) -> std::path::PathBuf {
+    let pos = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
+    let mut bin: Vec<u8> = pos.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
+    bin.extend([[0.0f32, 0.0, 1.0]; 4].iter().flatten().flat_map(|v| v.to_le_bytes()));
+    // glTF UVs, v down the image.
+    bin.extend([[0.0f32, 1.0], [1.0, 1.0], [0.0, 0.0], [1.0, 0.0]].iter().flatten().flat_map(|v| v.to_le_bytes()));
+    let ix = bin.len();
+    bin.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
+    std::fs::write(d.join(format!("{name}.bin")), &bin).unwrap();
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+"materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[0.9,0.5,0.2,1],"metallicFactor":0}}}}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2}},"indices":3,"material":0,"mode":{mode}}}]}}],
+"buffers":[{{"byteLength":{},"uri":"{name}.bin"}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":48}},{{"buffer":0,"byteOffset":48,"byteLength":48}},{{"buffer":0,"byteOffset":96,"byteLength":32}},{{"buffer":0,"byteOffset":{ix},"byteLength":{}}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},{{"bufferView":1,"componentType":5126,"count":4,"type":"VEC3"}},
+{{"bufferView":2,"componentType":5126,"count":4,"type":"VEC2"}},{{"bufferView":3,"componentType":5125,"count":{},"type":"SCALAR"}}]}}"#,
+        bin.len(),
+        indices.len() * 4,
+        indices.len()
+    );
+    let path = d.join(format!("{name}.gltf"));
+    std::fs::write(&path, json).unwrap();
+    path
+}
+
+#[test]
+fn triangle_strips_and_fans_draw_as_the_lists_they_stand_for() {
+    let Some(renderer) = renderer("triangle_strips_and_fans_draw_as_the_lists_they_stand_for") else { return };
+    let d = dir("strips");
+    let draw = |name: &str, mode: u32, indices: &[u32]| {
+        let model = Model::load(&quad_in_mode(&d, name, mode, indices)).unwrap();
+        assert!(model.notes.is_empty(), "{name}: {:?}", model.notes);
+        model.render(&renderer, 64, 64).unwrap()
+    };
+    // The same two counter-clockwise triangles: listed, as a strip (its second triangle's
+    // winding restored by glTF's rule) and as a fan around corner 0.
+    let list = draw("list", 4, &[0, 1, 2, 1, 3, 2]);
+    let strip = draw("strip", 5, &[0, 1, 2, 3]);
+    let fan = draw("fan", 6, &[0, 1, 3, 2]);
+    let bg = list.pixel(0, 0);
+    let covered = |img: &relief_render::RgbaImage| (0..64 * 64).filter(|&k| img.pixel(k % 64, k / 64) != bg).count();
+    let n = covered(&list);
+    assert!(n > 400, "the quad covers {n} pixels");
+    for (what, img) in [("strip", &strip), ("fan", &fan)] {
+        assert_eq!(covered(img), n, "{what}: every pixel of the quad, both triangles facing the eye");
+        let worst = (0..64 * 64).map(|k| (0..3).map(|c| i32::from(img.pixel(k % 64, k / 64)[c]).abs_diff(i32::from(list.pixel(k % 64, k / 64)[c]))).max().unwrap()).max().unwrap();
+        assert!(worst <= 2, "{what}: {worst} codes from the list");
+    }
+    // The strip's odd triangle taken as written, (v1, v2, v3), faces away and is culled.
+    let naive = draw("naive", 4, &[0, 1, 2, 1, 2, 3]);
+    assert!(covered(&naive) < n * 3 / 4, "{} of {n}", covered(&naive));
 }

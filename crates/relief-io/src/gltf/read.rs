@@ -241,7 +241,8 @@ impl GltfFile {
 
     /// The mesh of one primitive in relief's conventions (v up; flat normals where `NORMAL` is
     /// missing, the vertices then split per corner), with the vertex of the file each vertex
-    /// comes from. Only triangle-list primitives are supported.
+    /// comes from. Triangle lists, strips and fans are read (strips and fans as the triangle
+    /// lists glTF defines them to be); points and lines are refused.
     pub fn primitive_mesh(&self, mesh: usize, primitive: usize) -> Result<(Mesh, Vec<u32>), GltfError> {
         self.primitive_mesh_with(mesh, primitive, true).map(|(m, s, _)| (m, s))
     }
@@ -256,9 +257,10 @@ impl GltfFile {
         let name = prim_name(&self.root, mesh, primitive);
         let bad = |cause: &str| GltfError::Malformed { prim: name.clone(), cause: cause.to_string() };
         let p = self.root.meshes.get(mesh).and_then(|m| m.primitives.get(primitive)).ok_or_else(|| bad("no such primitive"))?;
-        if p.mode != Checked::Valid(json::mesh::Mode::Triangles) {
-            return Err(bad("not a triangle list"));
-        }
+        let mode = match p.mode {
+            Checked::Valid(m @ (json::mesh::Mode::Triangles | json::mesh::Mode::TriangleStrip | json::mesh::Mode::TriangleFan)) => m,
+            _ => return Err(bad("not triangles (a list, strip or fan)")),
+        };
         let attr = |s: json::mesh::Semantic| p.attributes.get(&Checked::Valid(s)).copied();
         let pos = self.raw(&name, attr(json::mesh::Semantic::Positions).ok_or_else(|| bad("has no POSITION"))?)?;
         if pos.comp != ComponentType::F32 || pos.n != 3 {
@@ -288,7 +290,7 @@ impl GltfFile {
             }
             None => (0..nv as u32).collect(),
         };
-        let indices = indices[..indices.len() / 3 * 3].to_vec();
+        let indices = triangle_list(mode, &indices);
         if let Some(&i) = indices.iter().find(|&&i| i as usize >= nv) {
             return Err(bad(&format!("index {i} is out of range ({nv} vertices)")));
         }
@@ -390,5 +392,17 @@ impl GltfFile {
         };
         let r = self.raw(&name, *acc)?;
         Ok(Some((0..r.count).map(|i| [r.get(i, 0), r.get(i, 1), r.get(i, 2), r.get(i, 3)]).collect()))
+    }
+}
+
+/// The triangles of a primitive's vertex sequence as a list, glTF's rule for each mode (its
+/// specification, 3.7.2.1): a list's trailing vertices that make no triangle are dropped; strip
+/// triangle `i` is `(v_i, v_{i+1+i%2}, v_{i+2-i%2})`, which keeps every triangle's winding; fan
+/// triangle `i` is `(v_{i+1}, v_{i+2}, v_0)`.
+pub(super) fn triangle_list(mode: json::mesh::Mode, v: &[u32]) -> Vec<u32> {
+    match mode {
+        json::mesh::Mode::TriangleStrip => (0..v.len().saturating_sub(2)).flat_map(|i| [v[i], v[i + 1 + i % 2], v[i + 2 - i % 2]]).collect(),
+        json::mesh::Mode::TriangleFan => (0..v.len().saturating_sub(2)).flat_map(|i| [v[i + 1], v[i + 2], v[0]]).collect(),
+        _ => v[..v.len() / 3 * 3].to_vec(),
     }
 }

@@ -567,3 +567,17 @@ fn vertex_colours_and_a_second_uv_set_read_back_per_vertex() {
     assert!(chain(&e).contains("COLOR_0"), "{}", chain(&e));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn strips_and_fans_become_the_triangle_lists_gltf_defines() {
+    use ::gltf::json::mesh::Mode;
+    use super::read::triangle_list;
+    // glTF 2.0, 3.7.2.1: strip triangle i is (v_i, v_{i+1+i%2}, v_{i+2-i%2}), fan (v_{i+1}, v_{i+2}, v_0).
+    assert_eq!(triangle_list(Mode::TriangleStrip, &[10, 11, 12, 13, 14]), [10, 11, 12, 11, 13, 12, 12, 13, 14]);
+    assert_eq!(triangle_list(Mode::TriangleFan, &[10, 11, 12, 13]), [11, 12, 10, 12, 13, 10]);
+    assert_eq!(triangle_list(Mode::Triangles, &[1, 2, 3, 4]), [1, 2, 3]);
+    for mode in [Mode::TriangleStrip, Mode::TriangleFan, Mode::Triangles] {
+        assert!(triangle_list(mode, &[1, 2]).is_empty());
+        assert!(triangle_list(mode, &[]).is_empty());
+    }
+}

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const TILES: [&str; 9] = [
+const TILES: [&str; 10] = [
     "01-sphere-smooth",
     "02-sphere-normal",
     "03-bricks-none",
@@ -16,6 +16,7 @@ const TILES: [&str; 9] = [
     "07-bricks-maxmip",
     "08-bricks-horizon",
     "09-sphere-silhouette",
+    "10-gltf-model",
 ];
 
 fn temp(name: &str) -> PathBuf {
@@ -80,6 +81,14 @@ fn demo_writes_tiles_sheet_and_plan() {
     }
     let shadow = mean_diff(&tiles[5], &tiles[7]);
     assert!(shadow > 0.003, "horizon shadows change nothing ({shadow})");
+    // The glTF model tile: the torus drawn (a good share of the tile is not the background),
+    // and the model and its height map written beside the tiles, opening with its materials.
+    let m = &tiles[9];
+    let bg: Vec<f32> = m.data[..4].to_vec();
+    let drawn = m.data.chunks_exact(4).filter(|p| p.iter().zip(&bg).any(|(a, b)| (a - b).abs() > 0.02)).count();
+    assert!(drawn > 256 * 256 / 10, "the model covers {drawn} pixels");
+    let model = relief_scene::Model::load(&out.join("bricks.glb")).expect("the demo's model opens");
+    assert!(model.parts[0].gltf_material.relief.is_some() && out.join("bricks_height.png").is_file());
 
     // A second run bakes nothing: everything comes from the cache.
     let again = Command::new(env!("CARGO_BIN_EXE_relief")).args(["demo", "-o"]).arg(&out).arg("--cache").arg(&cache).output().unwrap();

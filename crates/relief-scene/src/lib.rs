@@ -113,6 +113,7 @@
 pub mod bake;
 pub mod cache;
 pub mod demo;
+pub mod demo_model;
 mod error;
 pub mod export;
 pub mod hash;

@@ -1,13 +1,17 @@
 //! `relief demo [-o DIR]`: the lecture's story with no input files. The smooth Blinn-Phong sphere,
 //! the same sphere normal-mapped, a brick plane at a grazing angle with no parallax, offset
 //! limiting, parallax occlusion, relief and maximum-mipmap tracing, then horizon-mapped
-//! self-shadowing under a low light. Writes every tile, a labelled contact sheet and the plan.
+//! self-shadowing under a low light, and last the lecture's question answered: a glTF model (a
+//! brick torus with its own materials, written beside the tiles as `bricks.glb`) drawn with
+//! parallax occlusion mapping and horizon shadows on its curved surface. Writes every tile, a
+//! labelled contact sheet and the plan.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use relief_render::{RgbaImage, font};
-use relief_scene::{Plan, Scene, demo};
+use relief_scene::demo_model::{BRICK_HEIGHTS, BRICK_MODEL, write_brick_model};
+use relief_scene::{Model, Plan, Scene, Shadows, demo};
 
 use crate::cmd::plan::cache_arg;
 use crate::cmd::render::{bake, bake_summary, renderer};
@@ -78,6 +82,27 @@ fn silhouette(keys: &str) -> String {
     demo::with_technique(&base, "curved-relief", keys, "")
 }
 
+/// The glTF model's tile: its file stem and label (drawn after the scene tiles).
+pub const MODEL_TILE: (&str, &str) = ("10-gltf-model", "glTF + POM");
+
+/// The demo's glTF model, written to a folder of its own, opened as `relief render` opens a
+/// model and given parallax occlusion mapping and horizon shadows from the heights its
+/// material's extras name; its bakes planned and taken from the cache like the scenes'.
+fn model_tile(renderer: &relief_render::Renderer, cache: &relief_scene::Cache, asset_dir: &Path, tile: u32) -> Result<(RgbaImage, String), CliError> {
+    std::fs::create_dir_all(asset_dir).map_err(|e| CliError::file(asset_dir, e))?;
+    let path = write_brick_model(asset_dir).map_err(CliError::failed)?;
+    let model = Model::load(&path).map_err(CliError::failed)?;
+    let mut model = model
+        .with_technique(relief_render::Technique::Occlusion)
+        .and_then(|m| m.with_shadows(Shadows::Horizon { directions: 8, softness: 0.04, max_distance: None }))
+        .map_err(CliError::failed)?;
+    let plan = model.plan(cache).map_err(CliError::failed)?;
+    let run = bake(&plan, cache)?;
+    model.use_bakes(&plan, &run).map_err(CliError::failed)?;
+    let image = model.render(renderer, tile, tile).map_err(CliError::failed)?;
+    Ok((image, bake_summary(&plan, &run)))
+}
+
 /// The name of the contact sheet in the output folder.
 pub const SHEET: &str = "contact-sheet.png";
 /// The name of the plan in the output folder.
@@ -145,13 +170,33 @@ pub fn run(args: Args) -> CliResult {
         let image = prepared.render(&renderer, args.tile, args.tile).map_err(CliError::failed)?;
         images.push((tile.label, image));
     }
+    // The model is written to a scratch folder first: nothing lands in the output folder until
+    // everything is rendered.
+    let asset_dir = std::env::temp_dir().join(format!("relief-demo-model-{}", std::process::id()));
+    let model = model_tile(&renderer, &cache, &asset_dir, args.tile);
+    let (model_image, model_summary) = match model {
+        Ok(m) => m,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&asset_dir);
+            return Err(e);
+        }
+    };
+    images.push((MODEL_TILE.1, model_image));
     let sheet = contact_sheet(&images, args.tile)?;
 
     // Everything is rendered before the first file is written.
     std::fs::create_dir_all(&args.output).map_err(|e| CliError::file(&args.output, e))?;
-    for (tile, (_, image)) in tiles.iter().zip(&images) {
-        write_png(image, &args.output.join(format!("{}.png", tile.file)))?;
+    let stems = tiles.iter().map(|t| t.file).chain([MODEL_TILE.0]);
+    for (stem, (_, image)) in stems.zip(&images) {
+        write_png(image, &args.output.join(format!("{stem}.png")))?;
     }
+    // The model and its height map, to open again: `relief render bricks.glb ...`.
+    for name in [BRICK_MODEL, BRICK_HEIGHTS] {
+        let (from, to) = (asset_dir.join(name), args.output.join(name));
+        let bytes = std::fs::read(&from).map_err(|e| CliError::file(&from, e))?;
+        relief_io::write_atomic(&to, |f| std::io::Write::write_all(f, &bytes)).map_err(CliError::failed)?;
+    }
+    let _ = std::fs::remove_dir_all(&asset_dir);
     let mut text = format!("relief demo on {adapter}, tiles {0}x{0}\ncache {1}\n", args.tile, cache.dir().display());
     for (k, (tile, maps)) in tiles.iter().zip(&plan.scenes).enumerate() {
         let scene = &scenes[k];
@@ -159,18 +204,20 @@ pub fn run(args: Args) -> CliResult {
     }
     text += &plan.to_string();
     text += &format!("this run: {}\n", bake_summary(&plan, &run));
+    text += &format!("tile {}: {BRICK_MODEL} with `pom` and horizon shadows; this run: {model_summary}\n", MODEL_TILE.0);
     let plan_path = args.output.join(PLAN);
     relief_io::write_atomic(&plan_path, |f| std::io::Write::write_all(f, text.as_bytes()))
         .map_err(CliError::failed)?;
     write_png(&sheet, &args.output.join(SHEET))?;
     println!(
-        "relief demo: {} tiles, {} and {} in {} ({:.2} s; {})",
-        tiles.len(),
+        "relief demo: {} tiles, {} and {} in {} ({:.2} s; {}; the model {})",
+        images.len(),
         SHEET,
         PLAN,
         args.output.display(),
         start.elapsed().as_secs_f64(),
-        bake_summary(&plan, &run)
+        bake_summary(&plan, &run),
+        model_summary
     );
     Ok(())
 }

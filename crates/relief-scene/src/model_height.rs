@@ -212,7 +212,7 @@ impl Model {
     /// # Errors
     /// [`SceneError::Conflict`] when a key names no material of the model (the message lists
     /// them); [`SceneError::BadFile`] naming the file and the material when a height map does
-    /// not exist, or an amplitude is not finite and in `[0, 1]`.
+    /// not exist, or an amplitude is not finite and >= 0.
     pub fn with_heights(mut self, overrides: &[HeightOverride]) -> Result<Model, SceneError> {
         for o in overrides {
             let Some(r) = self.reliefs.iter_mut().find(|r| o.material.matches(r.index, r.name.as_deref())) else {
@@ -225,10 +225,10 @@ impl Model {
                 return Err(missing(h, &r.describe, "named for it"));
             }
             if let Some(a) = o.amplitude {
-                if !(a.is_finite() && (0.0..=1.0).contains(&a)) {
+                if !(a.is_finite() && a >= 0.0) {
                     return Err(SceneError::BadFile {
                         file: o.height_map.clone().unwrap_or_else(|| self.scene.path.clone()),
-                        source: format!("{}: amplitude must be in [0, 1] (UV units), got {a}", r.describe).into(),
+                        source: format!("{}: amplitude must be finite and >= 0 (UV units), got {a}", r.describe).into(),
                     });
                 }
                 r.amplitude = a;

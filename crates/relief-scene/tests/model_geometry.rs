@@ -8,7 +8,12 @@
 //! References: `RELIEF_BLESS=1 cargo test -p relief-scene --test model_geometry` rewrites them; a
 //! missing one fails under `CI`, and is written (loudly) elsewhere.
 
+#[path = "../../relief-render/tests/common/mod.rs"]
+mod common;
+
 use std::path::{Path, PathBuf};
+
+use common::Check;
 
 use glam::{Vec2, Vec3};
 use relief_io::gltf::json::accessor::ComponentType;
@@ -17,7 +22,6 @@ use relief_render::twin::{srgb_decode, srgb_encode};
 use relief_render::{Lights, RenderError, Renderer, RendererOptions, RgbaImage};
 use relief_scene::Model;
 use relief_tangent::shapes;
-use relief_testkit::Flip;
 
 const SIZE: u32 = 96;
 
@@ -42,46 +46,12 @@ fn renderer(test: &str) -> Option<Renderer> {
     }
 }
 
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+/// relief-render's limits for lit goldens, which hold across lavapipe and llvmpipe-GL.
+const LIT: &[Check] = &[Check::Mean(0.01), Check::Percentile { percentile: 0.99, threshold: 0.15 }];
 
-fn read_png(path: &Path) -> RgbaImage {
-    let r = relief_io::read_raster(path, &relief_io::Limits::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert_eq!(r.channels, 4, "{} is not RGBA", path.display());
-    // relief-io keeps row 0 at the bottom; pictures are top row first.
-    let row = r.width as usize * 4;
-    let bytes = r.data.chunks_exact(row).rev().flat_map(|c| c.iter().map(|v| (v * 255.0).round() as u8)).collect();
-    RgbaImage::new(r.width, r.height, bytes).unwrap()
-}
-
-/// Compares with `tests/golden/<name>.png` by FLIP (mean 0.01, 99th percentile 0.15: the limits
-/// of relief-render's lit goldens, which hold across lavapipe and llvmpipe-GL).
+/// Compares with `tests/golden/<name>.png` by relief-render's golden harness.
 fn assert_golden(name: &str, r: &Renderer, actual: &RgbaImage) {
-    let golden = workspace_root().join("tests/golden").join(format!("{name}.png"));
-    if std::env::var_os("RELIEF_BLESS").is_some_and(|v| v == "1") {
-        actual.write_png(&golden).unwrap();
-        eprintln!("{name}: blessed {}", golden.display());
-        return;
-    }
-    if !golden.exists() {
-        assert!(std::env::var_os("CI").is_none(), "{name}: reference {} is missing; bless it and commit it", golden.display());
-        actual.write_png(&golden).unwrap();
-        eprintln!("{name}: NOTE: no reference existed; wrote {} (commit it)", golden.display());
-        return;
-    }
-    let reference = read_png(&golden);
-    let mut f = Flip::compare(&reference, actual).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let (mean, p99) = (f.mean(), f.percentile(0.99));
-    eprintln!("{name} [{}]: FLIP mean {mean:.5} p99 {p99:.5}", r.adapter_info().file_tag());
-    if mean > 0.01 || p99 > 0.15 {
-        let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| workspace_root().join("target"), PathBuf::from);
-        let out = target.join("golden-diff");
-        std::fs::create_dir_all(&out).unwrap();
-        let a = out.join(format!("{name}-{}-actual.png", r.adapter_info().file_tag()));
-        actual.write_png(&a).unwrap();
-        panic!("{name}: FLIP mean {mean:.5} (limit 0.01), p99 {p99:.5} (limit 0.15); actual image {}", a.display());
-    }
+    common::assert_golden(name, &r.adapter_info().file_tag(), actual, LIT);
 }
 
 /// A unit quad in the XY plane facing +Z (UVs 0..1, v up), moved by `d`.

@@ -160,7 +160,8 @@ pub struct GltfMaterial {
 ///
 /// * `height_map`: an image file (PNG, JPEG, EXR) of the material's heights, a URI relative to
 ///   the glTF file's folder, laid out like the material's other textures (the same UVs);
-/// * `amplitude`: the displacement of a height of 1, in UV units (relief-field's convention);
+/// * `amplitude`: the displacement of a height of 1, in UV units (relief-field's convention),
+///   finite and >= 0 (as a scene's `amplitude`);
 /// * `depth`: `true` when the image stores depth (white = deep) rather than height.
 ///
 /// Other keys under `"relief"` are ignored (a later relief may write more); keys outside it are
@@ -192,8 +193,9 @@ impl ReliefExtras {
         let amplitude = match r.get("amplitude") {
             None => None,
             Some(a) => match a.as_f64() {
-                Some(a) if (0.0..=1.0).contains(&a) => Some(a as f32),
-                _ => return Err(format!("extras.relief.amplitude must be a number in [0, 1] (UV units), got {a}")),
+                // As a scene's amplitude: any finite depth, however tall.
+                Some(a) if a >= 0.0 && a <= f64::from(f32::MAX) => Some(a as f32),
+                _ => return Err(format!("extras.relief.amplitude must be a finite number >= 0 (UV units), got {a}")),
             },
         };
         let depth = match r.get("depth") {

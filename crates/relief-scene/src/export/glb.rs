@@ -23,8 +23,8 @@
 //!   exponent. Every texture samples with the material's edge rule as wrap mode (repeat,
 //!   clamp-to-edge, mirrored-repeat) in both directions.
 //! * **`extras`** of the material: `{"relief": {...}}` with relief's own reading keys
-//!   (`height_map`: the exported height file where there is one, `amplitude` where it is in
-//!   `[0, 1]`, `depth` false: what relief-io's `GltfMaterial` reads back for parallax), then
+//!   (`height_map`: the exported height file where there is one, `amplitude`, `depth` false:
+//!   what relief-io's `GltfMaterial` reads back for parallax), then
 //!   `manifest` (the manifest's file name), `technique`, and the manifest's own `conventions`,
 //!   `render` and `files` serialised
 //!   as they are in the manifest (file names relative to the manifest's folder, which is the
@@ -211,8 +211,7 @@ fn extras(manifest: &Manifest, m: &Material) -> Result<json::Value, serde_json::
     let extras = Extras {
         relief: Relief {
             height_map: manifest.files.iter().find(|f| f.map == "height").map(|f| f.file.as_str()),
-            // relief's reader takes amplitudes in [0, 1]; a taller one stays in `conventions`.
-            amplitude: Some(manifest.conventions.amplitude).filter(|a| (0.0..=1.0).contains(a)),
+            amplitude: Some(manifest.conventions.amplitude),
             // The export's height file always stores heights (white = high).
             depth: false,
             manifest: super::MANIFEST,

@@ -163,7 +163,14 @@ fn check_model_materials(
         let height_map = raw.height_map.as_ref().map(|h| file(src, h, &format!("{key}.height_map"))).transpose()?;
         let amplitude = match &raw.amplitude {
             None => None,
-            Some(_) => Some(ranged(src, &raw.amplitude, &format!("{key}.amplitude"), 0.0, 1.0, 0.0)?),
+            // As [material]'s amplitude: any finite depth, however tall.
+            Some(a) => {
+                let x = *a.get_ref();
+                if !(x.is_finite() && x >= 0.0) {
+                    return Err(src.invalid(&a.span(), format!("{key}.amplitude must be finite and >= 0, got {x}")));
+                }
+                Some(x)
+            }
         };
         if raw.depth.is_some() && height_map.is_none() {
             return Err(src.invalid(&t.span(), format!("{key}: `depth` describes a height_map; the table has none")));

@@ -87,6 +87,14 @@ fn test(rest: &[String]) -> Result<(), String> {
     gl.env("WGPU_BACKEND", "gl").args(["test", "--package", "relief-render", "--lib", "--tests"]);
     run("renderer tests on GL (llvmpipe through EGL)", gl)?;
     ran.push("WGPU_BACKEND=gl cargo test -p relief-render".into());
+    // The glTF model tests (materials, slots, alpha, shading, heights, the glb export) likewise.
+    let mut models = cargo();
+    models.env("WGPU_BACKEND", "gl").args(["test", "--package", "relief-scene"]);
+    for t in ["model", "model_geometry", "model_shading", "model_height", "export_gltf"] {
+        models.args(["--test", t]);
+    }
+    run("glTF model tests on GL (llvmpipe through EGL)", models)?;
+    ran.push("WGPU_BACKEND=gl cargo test -p relief-scene --test model* --test export_gltf".into());
 
     // The viewer end to end under Xvfb: the workspace pass above ran it on the default adapter
     // (or it printed SKIP); here once more on GL, and loudly skipped without Xvfb (a failure

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use relief_io::gltf::{GltfFile, json};
 use relief_io::{Limits, read_raster};
-use relief_render::{RenderError, Renderer, RendererOptions};
+use relief_render::Renderer;
 use relief_scene::export::{GLB, roughness_from_shininess};
 use relief_scene::{Cache, ExportOptions, Manifest, Model, Plan, Purpose, Scene, SceneError, StageBakers, execute, export_with};
 
@@ -371,16 +371,7 @@ fn a_scene_without_a_baked_normal_map_is_refused_with_nothing_written() {
     }
 }
 
-fn renderer(test: &str) -> Option<Renderer> {
-    match Renderer::new(&RendererOptions::default()) {
-        Ok(r) => Some(r),
-        Err(e @ RenderError::NoAdapter { .. }) => {
-            relief_testkit::skip(&format!("SKIPPED {test}: no graphics adapter ({e})"));
-            None
-        }
-        Err(e) => panic!("{test}: renderer creation failed: {e}"),
-    }
-}
+use relief_testkit::renderer;
 
 /// Angles in degrees between the synced normals of two frame probes where both are covered,
 /// and how many pixels only one covers.

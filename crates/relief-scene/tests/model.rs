@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use glam::{Vec3, Vec4Swizzles};
 use relief_io::gltf::{GltfFile, ImageSource, PrimitiveSpec, json};
-use relief_render::{RenderError, Renderer, RendererOptions, Technique};
+use relief_render::{Renderer, Technique};
 use relief_scene::{Model, Scene, SceneError, error_chain};
 use relief_tangent::shapes;
 
@@ -18,16 +18,7 @@ fn dir(name: &str) -> PathBuf {
     d
 }
 
-fn renderer(test: &str) -> Option<Renderer> {
-    match Renderer::new(&RendererOptions::default()) {
-        Ok(r) => Some(r),
-        Err(e @ RenderError::NoAdapter { .. }) => {
-            relief_testkit::skip(&format!("SKIPPED {test}: no graphics adapter ({e})"));
-            None
-        }
-        Err(e) => panic!("{test}: renderer creation failed: {e}"),
-    }
-}
+use relief_testkit::renderer;
 
 /// A unit quad in the XY plane facing +Z, moved along x.
 fn quad(dx: f32) -> relief_tangent::Mesh {

@@ -19,7 +19,7 @@ use glam::{Vec2, Vec3};
 use relief_io::gltf::json::accessor::ComponentType;
 use relief_io::gltf::{GltfFile, ImageSource, PrimitiveSpec, TextureTransform, json};
 use relief_render::twin::{srgb_decode, srgb_encode};
-use relief_render::{Lights, RenderError, Renderer, RendererOptions, RgbaImage};
+use relief_render::{Lights, Renderer, RgbaImage};
 use relief_scene::Model;
 use relief_tangent::shapes;
 
@@ -32,19 +32,7 @@ fn dir(name: &str) -> PathBuf {
     d
 }
 
-fn renderer(test: &str) -> Option<Renderer> {
-    match Renderer::new(&RendererOptions::default()) {
-        Ok(r) => {
-            eprintln!("{test}: rendering on {}", r.adapter_info().summary());
-            Some(r)
-        }
-        Err(e @ RenderError::NoAdapter { .. }) => {
-            relief_testkit::skip(&format!("SKIPPED {test}: no graphics adapter ({e})"));
-            None
-        }
-        Err(e) => panic!("{test}: renderer creation failed: {e}"),
-    }
-}
+use relief_testkit::renderer;
 
 /// relief-render's limits for lit goldens, which hold across lavapipe and llvmpipe-GL.
 const LIT: &[Check] = &[Check::Mean(0.01), Check::Percentile { percentile: 0.99, threshold: 0.15 }];

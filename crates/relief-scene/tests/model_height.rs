@@ -10,7 +10,7 @@ use relief_field::procedural::Bumps;
 use relief_field::{Edge, Surface};
 use relief_io::gltf::{GltfFile, ImageSource, PrimitiveSpec, json};
 use relief_normal::{Filter, NormalOptions, Threads};
-use relief_render::{Camera, Light, Lights, RenderError, Renderer, RendererOptions, RgbaImage, Technique};
+use relief_render::{Camera, Light, Lights, RgbaImage, Technique};
 use relief_scene::{Cache, HeightOverride, MaterialKey, Model, ModelHeight, Product, Recipe, SceneError, Shadows, StageBakers, error_chain};
 use relief_tangent::shapes;
 
@@ -21,16 +21,7 @@ fn dir(name: &str) -> PathBuf {
     d
 }
 
-fn renderer(test: &str) -> Option<Renderer> {
-    match Renderer::new(&RendererOptions::default()) {
-        Ok(r) => Some(r),
-        Err(e @ RenderError::NoAdapter { .. }) => {
-            relief_testkit::skip(&format!("SKIPPED {test}: no graphics adapter ({e})"));
-            None
-        }
-        Err(e) => panic!("{test}: renderer creation failed: {e}"),
-    }
-}
+use relief_testkit::renderer;
 
 /// A 16-bit grey height PNG (row 0 at v = 0, relief's convention; relief-io flips the file).
 fn write_height(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> f32) {

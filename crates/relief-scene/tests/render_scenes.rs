@@ -4,7 +4,6 @@
 
 use std::path::{Path, PathBuf};
 
-use relief_render::{RenderError, Renderer, RendererOptions};
 use relief_scene::render::prepare;
 use relief_scene::{Cache, Plan, Product, Purpose, Scene, StageBakers, execute};
 
@@ -12,16 +11,7 @@ fn scenes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
 }
 
-fn renderer(test: &str) -> Option<Renderer> {
-    match Renderer::new(&RendererOptions::default()) {
-        Ok(r) => Some(r),
-        Err(e @ RenderError::NoAdapter { .. }) => {
-            relief_testkit::skip(&format!("SKIPPED {test}: no graphics adapter ({e})"));
-            None
-        }
-        Err(e) => panic!("{test}: renderer creation failed: {e}"),
-    }
-}
+use relief_testkit::renderer;
 
 fn temp_cache(name: &str) -> Cache {
     let dir = std::env::temp_dir().join(format!("relief-scene-{name}-{}", std::process::id()));

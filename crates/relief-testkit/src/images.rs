@@ -1,7 +1,28 @@
 //! FLIP comparison and the height-coloured albedo.
 
 use relief_field::HeightField;
-use relief_render::{ColorMap, RgbaImage};
+use relief_render::{ColorMap, RenderError, Renderer, RendererOptions, RgbaImage};
+
+/// The default renderer for the test `test`, or `None` (after [`skip`](crate::skip)) when the
+/// machine has no graphics adapter: such a test is then skipped, not failed, except under
+/// [`REQUIRE_GPU`](crate::REQUIRE_GPU), where that is a failure. Says which adapter renders.
+///
+/// # Panics
+/// When the renderer cannot be made for any other reason.
+#[must_use]
+pub fn renderer(test: &str) -> Option<Renderer> {
+    match Renderer::new(&RendererOptions::default()) {
+        Ok(r) => {
+            eprintln!("{test}: rendering on {}", r.adapter_info().summary());
+            Some(r)
+        }
+        Err(e @ RenderError::NoAdapter { .. }) => {
+            crate::skip(&format!("SKIPPED {test}: no graphics adapter ({e})"));
+            None
+        }
+        Err(e) => panic!("{test}: renderer creation failed: {e}"),
+    }
+}
 
 /// Two pictures of different sizes cannot be compared pixel by pixel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]

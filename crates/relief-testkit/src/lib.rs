@@ -16,7 +16,7 @@
 mod images;
 
 #[cfg(feature = "images")]
-pub use images::{Flip, SizeMismatch, height_color, height_colors};
+pub use images::{Flip, SizeMismatch, height_color, height_colors, renderer};
 
 /// The environment variable that, set to `1`, turns every skip for a missing GPU adapter or Xvfb
 /// into a failure. `.ci/run` sets it.

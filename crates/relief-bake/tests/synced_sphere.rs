@@ -1,11 +1,12 @@
-//! The synced workflow on the renderer (relief-render, FLIP): a coarse 12 x 6 UV sphere and a
-//! fine 128 x 64 one, baked both ways.
+//! The synced workflow on the renderer (relief-render, FLIP): coarse 12 x 6 and 16 x 8 UV spheres
+//! and a fine 128 x 64 one, baked both ways.
 //!
 //! * A coarse sphere with smooth normals already has the fine sphere's normal at each of its
 //!   points (on a unit sphere the interpolated vertex normal at `p` is `p` itself), so the map
 //!   baked from the fine sphere is flat and changes nothing: what is left between the coarse and
-//!   the fine pictures is geometry (a pixel sees the coarse surface up to 7% of the radius deeper),
-//!   which no normal map changes. The figures are printed.
+//!   the fine pictures is geometry (a pixel sees the 12 x 6 surface up to 7% of the radius
+//!   deeper), which no normal map changes: FLIP 0.0107 across the equator at 12 x 6, under the
+//!   issue's 0.01 from 16 x 8 (held by the test). The figures are printed.
 //! * On one geometry the map does all the work: the faceted coarse sphere wearing the map baked
 //!   from the fine one renders like the smooth coarse sphere, and the smooth one wearing the map
 //!   baked from the faceted one renders like the faceted one: the renderer undoes the bake, per
@@ -21,24 +22,14 @@
 
 use glam::{Mat4, Vec3};
 use relief_bake::normals::{NormalBakeOptions, bake};
-use relief_render::{Camera, DrawMesh, Light, Lights, Material, Renderer, RendererOptions, RgbaImage, Scene};
+use relief_render::{Camera, DrawMesh, Light, Lights, Material, Renderer, RgbaImage, Scene};
 use relief_tangent::{Faces, Mesh, Method, SplitMesh, shapes, tangent_mesh};
 use relief_testkit::Flip;
 
 const SIZE: u32 = 128;
 
 fn renderer() -> Option<Renderer> {
-    match Renderer::new(&RendererOptions::default()) {
-        Ok(r) => {
-            eprintln!("synced sphere: rendering on {}", r.adapter_info().summary());
-            Some(r)
-        }
-        Err(e @ relief_render::RenderError::NoAdapter { .. }) => {
-            relief_testkit::skip(&format!("SKIPPED synced sphere: no graphics adapter ({e})"));
-            None
-        }
-        Err(e) => panic!("renderer creation failed: {e}"),
-    }
+    relief_testkit::renderer("synced sphere")
 }
 
 /// `mesh` with flat normals: every triangle its own three vertices with its face normal.
@@ -108,22 +99,33 @@ fn the_coarse_sphere_wearing_the_fine_spheres_map_renders_as_the_coarse_geometry
     let Some(r) = renderer() else { return };
     let tag = r.adapter_info().file_tag();
     let high = shapes::uv_sphere(128, 64);
-    let low = split(&shapes::uv_sphere(12, 6));
-    let baked = bake(&low, &high, &NormalBakeOptions::new(512, 256)).unwrap();
-    assert_eq!((baked.report.misses, baked.report.degenerate_frames), (0, 0), "{:?}", baked.report);
-    let off = baked.map.as_slice().iter().map(|n| (*n - Vec3::Z).length()).fold(0f32, f32::max);
-    assert!(off < 1e-5, "the map of a sphere onto a smooth sphere is flat, but a texel is {off} off");
-    let (fine, coarse) = (DrawMesh::from_tangent_mesh(&high).unwrap(), draw(&low));
-    let mapped = Material { normal_map: Some(baked.map), ..Material::default() };
-    for (name, eye) in views() {
-        let reference = render(&r, &fine, &Material::default(), eye);
-        let with_map = render(&r, &coarse, &mapped, eye);
-        let without = render(&r, &coarse, &Material::default(), eye);
-        let (f, g, same) = (flip(&reference, &with_map), flip(&reference, &without), flip(&without, &with_map));
-        eprintln!("synced sphere [{tag}] {name}: coarse + map vs fine sphere FLIP mean {f:.5}; coarse alone vs fine {g:.5}; coarse + map vs coarse alone {same:.5}");
-        // A flat map through the synced frame gives back the interpolated normal: the picture
-        // is the coarse sphere's own.
-        assert!(same < 1e-3, "[{tag}] {name}: the flat map changed the picture (FLIP {same})");
+    let fine = DrawMesh::from_tangent_mesh(&high).unwrap();
+    // 12 x 6 (72 quads) and 16 x 8 (128 quads): the coarser one's geometry alone is just above
+    // FLIP 0.01 from the fine sphere across the equator (0.0107 on lavapipe); 16 x 8 is the
+    // coarse sphere of the proof.
+    for (sectors, stacks, bound) in [(12, 6, None), (16, 8, Some(0.01))] {
+        let low = split(&shapes::uv_sphere(sectors, stacks));
+        let baked = bake(&low, &high, &NormalBakeOptions::new(512, 256)).unwrap();
+        assert_eq!((baked.report.misses, baked.report.degenerate_frames), (0, 0), "{:?}", baked.report);
+        let off = baked.map.as_slice().iter().map(|n| (*n - Vec3::Z).length()).fold(0f32, f32::max);
+        assert!(off < 1e-5, "the map of a sphere onto a smooth sphere is flat, but a texel is {off} off");
+        let coarse = draw(&low);
+        let mapped = Material { normal_map: Some(baked.map), ..Material::default() };
+        for (name, eye) in views() {
+            let reference = render(&r, &fine, &Material::default(), eye);
+            let with_map = render(&r, &coarse, &mapped, eye);
+            let without = render(&r, &coarse, &Material::default(), eye);
+            let (f, g, same) = (flip(&reference, &with_map), flip(&reference, &without), flip(&without, &with_map));
+            eprintln!(
+                "synced sphere [{tag}] {sectors}x{stacks} {name}: coarse + map vs fine sphere FLIP mean {f:.5}; coarse alone vs fine {g:.5}; coarse + map vs coarse alone {same:.5}"
+            );
+            // A flat map through the synced frame gives back the interpolated normal: the
+            // picture is the coarse sphere's own.
+            assert!(same < 1e-3, "[{tag}] {name}: the flat map changed the picture (FLIP {same})");
+            if let Some(b) = bound {
+                assert!(f < b, "[{tag}] {sectors}x{stacks} {name}: coarse + map vs fine sphere FLIP {f}");
+            }
+        }
     }
 }
 

@@ -63,9 +63,44 @@ pub fn bake_with_progress(
     HorizonMap { width: w, height: h, directions: options.directions, sin_alpha }
 }
 
+/// Direction `k` (`0..directions`) of [`bake_with_progress`]'s map alone, bit for bit: its
+/// `width * height` values of `sin(alpha_k)`, row-major, row 0 at `v = 0` (the map's
+/// `as_slice()[texel * directions + k]`).
+///
+/// A whole map holds every direction as `f32` (8.6 GB at 16384² with 8 directions); baking one
+/// direction at a time and packing it straight into its output (a texture channel, an
+/// ambient-occlusion sum) needs one direction's plane at a time.
+///
+/// # Errors
+/// [`HorizonError::NoSuchDirection`] for `k` at or past the direction count.
+pub fn bake_direction(surface: &Surface, options: &HorizonOptions, method: Method, k: u32) -> Result<Vec<f32>, HorizonError> {
+    let d = options.directions.count();
+    if k >= d {
+        return Err(HorizonError::NoSuchDirection { index: k, directions: d });
+    }
+    let (w, h) = surface.field.size();
+    let n = w as usize * h as usize;
+    // The direction's own geometry, stored as a map of one direction (stride 1, slot 0).
+    let dir = Dir { k: 0, d: 1, ..Dir::new(surface, options, k) };
+    Ok(match method {
+        Method::March => {
+            let mut plane = vec![0.0f32; n];
+            march_direction(surface, &dir, &mut plane);
+            plane
+        }
+        Method::Sweep => {
+            let out: Vec<AtomicU32> =
+                (0..n).into_par_iter().with_min_len(1 << 16).map(|_| AtomicU32::new(0)).collect();
+            sweep_direction(surface, &dir, &out);
+            out.into_iter().map(|a| f32::from_bits(a.into_inner())).collect()
+        }
+    })
+}
+
 /// One direction in texel space: the ray advances one texel along the major axis `a` per step
 /// and `m_step` texels across it (`|m_step| <= 1`).
 struct Dir {
+    /// Where this direction's values go: `out[texel * d + k]`.
     k: usize,
     d: usize,
     /// The major axis is x (columns).
@@ -598,5 +633,40 @@ mod tests {
         assert_eq!(d.direction(8), (-1.0, 0.0));
         let (c, s) = d.direction(1);
         assert!((c - 22.5f64.to_radians().cos()).abs() < 1e-15 && s > 0.38);
+    }
+
+    #[test]
+    fn one_direction_at_a_time_is_the_whole_maps_bit_for_bit() {
+        use relief_field::HeightField;
+        let field = HeightField::from_fn(11, 7, |i, j| ((i * 7 + j * 13 + i * j) % 17) as f32 / 17.0).unwrap();
+        for edge in [Edge::Clamp, Edge::Wrap, Edge::Mirror] {
+            let surface = Surface::new(field.clone(), 0.08, edge).unwrap();
+            for d in [Directions::Four, Directions::Eight, Directions::Sixteen] {
+                for options in [HorizonOptions::new(d), HorizonOptions::new(d).try_with_max_distance(0.3).unwrap()] {
+                    for method in [Method::Sweep, Method::March] {
+                        let map = bake(&surface, &options, method);
+                        let n = d.count() as usize;
+                        for k in 0..d.count() {
+                            let plane = bake_direction(&surface, &options, method, k).unwrap();
+                            let whole: Vec<u32> = map.as_slice().iter().skip(k as usize).step_by(n).map(|v| v.to_bits()).collect();
+                            let one: Vec<u32> = plane.iter().map(|v| v.to_bits()).collect();
+                            assert_eq!(one, whole, "{edge:?} {d:?} {options:?} {method:?} direction {k}");
+                        }
+                        assert_eq!(
+                            bake_direction(&surface, &options, method, d.count()),
+                            Err(HorizonError::NoSuchDirection { index: d.count(), directions: d.count() })
+                        );
+                    }
+                }
+            }
+        }
+        // A square wrapped field takes the diagonals' closed-cycle sweep.
+        let square = Surface::new(HeightField::from_fn(8, 8, |i, j| ((i * 5 + j * 3) % 7) as f32 / 7.0).unwrap(), 0.1, Edge::Wrap).unwrap();
+        let options = HorizonOptions::new(Directions::Eight);
+        let map = bake(&square, &options, Method::Sweep);
+        for k in 0..8 {
+            let plane = bake_direction(&square, &options, Method::Sweep, k).unwrap();
+            assert!(plane.iter().enumerate().all(|(t, v)| v.to_bits() == map.as_slice()[t * 8 + k as usize].to_bits()), "diagonal cycle {k}");
+        }
     }
 }

@@ -110,7 +110,7 @@
 mod bake;
 mod eval;
 
-pub use bake::{bake, bake_march, bake_sweep, bake_with_progress, march_rows};
+pub use bake::{bake, bake_direction, bake_march, bake_sweep, bake_with_progress, march_rows};
 pub use eval::{shadow, smoothstep};
 
 use relief_field::Edge;
@@ -151,6 +151,14 @@ pub enum HorizonError {
     NoSuchTexture {
         /// The index asked for.
         index: usize,
+        /// Directions of the map.
+        directions: u32,
+    },
+    /// A direction handed to [`bake_direction`] past the direction count.
+    #[error("direction {index} does not exist: the map has {directions} directions")]
+    NoSuchDirection {
+        /// The index asked for.
+        index: u32,
         /// Directions of the map.
         directions: u32,
     },

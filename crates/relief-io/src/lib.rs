@@ -42,7 +42,7 @@ mod raster;
 pub use atomic::{ensure_not_input, write_atomic};
 pub use raster::{
     Encoding, HeightChannel, HeightRange, HeightReadOptions, PngCompression, PngSamples, Raster, WriteOptions,
-    height_from_raster, read_height, read_raster, write_png_samples, write_raster, write_raster_with,
+    height_from_raster, read_height, read_raster, write_png_samples, write_png_samples_top_first, write_raster, write_raster_with,
 };
 
 /// Largest image relief will decode. A file over any limit is refused from its header, before its

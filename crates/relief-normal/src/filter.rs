@@ -153,14 +153,31 @@ pub fn normal_map_into(surface: &Surface, opts: &NormalOptions, map: &mut Normal
     map.width = w;
     map.height = h;
     map.normals.resize(w as usize * h as usize, Vec3::Z);
-    run(surface, opts, &mut map.normals, |gx, gy, out| {
-        // Zipped slices, so this vectorises (square roots and divisions four at a time, then
-        // the interleaved stores).
-        for ((o, &x), &y) in out.iter_mut().zip(gx).zip(gy) {
-            let t = 1.0 / (x * x + y * y + 1.0).sqrt();
-            *o = Vec3::new(x * t, y * t, t);
-        }
-    });
+    run(surface, opts, 0, &mut map.normals, emit_normals);
+}
+
+/// Rows `rows` of [`normal_map`]'s map, bit for bit, as a map of `rows.len()` rows (its row 0 is
+/// row `rows.start` of the whole): a strip, so that a map too large to hold as `Vec3`s (3 GiB at
+/// 16384²) can be filtered and encoded a strip at a time. Rows past the field's height are left
+/// out (an empty range, or one wholly past the end, gives a map of no rows: `width` x 0).
+#[must_use]
+pub fn normal_map_rows(surface: &Surface, opts: &NormalOptions, rows: std::ops::Range<u32>) -> NormalMap {
+    let (w, h) = surface.field.size();
+    let (start, end) = (rows.start.min(h), rows.end.min(h));
+    let n = end.saturating_sub(start);
+    let mut normals = zeroed_vec3s(w as usize * n as usize);
+    run(surface, opts, start as usize, &mut normals, emit_normals);
+    NormalMap { width: w, height: n, normals }
+}
+
+/// Negated slopes into unit normals, a row at a time.
+fn emit_normals(gx: &[f32], gy: &[f32], out: &mut [Vec3]) {
+    // Zipped slices, so this vectorises (square roots and divisions four at a time, then
+    // the interleaved stores).
+    for ((o, &x), &y) in out.iter_mut().zip(gx).zip(gy) {
+        let t = 1.0 / (x * x + y * y + 1.0).sqrt();
+        *o = Vec3::new(x * t, y * t, t);
+    }
 }
 
 /// The physical slopes `(dz/du, dz/dv)` of every texel, as [`normal_map`] estimates them
@@ -168,7 +185,7 @@ pub fn normal_map_into(surface: &Surface, opts: &NormalOptions, map: &mut Normal
 #[must_use]
 pub fn slopes(surface: &Surface, opts: &NormalOptions) -> Vec<Vec2> {
     let mut out = vec![Vec2::ZERO; surface.field.as_slice().len()];
-    run(surface, opts, &mut out, |gx, gy, out| {
+    run(surface, opts, 0, &mut out, |gx, gy, out| {
         for ((o, &x), &y) in out.iter_mut().zip(gx).zip(gy) {
             *o = Vec2::new(-x + 0.0, -y + 0.0);
         }
@@ -195,11 +212,16 @@ fn scale(surface: &Surface, depth: bool) -> Vec2 {
 
 /// Runs the filter over every row and turns each row's negated slopes into `T`s with
 /// `emit(gx, gy, out)` (`gx[i], gy[i] = (-d_x, -d_y)` of texel `i`, `out` the row of the output),
-/// written over `out` (one `T` per texel, row-major).
-fn run<T: Copy + Send>(surface: &Surface, opts: &NormalOptions, out: &mut [T], emit: impl Fn(&[f32], &[f32], &mut [T]) + Sync) {
+/// written over `out` (one `T` per texel, row-major), whose row 0 is row `first` of the field.
+fn run<T: Copy + Send>(surface: &Surface, opts: &NormalOptions, first: usize, out: &mut [T], emit: impl Fn(&[f32], &[f32], &mut [T]) + Sync) {
     let field = &surface.field;
-    let (w, h) = (field.width() as usize, field.height() as usize);
+    let w = field.width() as usize;
+    let h = out.len() / w;
     debug_assert_eq!(out.len(), w * h);
+    debug_assert!(first + h <= field.height() as usize);
+    if h == 0 {
+        return;
+    }
     let s = scale(surface, opts.depth);
     let edge = surface.edge;
     let filter = opts.filter;
@@ -207,7 +229,7 @@ fn run<T: Copy + Send>(surface: &Surface, opts: &NormalOptions, out: &mut [T], e
     let rows_per_task = (16_384 / w).clamp(1, h);
     let task = |scratch: &mut Scratch, (t, chunk): (usize, &mut [T])| {
         for (r, row) in chunk.chunks_exact_mut(w).enumerate() {
-            let j = t * rows_per_task + r;
+            let j = first + t * rows_per_task + r;
             if filter == Filter::Sobel5 {
                 filter_row::<2, T>(field, edge, j, SOBEL5, s, scratch, row, &emit);
             } else {

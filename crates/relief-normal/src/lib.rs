@@ -50,7 +50,7 @@ mod inverse;
 mod mip;
 
 pub use encode::{EncodedNormals, NormalEncoding, YConvention};
-pub use filter::{Filter, NormalOptions, Threads, normal_map, normal_map_into, normal_map_single, slopes};
+pub use filter::{Filter, NormalOptions, Threads, normal_map, normal_map_into, normal_map_rows, normal_map_single, slopes};
 pub use inverse::{Integrated, InverseOptions, height_from_normals};
 pub use mip::MipLevel;
 

@@ -436,3 +436,35 @@ fn integer_encodings_are_each_normal_quantised_in_order_across_chunks() {
         }
     }
 }
+
+#[test]
+fn strips_are_the_whole_maps_rows_bit_for_bit() {
+    // Odd sizes, strips that cut through the filter's reach at both borders, every filter, edge,
+    // depth flag and thread count.
+    for (w, h) in [(7u32, 9u32), (13, 5), (1, 4)] {
+        for edge in EDGES {
+            let surface = Surface::new(noise(w, h, w * 31 + h), 0.3, edge).unwrap();
+            for filter in Filter::ALL {
+                for depth in [false, true] {
+                    for threads in [Threads::Single, Threads::All] {
+                        let o = NormalOptions { filter, depth, threads };
+                        let whole = normal_map(&surface, &o);
+                        for step in [1u32, 2, 3, h] {
+                            let mut rows = Vec::new();
+                            for start in (0..h).step_by(step as usize) {
+                                let strip = normal_map_rows(&surface, &o, start..start + step);
+                                assert_eq!((strip.width(), strip.height()), (w, step.min(h - start)));
+                                rows.extend_from_slice(strip.as_slice());
+                            }
+                            let same = rows.len() == whole.as_slice().len()
+                                && rows.iter().zip(whole.as_slice()).all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits));
+                            assert!(same, "{w}x{h} {edge:?} {filter} depth {depth} {threads:?} strips of {step}");
+                        }
+                    }
+                }
+            }
+            let past = normal_map_rows(&surface, &NormalOptions::default(), h + 2..h + 5);
+            assert_eq!((past.width(), past.height(), past.as_slice().len()), (w, 0, 0));
+        }
+    }
+}

@@ -134,6 +134,43 @@ pub fn write_png_samples(
     samples: PngSamples<'_>,
     options: &WriteOptions,
 ) -> Result<(), IoError> {
+    let color = check_png_samples(path, width, height, channels, samples)?;
+    let row = width as usize * usize::from(channels);
+    // The file's rows, top (v = 1) first, as the encoder takes them.
+    let bytes: Vec<u8> = match samples {
+        PngSamples::U8(s) => s.rchunks_exact(row).flatten().copied().collect(),
+        // Native-endian words, as in `write_png`.
+        PngSamples::U16(s) => s.rchunks_exact(row).flatten().flat_map(|v| v.to_ne_bytes()).collect(),
+    };
+    encode_png(path, width, height, &bytes, color, options.png)
+}
+
+/// [`write_png_samples`] for samples already in the file's order (the top row, `v = 1`, first):
+/// the same file, with no flipped copy of the samples in between, so an image can be written
+/// from the one buffer it was built in (a 16384² RGBA8 texture is 1 GiB; the copy would double
+/// it).
+///
+/// # Errors
+/// As [`write_png_samples`].
+pub fn write_png_samples_top_first(
+    path: &Path,
+    width: u32,
+    height: u32,
+    channels: u8,
+    samples: PngSamples<'_>,
+    options: &WriteOptions,
+) -> Result<(), IoError> {
+    let color = check_png_samples(path, width, height, channels, samples)?;
+    let bytes: &[u8] = match samples {
+        PngSamples::U8(s) => s,
+        // Native-endian words, as the encoder takes them (it writes PNG's big-endian itself).
+        PngSamples::U16(s) => bytemuck::cast_slice(s),
+    };
+    encode_png(path, width, height, bytes, color, options.png)
+}
+
+/// Checks the sample count and the extension for the PNG writers; the encoder's colour type.
+fn check_png_samples(path: &Path, width: u32, height: u32, channels: u8, samples: PngSamples<'_>) -> Result<ExtendedColorType, IoError> {
     let n = shape_len(width, height, channels)?;
     let got = match samples {
         PngSamples::U8(s) => s.len(),
@@ -148,21 +185,11 @@ pub fn write_png_samples(
     if ext.as_deref() != Some("png") {
         return Err(IoError::UnknownExtension { path: path.to_path_buf() });
     }
-    let row = width as usize * usize::from(channels);
     let c = usize::from(channels) - 1;
-    // The file's rows, top (v = 1) first, as the encoder takes them.
-    let (bytes, color) = match samples {
-        PngSamples::U8(s) => {
-            let b: Vec<u8> = s.rchunks_exact(row).flatten().copied().collect();
-            (b, [ExtendedColorType::L8, ExtendedColorType::La8, ExtendedColorType::Rgb8, ExtendedColorType::Rgba8][c])
-        }
-        PngSamples::U16(s) => {
-            // Native-endian words, as in `write_png`.
-            let b: Vec<u8> = s.rchunks_exact(row).flatten().flat_map(|v| v.to_ne_bytes()).collect();
-            (b, [ExtendedColorType::L16, ExtendedColorType::La16, ExtendedColorType::Rgb16, ExtendedColorType::Rgba16][c])
-        }
-    };
-    encode_png(path, width, height, &bytes, color, options.png)
+    Ok(match samples {
+        PngSamples::U8(_) => [ExtendedColorType::L8, ExtendedColorType::La8, ExtendedColorType::Rgb8, ExtendedColorType::Rgba8][c],
+        PngSamples::U16(_) => [ExtendedColorType::L16, ExtendedColorType::La16, ExtendedColorType::Rgb16, ExtendedColorType::Rgba16][c],
+    })
 }
 
 fn encode_png(path: &Path, width: u32, height: u32, bytes: &[u8], color: ExtendedColorType, level: PngCompression) -> Result<(), IoError> {

@@ -10,7 +10,9 @@ mod encode;
 mod height;
 
 pub use decode::read_raster;
-pub use encode::{PngCompression, PngSamples, WriteOptions, write_png_samples, write_raster, write_raster_with};
+pub use encode::{
+    PngCompression, PngSamples, WriteOptions, write_png_samples, write_png_samples_top_first, write_raster, write_raster_with,
+};
 pub use height::{HeightChannel, HeightRange, HeightReadOptions, height_from_raster, read_height};
 
 #[cfg(test)]

@@ -233,6 +233,97 @@ fn write_encoded(path: &Path, map: &NormalMap, encoded: &Encoded, write: &relief
     .map_err(CliError::failed)
 }
 
+/// A PNG normal map's samples in the file's order (top row first, RGB), made by strips, and the
+/// time its filtering and its encoding took.
+struct PngStrips {
+    width: u32,
+    height: u32,
+    samples: StripSamples,
+    filter: f64,
+    encode: f64,
+}
+
+/// The samples of [`PngStrips`].
+enum StripSamples {
+    /// 8 bits.
+    U8(Vec<u8>),
+    /// 16 bits.
+    U16(Vec<u16>),
+}
+
+impl PngStrips {
+    /// Writes the file (atomically, as every relief-io writer).
+    fn write(&self, path: &Path, write: &relief_io::WriteOptions) -> CliResult {
+        let samples = match &self.samples {
+            StripSamples::U8(d) => relief_io::PngSamples::U8(d),
+            StripSamples::U16(d) => relief_io::PngSamples::U16(d),
+        };
+        relief_io::write_png_samples_top_first(path, self.width, self.height, 3, samples, write).map_err(CliError::failed)
+    }
+}
+
+/// Texels filtered per strip: a few MiB of normals, many rows for rayon to share out.
+const STRIP_TEXELS: usize = 1 << 20;
+
+/// The PNG file's samples of `surface`'s normal map (any PNG `format`), filtered and encoded a
+/// strip of rows at a time with [`relief_normal::normal_map_rows`]: sample for sample what
+/// [`encode_for_file`] gives for the whole map, rows in the file's order.
+fn png_by_strips(surface: &Surface, opts: &NormalOptions, format: FormatArg, y: YConvention) -> Result<PngStrips, CliError> {
+    let (w, h) = surface.field.size();
+    let enc = match format {
+        FormatArg::Png8 => NormalEncoding::Rgb8,
+        FormatArg::Rg8 => NormalEncoding::Rg8,
+        FormatArg::Png16 => NormalEncoding::Rgb16,
+        FormatArg::Rg16 => NormalEncoding::Rg16,
+        FormatArg::Exr => return Err(CliError::failed("an EXR normal map is not written by strips")),
+    };
+    let row = w as usize * 3;
+    let total = row * h as usize;
+    let mut samples = if matches!(enc, NormalEncoding::Rgb8 | NormalEncoding::Rg8) {
+        StripSamples::U8(vec![0; total])
+    } else {
+        StripSamples::U16(vec![0; total])
+    };
+    let rows = (STRIP_TEXELS / w as usize).clamp(1, h as usize) as u32;
+    let (mut filter, mut encode) = (0.0, 0.0);
+    for start in (0..h).step_by(rows as usize) {
+        let clock = std::time::Instant::now();
+        let strip = relief_normal::normal_map_rows(surface, opts, start..start + rows);
+        filter += clock.elapsed().as_secs_f64();
+        let clock = std::time::Instant::now();
+        // Field row j is the file's row h - 1 - j (the file's top is v = 1).
+        let file_row = |r: usize| (h - 1 - start) as usize - r;
+        match (strip.encode(enc, y), &mut samples) {
+            (relief_normal::EncodedNormals::U8 { channels, data }, StripSamples::U8(out)) => {
+                place_rows(&data, usize::from(channels), w as usize, out, file_row);
+            }
+            (relief_normal::EncodedNormals::U16 { channels, data }, StripSamples::U16(out)) => {
+                place_rows(&data, usize::from(channels), w as usize, out, file_row);
+            }
+            _ => return Err(CliError::failed("a normal encoding gave other samples than its format's")),
+        }
+        encode += clock.elapsed().as_secs_f64();
+    }
+    Ok(PngStrips { width: w, height: h, samples, filter, encode })
+}
+
+/// Copies a strip's encoded rows (`channels` = 2 or 3 per texel) into the RGB file rows
+/// `file_row(r)` of `out`; two-channel maps get blue 0, as [`encode_for_file`] writes them.
+fn place_rows<T: Copy + Default>(data: &[T], channels: usize, w: usize, out: &mut [T], file_row: impl Fn(usize) -> usize) {
+    for (r, src) in data.chunks_exact(w * channels).enumerate() {
+        let dst = &mut out[file_row(r) * w * 3..][..w * 3];
+        if channels == 3 {
+            dst.copy_from_slice(src);
+        } else {
+            for (d, s) in dst.chunks_exact_mut(3).zip(src.chunks_exact(channels)) {
+                d[0] = s[0];
+                d[1] = s[1];
+                d[2] = T::default();
+            }
+        }
+    }
+}
+
 /// Runs `relief normal`.
 pub fn run(args: Args) -> CliResult {
     let format = output_format(&args.output, args.format)?;
@@ -273,9 +364,29 @@ pub fn run(args: Args) -> CliResult {
         Some(pool) => pool.install(|| encode_for_file(m, format, y)),
         None => encode_for_file(m, format, y),
     };
-    let map = relief_normal::normal_map(&surface, &NormalOptions { filter, depth: args.depth, threads });
-    timings.step("filter", &mut clock);
+    let normal_opts = NormalOptions { filter, depth: args.depth, threads };
     let write = relief_io::WriteOptions { png: args.png_compression };
+    if args.mips.is_none() && format != FormatArg::Exr {
+        // PNG without mips: filtered and encoded a strip at a time into the file's samples, never
+        // holding the map as floats (3 GiB at 16384²); the same file as the whole map's.
+        let strips = match &one {
+            Some(pool) => pool.install(|| png_by_strips(&surface, &normal_opts, format, y)),
+            None => png_by_strips(&surface, &normal_opts, format, y),
+        }?;
+        drop(surface);
+        timings.0.push(("filter", strips.filter));
+        timings.0.push(("encode", strips.encode));
+        clock = std::time::Instant::now();
+        strips.write(&args.output, &write)?;
+        timings.step("write", &mut clock);
+        if args.timings {
+            eprintln!("{}", timings.line());
+        }
+        return Ok(());
+    }
+    let map = relief_normal::normal_map(&surface, &normal_opts);
+    drop(surface);
+    timings.step("filter", &mut clock);
 
     if let Some(dir) = &args.mips {
         std::fs::create_dir_all(dir).map_err(|e| CliError::file(dir, e))?;
@@ -303,4 +414,64 @@ pub fn run(args: Args) -> CliResult {
         eprintln!("{}", timings.line());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use relief_field::HeightField;
+
+    use super::*;
+
+    #[test]
+    fn strips_write_the_whole_maps_png_byte_for_byte() {
+        let dir = std::env::temp_dir().join(format!("relief-normal-strips-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (whole_path, strips_path) = (dir.join("whole.png"), dir.join("strips.png"));
+        // A small map is one strip (the placement across strips is the next test's): every PNG
+        // format, filter, edge, flag and compression level, compared as files.
+        let field = HeightField::from_fn(23, 17, |i, j| (((i * 7 + j * 11 + i * j) % 19) as f32 / 19.0).powi(2)).unwrap();
+        for edge in [Edge::Clamp, Edge::Wrap, Edge::Mirror] {
+            let surface = Surface::new(field.clone(), 0.05, edge).unwrap();
+            for format in [FormatArg::Png8, FormatArg::Png16, FormatArg::Rg8, FormatArg::Rg16] {
+                for filter in Filter::ALL {
+                    for (depth, y, threads) in [
+                        (false, YConvention::Up, Threads::All),
+                        (true, YConvention::Down, Threads::Single),
+                        (false, YConvention::Down, Threads::All),
+                    ] {
+                        let opts = NormalOptions { filter, depth, threads };
+                        for png in PngCompression::ALL {
+                            let write = relief_io::WriteOptions { png };
+                            let map = relief_normal::normal_map(&surface, &opts);
+                            write_encoded(&whole_path, &map, &encode_for_file(&map, format, y).unwrap(), &write).unwrap();
+                            png_by_strips(&surface, &opts, format, y).unwrap().write(&strips_path, &write).unwrap();
+                            assert_eq!(
+                                std::fs::read(&whole_path).unwrap(),
+                                std::fs::read(&strips_path).unwrap(),
+                                "{edge:?} {format:?} {filter} depth {depth} {y:?} {threads:?} {png:?}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        assert!(png_by_strips(&Surface::new(field, 0.05, Edge::Clamp).unwrap(), &NormalOptions::default(), FormatArg::Exr, YConvention::Up).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn rows_land_in_the_files_order_across_strips() {
+        // Several strips (one row each at this width): the row placement across strip borders.
+        let w = STRIP_TEXELS as u32;
+        let field = HeightField::from_fn(w, 3, |i, j| ((i % 5) as f32 * 0.1 + j as f32 * 0.2).min(1.0)).unwrap();
+        let surface = Surface::new(field, 0.01, Edge::Wrap).unwrap();
+        let opts = NormalOptions::default();
+        let strips = png_by_strips(&surface, &opts, FormatArg::Rg8, YConvention::Up).unwrap();
+        let map = relief_normal::normal_map(&surface, &opts);
+        let Encoded::Png8(whole) = encode_for_file(&map, FormatArg::Rg8, YConvention::Up).unwrap() else { panic!("8-bit") };
+        let StripSamples::U8(got) = strips.samples else { panic!("8-bit") };
+        let row = w as usize * 3;
+        let flipped: Vec<u8> = whole.rchunks_exact(row).flatten().copied().collect();
+        assert!(got == flipped, "the strips' rows are the whole map's, top row first");
+    }
 }

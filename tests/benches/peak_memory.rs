@@ -1,16 +1,24 @@
-//! Peak memory of relief's stages on large inputs, as `cargo xtask bench` reports it: a 16384²
-//! height map through `relief normal`'s steps, and a 5M-triangle mesh through MikkTSpace tangents
-//! (the library alone, and `relief tangents`' GLB read, tangents, write).
+//! Peak memory of relief's stages on large inputs, as `cargo xtask bench` reports it: the
+//! `relief normal` and `relief horizon` commands themselves on 16-bit height maps of 8192², 16384²
+//! and 32768² (the table #19 asks for), a 16384² height map through the whole-map library path
+//! (`normal_map`, then encode: what `relief normal` did before it filtered by strips), and a
+//! 5M-triangle mesh through MikkTSpace tangents (the library alone, and `relief tangents`' GLB
+//! read, tangents, write).
 //!
-//! Each case runs in a fresh child process (this binary again, with `RELIEF_PEAK_CASE` set), which
-//! prints its own `VmHWM` (peak resident set, from `/proc/self/status`) when the case is done: one
-//! case's allocations cannot hide another's, and the input files are written by the parent, so
-//! their making is not counted. The goal is to stay well under a 24 GiB machine.
+//! Each case runs in a fresh child process: the library cases in this binary again (with
+//! `RELIEF_PEAK_CASE` set), which prints its own `VmHWM` (peak resident set, from
+//! `/proc/self/status`) when the case is done; the command cases in the `relief` binary, whose
+//! peak resident set `wait4` reports. One case's allocations cannot hide another's, and the input
+//! files are written by the parent, so their making is not counted. The goal is to stay well
+//! under a 24 GiB machine.
 //!
-//! Sizes: `RELIEF_PEAK_SIZE` (height map side, default 16384) and `RELIEF_PEAK_TRIANGLES`
+//! The command cases need the release binary: `cargo build --release -p relief-cli` (or name one
+//! in `RELIEF_BIN`); without it they say so and measure nothing.
+//!
+//! Sizes: `RELIEF_PEAK_SIZES` (the command cases' height-map sides, default `8192,16384,32768`),
+//! `RELIEF_PEAK_SIZE` (the library case's side, default 16384) and `RELIEF_PEAK_TRIANGLES`
 //! (default 5 000 000). A filter argument runs only the cases whose name contains it. Linux only
-//! (procfs); elsewhere it says so and measures nothing. Horizon baking is not included: its
-//! 16384² bake takes hours on a 2-core machine (see relief-horizon's own bench).
+//! (procfs); elsewhere it says so and measures nothing.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -18,13 +26,16 @@ use std::time::Instant;
 
 use relief_field::{Edge, HeightField, Surface};
 use relief_io::gltf::{GltfFile, PrimitiveSpec, TangentOptions};
-use relief_io::{Encoding, HeightReadOptions, PngSamples, Raster};
+use relief_io::{HeightReadOptions, PngSamples};
 use relief_normal::{EncodedNormals, Filter, NormalEncoding, NormalOptions, Threads, YConvention};
 use relief_tangent::{Faces, Mesh, Method};
 
 const CASES: &[(&str, &str)] = &[
     ("baseline", "an empty case: the process's own start-up"),
-    ("normal-png16", "relief normal: 16-bit PNG height map -> Sobel 3 -> 8-bit normal PNG"),
+    ("normal-png16", "the whole-map library path: 16-bit PNG -> normal_map (Sobel 3) -> encode -> 8-bit PNG"),
+    ("relief-normal", "`relief normal h.png -o n.png`: Sobel 3, 8-bit RGB PNG, by strips"),
+    ("relief-horizon", "`relief horizon h.png -o hz`: 8 directions, sweep, two 8-bit RGBA PNGs, by direction"),
+    ("strips-32k", "relief normal's strip path, decode limits raised to 32768² (the command stops at 16384²)"),
     ("mikktspace", "relief-tangent MikkTSpace + vertex split on an in-memory grid mesh"),
     ("tangents-glb", "relief tangents: read GLB -> MikkTSpace -> write GLB"),
 ];
@@ -57,14 +68,56 @@ fn main() {
 
     println!("peak memory, one fresh process per case (VmHWM from /proc/self/status):");
     println!("{:<14} {:<34} {:>10} {:>9}  what", "case", "input", "peak RSS", "time");
+    let sizes: Vec<u32> = std::env::var("RELIEF_PEAK_SIZES")
+        .ok()
+        .map(|v| v.split(',').filter_map(|s| s.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![8192, 16384, 32768]);
+    let mut table: Vec<(&str, u32, String)> = Vec::new();
     for (name, what) in chosen {
+        if let Some(command) = name.strip_prefix("relief-") {
+            let Some(bin) = relief_bin() else {
+                println!("{name:<14} no relief binary: `cargo build --release -p relief-cli` (or set RELIEF_BIN); not measured");
+                continue;
+            };
+            for &n in &sizes {
+                let height = dir.join(format!("height-{n}.png"));
+                if !height.exists() {
+                    write_height_png(&height, n);
+                }
+                let cell = run_command(&bin, command, &height, &dir);
+                let input = format!("{n}x{n} 16-bit height map");
+                match &cell {
+                    Ok((kib, secs, steps)) => {
+                        println!("{name:<14} {input:<34} {:>6.0} MiB {secs:>7.1} s  {what}", *kib as f64 / 1024.0);
+                        if let Some(steps) = steps {
+                            println!("{:<14} steps: {steps}", "");
+                        }
+                    }
+                    Err(e) => println!("{name:<14} {input:<34} FAILED: {e}"),
+                }
+                table.push((command, n, match cell {
+                    Ok((kib, secs, _)) => format!("{:.0} MiB, {secs:.1} s", kib as f64 / 1024.0),
+                    // The decoders' default limit (16384²) refuses larger files from the header.
+                    Err(e) if e.contains("larger than allowed") => "refused (decode limit)".into(),
+                    Err(_) => "failed".into(),
+                }));
+            }
+            continue;
+        }
         let input = match *name {
             "normal-png16" => {
-                let p = dir.join("height.png");
+                let p = dir.join(format!("height-{side}.png"));
                 if !p.exists() {
                     write_height_png(&p, side);
                 }
                 format!("{side}x{side} height map")
+            }
+            "strips-32k" => {
+                let p = dir.join("height-32768.png");
+                if !p.exists() {
+                    write_height_png(&p, 32768);
+                }
+                "32768x32768 height map".to_string()
             }
             "tangents-glb" => {
                 let p = dir.join("grid.glb");
@@ -96,20 +149,97 @@ fn main() {
             _ => println!("{name:<14} {input:<34} FAILED ({}): {}", out.status, String::from_utf8_lossy(&out.stderr).trim()),
         }
     }
+    if !table.is_empty() {
+        println!();
+        println!("relief's commands on 16-bit height maps: peak resident set and wall time");
+        let mut header = format!("{:<16}", "command");
+        for n in &sizes {
+            header.push_str(&format!(" | {:>20}", format!("{n}²")));
+        }
+        println!("{header}");
+        for command in ["normal", "horizon"] {
+            let cells: Vec<&(&str, u32, String)> = table.iter().filter(|c| c.0 == command).collect();
+            if cells.is_empty() {
+                continue;
+            }
+            let mut line = format!("{:<16}", format!("relief {command}"));
+            for n in &sizes {
+                let cell = cells.iter().find(|c| c.1 == *n).map_or("-", |c| c.2.as_str());
+                line.push_str(&format!(" | {cell:>20}"));
+            }
+            println!("{line}");
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A smooth 16-bit height map of `side²`, written by relief-io.
+/// The release `relief` binary: `RELIEF_BIN`, or the one beside this bench's own folder
+/// (`target/release/relief` for `target/release/deps/peak_memory-*`).
+fn relief_bin() -> Option<PathBuf> {
+    if let Some(bin) = std::env::var_os("RELIEF_BIN") {
+        return Some(PathBuf::from(bin));
+    }
+    let exe = std::env::current_exe().ok()?;
+    let bin = exe.parent()?.parent()?.join(format!("relief{}", std::env::consts::EXE_SUFFIX));
+    bin.exists().then_some(bin)
+}
+
+/// Runs `relief normal` or `relief horizon` on `height` into `dir`: its peak resident set in KiB
+/// (from `wait4`), its wall time, and `relief normal --timings`' step line. The outputs are
+/// removed afterwards (a 32768² set is gigabytes).
+fn run_command(bin: &Path, command: &str, height: &Path, dir: &Path) -> Result<(u64, f64, Option<String>), String> {
+    let out = dir.join("out");
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+    let mut cmd = Command::new(bin);
+    match command {
+        "normal" => cmd.arg("normal").arg(height).arg("-o").arg(out.join("normal.png")).arg("--timings"),
+        _ => cmd.arg("horizon").arg(height).arg("-o").arg(out.join("hz")).args(["--directions", "8"]),
+    };
+    cmd.stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped());
+    let t = Instant::now();
+    let mut child = cmd.spawn().map_err(|e| format!("{}: {e}", bin.display()))?;
+    // Read stderr before waiting (a full pipe would block the child), then reap it with wait4,
+    // which alone reports the child's own peak resident set.
+    let mut err = String::new();
+    if let Some(mut pipe) = child.stderr.take() {
+        use std::io::Read;
+        let _ = pipe.read_to_string(&mut err);
+    }
+    let pid = child.id() as libc::pid_t;
+    let mut status: libc::c_int = 0;
+    // SAFETY: `rusage` is plain data that wait4 fills; `pid` is our own unreaped child (std's
+    // `Child` is never waited on after this, and dropping it does not wait or kill).
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let got = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    let secs = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&out);
+    if got != pid {
+        return Err(format!("wait4: {}", std::io::Error::last_os_error()));
+    }
+    if !(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0) {
+        return Err(format!("exit status {status}: {}", err.trim()));
+    }
+    // Linux reports ru_maxrss in KiB.
+    let steps = err.lines().find_map(|l| l.strip_prefix("relief normal: ")).map(String::from);
+    Ok((usage.ru_maxrss as u64, secs, steps))
+}
+
+/// A smooth 16-bit height map of `side²`, written by relief-io from its samples (2 GiB at
+/// 32768², not the 4 GiB of a float raster and its copies).
 fn write_height_png(path: &Path, side: u32) {
     let n = side as usize;
-    let data: Vec<f32> = (0..n * n)
-        .map(|k| {
-            let (x, y) = ((k % n) as f32 / n as f32, (k / n) as f32 / n as f32);
-            0.5 + 0.25 * (40.0 * x).sin() * (33.0 * y).cos()
-        })
-        .collect();
-    let raster = Raster::from_data(side, side, 1, data).expect("raster");
-    relief_io::write_raster(path, &raster, Encoding::U16).expect("write the height map");
+    // The same field as ever, `0.5 + 0.25 sin(40 x) cos(33 y)`, from a row and a column table.
+    let sx: Vec<f32> = (0..n).map(|i| (40.0 * (i as f32 / n as f32)).sin()).collect();
+    let cy: Vec<f32> = (0..n).map(|j| (33.0 * (j as f32 / n as f32)).cos()).collect();
+    let mut data = vec![0u16; n * n];
+    for (row, &c) in data.chunks_exact_mut(n).zip(&cy) {
+        for (v, &s) in row.iter_mut().zip(&sx) {
+            *v = ((0.5 + 0.25 * s * c).clamp(0.0, 1.0) * 65535.0).round() as u16;
+        }
+    }
+    let options = relief_io::WriteOptions::default();
+    relief_io::write_png_samples(path, side, side, 1, PngSamples::U16(&data), &options).expect("write the height map");
 }
 
 /// A wavy grid of `cells²` quads as `2 cells²` triangles, with normals and UVs.
@@ -139,6 +269,7 @@ fn grid(cells: u32) -> Mesh {
 fn child(case: &str) {
     let dir = PathBuf::from(std::env::var_os("RELIEF_PEAK_DIR").expect("RELIEF_PEAK_DIR"));
     let cells: u32 = std::env::var("RELIEF_PEAK_CELLS").ok().and_then(|v| v.parse().ok()).unwrap_or(1);
+    let side = env_or("RELIEF_PEAK_SIZE", 16384);
     let t = Instant::now();
     match case {
         "baseline" => {}
@@ -151,7 +282,7 @@ fn child(case: &str) {
                 steps.push((name, clock.elapsed().as_secs_f64()));
                 *clock = Instant::now();
             };
-            let field: HeightField = relief_io::read_height(&dir.join("height.png"), &HeightReadOptions::default()).expect("read");
+            let field: HeightField = relief_io::read_height(&dir.join(format!("height-{side}.png")), &HeightReadOptions::default()).expect("read");
             let surface = Surface::new(field, 0.02, Edge::Clamp).expect("surface");
             step("decode", &mut clock);
             let map = relief_normal::normal_map(&surface, &NormalOptions { filter: Filter::Sobel3, depth: false, threads: Threads::All });
@@ -165,6 +296,42 @@ fn child(case: &str) {
             let options = relief_io::WriteOptions::default();
             relief_io::write_png_samples(&dir.join("normal.png"), w, h, 3, PngSamples::U8(data), &options).expect("write");
             step("write", &mut clock);
+            let total: f64 = steps.iter().map(|s| s.1).sum();
+            let parts: Vec<String> =
+                steps.iter().map(|(n, t)| format!("{n} {t:.2} s ({:.0}%)", 100.0 * t / total)).collect();
+            println!("steps: {}", parts.join(", "));
+        }
+        "strips-32k" => {
+            // `relief normal`'s PNG path (Sobel 3, clamp, Y+, 8-bit) as the command runs it, with
+            // limits that let a 32768² file in.
+            let mut steps: Vec<(&str, f64)> = Vec::new();
+            let mut clock = Instant::now();
+            let limits = relief_io::Limits { max_width: 32768, max_height: 32768, max_bytes: 16 << 30 };
+            let read = HeightReadOptions { limits, ..Default::default() };
+            let field = relief_io::read_height(&dir.join("height-32768.png"), &read).expect("read");
+            let surface = Surface::new(field, 0.02, Edge::Clamp).expect("surface");
+            steps.push(("decode", clock.elapsed().as_secs_f64()));
+            clock = Instant::now();
+            let (w, h) = surface.field.size();
+            let opts = NormalOptions { filter: Filter::Sobel3, depth: false, threads: Threads::All };
+            let row = w as usize * 3;
+            let mut samples = vec![0u8; row * h as usize];
+            let rows = ((1usize << 20) / w as usize).max(1) as u32;
+            for start in (0..h).step_by(rows as usize) {
+                let strip = relief_normal::normal_map_rows(&surface, &opts, start..start + rows);
+                let EncodedNormals::U8 { data, .. } = strip.encode(NormalEncoding::Rgb8, YConvention::Up) else { panic!("8-bit") };
+                for (r, src) in data.chunks_exact(row).enumerate() {
+                    let file_row = (h - 1 - start) as usize - r;
+                    samples[file_row * row..][..row].copy_from_slice(src);
+                }
+            }
+            drop(surface);
+            steps.push(("filter+encode", clock.elapsed().as_secs_f64()));
+            clock = Instant::now();
+            let options = relief_io::WriteOptions::default();
+            relief_io::write_png_samples_top_first(&dir.join("normal.png"), w, h, 3, PngSamples::U8(&samples), &options).expect("write");
+            let _ = std::fs::remove_file(dir.join("normal.png"));
+            steps.push(("write", clock.elapsed().as_secs_f64()));
             let total: f64 = steps.iter().map(|s| s.1).sum();
             let parts: Vec<String> =
                 steps.iter().map(|(n, t)| format!("{n} {t:.2} s ({:.0}%)", 100.0 * t / total)).collect();

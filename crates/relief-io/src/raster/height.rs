@@ -72,6 +72,13 @@ pub struct HeightReadOptions {
 /// corner, as image viewers show them.
 pub fn read_height(path: &Path, opts: &HeightReadOptions) -> Result<HeightField, IoError> {
     let raster = read_raster(path, &opts.limits)?;
+    if raster.channels == 1 && opts.channel != HeightChannel::Alpha {
+        // A gray raster's samples are the heights as they are (every channel but alpha picks
+        // its one value): they become the field without a second buffer (4 GiB at 32768²).
+        raster.check()?;
+        let (w, h) = (raster.width, raster.height);
+        return heights_from_values(path, w, h, raster.data, opts);
+    }
     height_from_raster(path, &raster, opts)
 }
 
@@ -102,10 +109,16 @@ pub fn height_from_raster(path: &Path, raster: &Raster, opts: &HeightReadOptions
             return Err(IoError::MissingChannel { path: path.to_path_buf(), channel: opts.channel });
         }
     };
-    let w = raster.width as usize;
+    let data: Vec<f32> = raster.data.chunks_exact(c).map(&pick).collect();
+    heights_from_values(path, raster.width, raster.height, data, opts)
+}
+
+/// The checks and range rule of [`height_from_raster`] on the picked heights, row-major from the
+/// bottom row, into the field.
+fn heights_from_values(path: &Path, width: u32, height: u32, mut data: Vec<f32>, opts: &HeightReadOptions) -> Result<HeightField, IoError> {
+    let w = width as usize;
     let top_row = |k: usize| (k % w) as u32;
-    let file_y = |k: usize| raster.height - 1 - (k / w) as u32;
-    let mut data: Vec<f32> = raster.data.chunks_exact(c).map(&pick).collect();
+    let file_y = |k: usize| height - 1 - (k / w) as u32;
     for (k, &value) in data.iter().enumerate() {
         if !value.is_finite() {
             return Err(IoError::NotFinite { path: path.to_path_buf(), x: top_row(k), y: file_y(k), value });
@@ -131,8 +144,8 @@ pub fn height_from_raster(path: &Path, raster: &Raster, opts: &HeightReadOptions
         HeightRange::Normalize => {}
     }
     let field = match opts.range {
-        HeightRange::Normalize => HeightField::new_normalized(raster.width, raster.height, data)?,
-        _ => HeightField::new(raster.width, raster.height, data)?,
+        HeightRange::Normalize => HeightField::new_normalized(width, height, data)?,
+        _ => HeightField::new(width, height, data)?,
     };
     Ok(if opts.depth { field.to_inverted() } else { field })
 }

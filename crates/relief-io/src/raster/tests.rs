@@ -135,6 +135,35 @@ fn heights_channels_depth_and_ranges() {
 }
 
 #[test]
+fn gray_files_read_as_their_raster_reads() {
+    // read_height takes a gray raster's samples as the field directly; the general path picks
+    // them one by one: the same fields and the same errors, for every option.
+    let dir = TempDir::new("gray");
+    let png = dir.join("g.png");
+    write_raster(&png, &ramp(5, 3, 1), Encoding::U16).unwrap();
+    let exr = dir.join("g.exr");
+    write_raster(&exr, &Raster::from_data(3, 2, 1, vec![-0.5, 0.25, 1.0, 0.0, 2.0, 0.75]).unwrap(), Encoding::F32).unwrap();
+    let channels = [HeightChannel::Luminance, HeightChannel::Red, HeightChannel::Green, HeightChannel::Blue, HeightChannel::Alpha];
+    for path in [&png, &exr] {
+        for channel in channels {
+            for range in [HeightRange::Reject, HeightRange::Clamp, HeightRange::Normalize] {
+                for depth in [false, true] {
+                    let opts = HeightReadOptions { channel, range, depth, ..Default::default() };
+                    let direct = read_height(path, &opts);
+                    let picked = height_from_raster(path, &read_raster(path, &opts.limits).unwrap(), &opts);
+                    let what = format!("{} {channel:?} {range:?} {depth}", path.display());
+                    match (direct, picked) {
+                        (Ok(a), Ok(b)) => assert_eq!(a, b, "{what}"),
+                        (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "{what}"),
+                        (a, b) => panic!("{what}: {a:?} against {b:?}"),
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn nan_and_infinity_in_exr_are_refused() {
     let dir = TempDir::new("nan");
     // write_raster refuses non-finite values itself, so build the file with exr directly.

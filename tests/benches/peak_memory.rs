@@ -8,7 +8,8 @@
 //! Each case runs in a fresh child process: the library cases in this binary again (with
 //! `RELIEF_PEAK_CASE` set), which prints its own `VmHWM` (peak resident set, from
 //! `/proc/self/status`) when the case is done; the command cases in the `relief` binary, whose
-//! peak resident set `wait4` reports. One case's allocations cannot hide another's, and the input
+//! peak resident set `wait4` reports to a fresh process of this binary that starts it. One case's
+//! allocations cannot hide another's, and the input
 //! files are written by the parent, so their making is not counted. The goal is to stay well
 //! under a 24 GiB machine.
 //!
@@ -84,7 +85,7 @@ fn main() {
                 if !height.exists() {
                     write_height_png(&height, n);
                 }
-                let cell = run_command(&bin, command, &height, &dir);
+                let cell = measure_command(&bin, command, &height, &dir);
                 let input = format!("{n}x{n} 16-bit height map");
                 match &cell {
                     Ok((kib, secs, steps)) => {
@@ -184,6 +185,30 @@ fn relief_bin() -> Option<PathBuf> {
     bin.exists().then_some(bin)
 }
 
+/// [`run_command`] from a fresh process of this binary (`RELIEF_PEAK_CASE=command`): a child's
+/// peak resident set as `wait4` reports it starts from its parent's own high-water mark at the
+/// fork (Linux carries it over the fork and the exec), and this parent has written gigabytes of
+/// height maps; the fresh process has only its start-up's few MiB.
+fn measure_command(bin: &Path, command: &str, height: &Path, dir: &Path) -> Result<(u64, f64, Option<String>), String> {
+    let out = Command::new(std::env::current_exe().map_err(|e| e.to_string())?)
+        .env("RELIEF_PEAK_CASE", "command")
+        .env("RELIEF_BIN", bin)
+        .env("RELIEF_PEAK_COMMAND", command)
+        .env("RELIEF_PEAK_HEIGHT", height)
+        .env("RELIEF_PEAK_DIR", dir)
+        .output()
+        .map_err(|e| e.to_string())?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let field = |key: &str| text.lines().find_map(|l| l.strip_prefix(key)).map(str::trim).map(String::from);
+    if let Some(e) = field("error:") {
+        return Err(e);
+    }
+    match (field("peak_kib:").and_then(|k| k.parse().ok()), field("seconds:").and_then(|s| s.parse().ok())) {
+        (Some(kib), Some(secs)) => Ok((kib, secs, field("steps:"))),
+        _ => Err(format!("{}: {}", out.status, String::from_utf8_lossy(&out.stderr).trim())),
+    }
+}
+
 /// Runs `relief normal` or `relief horizon` on `height` into `dir`: its peak resident set in KiB
 /// (from `wait4`), its wall time, and `relief normal --timings`' step line. The outputs are
 /// removed afterwards (a 32768² set is gigabytes).
@@ -267,6 +292,22 @@ fn grid(cells: u32) -> Mesh {
 
 /// Runs one case and prints its peak resident set and time.
 fn child(case: &str) {
+    if case == "command" {
+        // The intermediate process of `measure_command`.
+        let var = |k: &str| std::env::var_os(k).map(PathBuf::from).unwrap_or_else(|| panic!("{k}"));
+        let command = std::env::var("RELIEF_PEAK_COMMAND").expect("RELIEF_PEAK_COMMAND");
+        match run_command(&var("RELIEF_BIN"), &command, &var("RELIEF_PEAK_HEIGHT"), &var("RELIEF_PEAK_DIR")) {
+            Ok((kib, secs, steps)) => {
+                println!("peak_kib: {kib}");
+                println!("seconds: {secs:.1}");
+                if let Some(steps) = steps {
+                    println!("steps: {steps}");
+                }
+            }
+            Err(e) => println!("error: {e}"),
+        }
+        return;
+    }
     let dir = PathBuf::from(std::env::var_os("RELIEF_PEAK_DIR").expect("RELIEF_PEAK_DIR"));
     let cells: u32 = std::env::var("RELIEF_PEAK_CELLS").ok().and_then(|v| v.parse().ok()).unwrap_or(1);
     let side = env_or("RELIEF_PEAK_SIZE", 16384);

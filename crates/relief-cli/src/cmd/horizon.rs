@@ -173,7 +173,13 @@ fn bake_and_write(
         };
         for c in 0..4 {
             let k = 4 * t as u32 + c;
-            let plane = relief_horizon::bake_direction(surface, options, method, k).map_err(CliError::failed)?;
+            let plane = relief_horizon::bake_direction(surface, options, method, k).map_err(|e| {
+                // Cannot happen (k < d), but a set is never left half written.
+                for done in &written {
+                    let _ = std::fs::remove_file(done);
+                }
+                CliError::failed(e)
+            })?;
             progress(k + 1, d);
             let range = files.range;
             let value = move |v: f32| match range {

@@ -7,10 +7,10 @@ use relief_tests::{metadata, project_root};
 
 /// (package, normal dependencies it may have). An engine team must be able to vendor each
 /// algorithm crate with nothing but glam and the field crate (rayon and thiserror are allowed: they
-/// add no I/O and no GPU).
+/// add no I/O and no GPU; so is libc for relief-normal on Linux, one `madvise` for huge pages).
 const ALGORITHM_CRATES: &[(&str, &[&str])] = &[
     ("relief-field", &["glam", "thiserror"]),
-    ("relief-normal", &["relief-field", "glam", "rayon", "thiserror"]),
+    ("relief-normal", &["relief-field", "glam", "rayon", "thiserror", "libc"]),
     ("relief-tangent", &["glam", "thiserror", "rayon"]),
     ("relief-parallax", &["relief-field", "glam", "thiserror", "rayon"]),
     ("relief-horizon", &["relief-field", "glam", "rayon", "thiserror"]),

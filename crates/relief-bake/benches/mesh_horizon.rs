@@ -35,17 +35,21 @@ fn table() {
     println!();
     println!("Bumpy UV sphere ({n}² waves, amplitude 0.03, radius 1/pi, two tiles around), flat tangent-plane");
     println!("bake vs mesh bake (relief-bake), against ray-traced shadows; 3000 samples per band:");
-    println!("| latitude  |  D | flat mean ° | flat p95 ° | flat mism. % | flat >2° % | mesh mean ° | mesh p95 ° | mesh mism. % | mesh >2° % |");
-    println!("|-----------|----|-------------|------------|--------------|------------|-------------|------------|--------------|------------|");
+    println!("(mesh: the traced horizon stored at each azimuth; fit 3: three horizons per interval, the stored values");
+    println!("their least-squares lerp, MeshHorizonOptions::azimuth_samples = 3)");
+    println!("| latitude  |  D | flat mean ° | flat p95 ° | flat mism. % | flat >2° % | mesh mean ° | mesh p95 ° | mesh mism. % | mesh >2° % | fit 3 mean ° | fit 3 >2° % |");
+    println!("|-----------|----|-------------|------------|--------------|------------|-------------|------------|--------------|------------|--------------|-------------|");
     for d in [Directions::Eight, Directions::Sixteen] {
         let flat = bake_sweep(&s, &HorizonOptions::new(d));
         let opts = MeshHorizonOptions { directions: d, scale: WorldScale::Fixed(1.0), ..MeshHorizonOptions::default() };
         let meshed = bake(&mesh, &s, &opts).unwrap().map;
+        let fitted = bake(&mesh, &s, &MeshHorizonOptions { azimuth_samples: 3, ..opts }).unwrap().map;
         for band in BANDS {
             let f = hcommon::validate::validate_sphere(&s, &flat, band, 3000, 9).score;
             let g = hcommon::validate::validate_sphere(&s, &meshed, band, 3000, 9).score;
+            let q = hcommon::validate::validate_sphere(&s, &fitted, band, 3000, 9).score;
             println!(
-                "| {:>3.0}..{:<3.0}° | {:>2} | {:>11.2} | {:>10.2} | {:>12.2} | {:>10.2} | {:>11.2} | {:>10.2} | {:>12.2} | {:>10.2} |",
+                "| {:>3.0}..{:<3.0}° | {:>2} | {:>11.2} | {:>10.2} | {:>12.2} | {:>10.2} | {:>11.2} | {:>10.2} | {:>12.2} | {:>10.2} | {:>12.2} | {:>11.2} |",
                 band.0,
                 band.1,
                 d.count(),
@@ -56,7 +60,9 @@ fn table() {
                 g.mean_err,
                 g.p95_err,
                 100.0 * g.mismatch,
-                100.0 * g.mismatch_outside_band
+                100.0 * g.mismatch_outside_band,
+                q.mean_err,
+                100.0 * q.mismatch_outside_band
             );
         }
     }

@@ -20,12 +20,41 @@ use relief_tangent::SplitMesh;
 use crate::atlas::{Atlas, AtlasOptions, AtlasReport};
 use crate::displaced::{BakeError, DisplacedMesh, WorldScale};
 
-/// The horizon map of `mesh` at the stored azimuths of `directions`.
+/// The horizon map of `mesh` at the stored azimuths of `directions`: the traced horizon at each
+/// stored azimuth exactly ([`bake_horizon_fitted`] with one sample per interval).
 ///
 /// # Errors
 /// [`BakeError::Horizon`] only if a value left `[-1, 1]` (it cannot: sines of searched angles).
 pub fn bake_horizon(mesh: &DisplacedMesh, directions: Directions) -> Result<HorizonMap, BakeError> {
-    let values = per_texel(mesh, directions.count(), |v| v.sin());
+    bake_horizon_fitted(mesh, directions, 1)
+}
+
+/// The horizon map of `mesh` whose lerp between stored azimuths (the shader's interpolation, see
+/// [`relief_horizon::shadow`]) best fits the horizon traced at `samples` evenly spaced azimuths in
+/// every interval (the stored azimuth itself among them), in the least-squares sense on
+/// `sin(alpha)`. With `samples = 1` (or 0) the stored values are the traced horizons themselves.
+///
+/// Why: where the mesh's UV layout is stretched (a UV sphere near its poles squeezes `u` by
+/// `cos(latitude)`), the field seen in the tangent frame is stretched too, and the horizon as a
+/// function of azimuth has narrow notches between the stored azimuths; the exact values at the
+/// nodes then lerp a wide ramp through each notch, wrong over the whole interval. The fitted
+/// values put the error where the notch is. Cost: `samples` times the horizon queries.
+///
+/// # Errors
+/// [`BakeError::Horizon`] only if a value left `[-1, 1]` (it cannot: fitted values are clamped).
+pub fn bake_horizon_fitted(mesh: &DisplacedMesh, directions: Directions, samples: u32) -> Result<HorizonMap, BakeError> {
+    let d = directions.count();
+    let s = samples.max(1);
+    let fit = LerpFit::new(d as usize, s as usize);
+    let values = per_texel(mesh, d, s, |dense, out| {
+        for v in dense.iter_mut() {
+            *v = v.sin();
+        }
+        fit.solve(dense, out);
+        for v in out.iter_mut() {
+            *v = v.clamp(-1.0, 1.0);
+        }
+    });
     HorizonMap::from_sin_alpha(mesh.width(), mesh.height(), directions, values)
         .map_err(BakeError::Horizon)
 }
@@ -35,7 +64,11 @@ pub fn bake_horizon(mesh: &DisplacedMesh, directions: Directions) -> Result<Hori
 #[must_use]
 pub fn bake_ao(mesh: &DisplacedMesh, azimuths: u32) -> Vec<f32> {
     let d = azimuths.max(1) as usize;
-    let s = per_texel(mesh, d as u32, |v| v.sin().max(0.0));
+    let s = per_texel(mesh, d as u32, 1, |dense, out| {
+        for (o, v) in out.iter_mut().zip(dense.iter()) {
+            *o = v.sin().clamp(0.0, 1.0);
+        }
+    });
     s.chunks_exact(d)
         .map(|s| {
             let sum: f32 = (0..d)
@@ -48,32 +81,106 @@ pub fn bake_ao(mesh: &DisplacedMesh, azimuths: u32) -> Vec<f32> {
         .collect()
 }
 
-/// `d` values per texel, `f(horizon)` at azimuths `2 pi k / d`, gutter texels copied from
-/// their sources, 0 where there is none.
-fn per_texel(mesh: &DisplacedMesh, d: u32, f: impl Fn(f32) -> f32 + Sync) -> Vec<f32> {
-    let (w, h) = (mesh.width() as usize, mesh.height() as usize);
-    let du = d as usize;
-    let azimuth = |k: u32| {
-        // The octants exact, as relief-horizon's directions are.
-        match Directions::try_from_count(d) {
-            Ok(dirs) => {
-                let (c, s) = dirs.direction(k);
-                (s as f32).atan2(c as f32)
-            }
-            Err(_) => std::f32::consts::TAU * k as f32 / d as f32,
+/// The least-squares fit of a periodic piecewise-linear function with `d` nodes to `s` evenly
+/// spaced samples per interval (sample `k s + m` at `t = m / s` of interval `k`): the normal
+/// equations `a c_k + b (c_(k-1) + c_(k+1)) = r_k` are circulant, so their inverse is one row `g`,
+/// computed once.
+struct LerpFit {
+    d: usize,
+    s: usize,
+    g: Vec<f64>,
+}
+
+impl LerpFit {
+    fn new(d: usize, s: usize) -> Self {
+        let (mut a, mut b) = (0.0f64, 0.0f64);
+        for m in 0..s {
+            let t = m as f64 / s as f64;
+            a += (1.0 - t) * (1.0 - t) + t * t;
+            b += t * (1.0 - t);
         }
-    };
-    let azimuths: Vec<f32> = (0..d).map(azimuth).collect();
-    let mut out = vec![0.0f32; w * h * du];
-    out.par_chunks_mut(w * du).enumerate().for_each(|(j, row)| {
-        for (i, texel) in row.chunks_exact_mut(du).enumerate() {
-            if mesh.horizons(j * w + i, &azimuths, texel) {
-                for v in texel.iter_mut() {
-                    *v = f(*v).clamp(-1.0, 1.0);
+        // The circulant matrix, dense (d is at most 16), inverted by Gauss-Jordan; `a > 2 b`, so
+        // it is strictly diagonally dominant and needs no pivoting.
+        let mut m = vec![0.0f64; d * d];
+        for k in 0..d {
+            m[k * d + k] += a;
+            m[k * d + (k + 1) % d] += b;
+            m[k * d + (k + d - 1) % d] += b;
+        }
+        let mut inv = vec![0.0f64; d * d];
+        for k in 0..d {
+            inv[k * d + k] = 1.0;
+        }
+        for p in 0..d {
+            let pivot = m[p * d + p];
+            for c in 0..d {
+                m[p * d + c] /= pivot;
+                inv[p * d + c] /= pivot;
+            }
+            for r in 0..d {
+                let f = m[r * d + p];
+                if r != p && f != 0.0 {
+                    for c in 0..d {
+                        m[r * d + c] -= f * m[p * d + c];
+                        inv[r * d + c] -= f * inv[p * d + c];
+                    }
                 }
             }
         }
-    });
+        Self { d, s, g: inv[..d].to_vec() }
+    }
+
+    /// The `d` node values from `d s` samples.
+    fn solve(&self, samples: &[f32], out: &mut [f32]) {
+        let (d, s) = (self.d, self.s);
+        if s == 1 {
+            out.copy_from_slice(&samples[..d]);
+            return;
+        }
+        let mut r = [0.0f64; 64];
+        for k in 0..d {
+            for m in 0..s {
+                let t = m as f64 / s as f64;
+                let y = f64::from(samples[k * s + m]);
+                r[k] += (1.0 - t) * y;
+                r[(k + 1) % d] += t * y;
+            }
+        }
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = (0..d).map(|j| self.g[(j + d - k) % d] * r[j]).sum::<f64>() as f32;
+        }
+    }
+}
+
+/// `d` values per texel from the horizons at `d s` azimuths (`2 pi i / (d s)`, the stored ones
+/// exactly as relief-horizon's directions are), reduced by `reduce(dense, texel)`; gutter texels
+/// copied from their sources, 0 where there is none.
+fn per_texel(mesh: &DisplacedMesh, d: u32, s: u32, reduce: impl Fn(&mut [f32], &mut [f32]) + Sync) -> Vec<f32> {
+    let (w, h) = (mesh.width() as usize, mesh.height() as usize);
+    let du = d as usize;
+    let dense = du * s as usize;
+    let azimuth = |i: usize| {
+        // The stored octants exact, as relief-horizon's directions are.
+        match Directions::try_from_count(d) {
+            Ok(dirs) if i.is_multiple_of(s as usize) => {
+                let (c, s) = dirs.direction((i / s as usize) as u32);
+                (s as f32).atan2(c as f32)
+            }
+            _ => std::f32::consts::TAU * i as f32 / dense as f32,
+        }
+    };
+    let azimuths: Vec<f32> = (0..dense).map(azimuth).collect();
+    let mut out = vec![0.0f32; w * h * du];
+    out.par_chunks_mut(w * du).enumerate().for_each_init(
+        || vec![0.0f32; dense],
+        |buf, (j, row)| {
+            for (i, texel) in row.chunks_exact_mut(du).enumerate() {
+                if mesh.horizons(j * w + i, &azimuths, buf) {
+                    reduce(buf, texel);
+                }
+            }
+        },
+    );
     for j in 0..h {
         for i in 0..w {
             if let Some(src) = mesh.source(i as u32, j as u32) {
@@ -98,6 +205,14 @@ pub struct MeshHorizonOptions {
     pub gutter: u32,
     /// Also an AO map from this many azimuths.
     pub ao_azimuths: Option<u32>,
+    /// Horizons traced per interval between stored azimuths, fitted by
+    /// [`bake_horizon_fitted`]; 1 stores the traced horizons themselves.
+    pub azimuth_samples: u32,
+}
+
+impl MeshHorizonOptions {
+    /// The default of [`azimuth_samples`](Self::azimuth_samples).
+    pub const DEFAULT_AZIMUTH_SAMPLES: u32 = 1;
 }
 
 impl Default for MeshHorizonOptions {
@@ -107,6 +222,7 @@ impl Default for MeshHorizonOptions {
             scale: WorldScale::PerMesh,
             gutter: AtlasOptions::DEFAULT_GUTTER,
             ao_azimuths: None,
+            azimuth_samples: Self::DEFAULT_AZIMUTH_SAMPLES,
         }
     }
 }
@@ -149,7 +265,7 @@ pub fn bake(
     )
     .map_err(BakeError::Atlas)?;
     let displaced = DisplacedMesh::new(mesh, surface, &atlas, options.scale)?;
-    let map = bake_horizon(&displaced, options.directions)?;
+    let map = bake_horizon_fitted(&displaced, options.directions, options.azimuth_samples)?;
     let ao = options.ao_azimuths.map(|n| bake_ao(&displaced, n));
     Ok(MeshHorizon {
         map,
@@ -159,4 +275,56 @@ pub fn bake(
         rays: displaced.rays(),
         scale_range: displaced.scale_range(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LerpFit;
+
+    /// The shader's lerp of node values `c` at azimuth parameter `x` in `[0, d)`.
+    fn lerp(c: &[f32], x: f64) -> f64 {
+        let d = c.len();
+        let (k, t) = (x.floor() as usize % d, x - x.floor());
+        f64::from(c[k]) * (1.0 - t) + f64::from(c[(k + 1) % d]) * t
+    }
+
+    #[test]
+    fn one_sample_per_interval_keeps_the_samples() {
+        let fit = LerpFit::new(8, 1);
+        let y: Vec<f32> = (0..8).map(|k| (k as f32 * 0.7).sin()).collect();
+        let mut c = [0.0f32; 8];
+        fit.solve(&y, &mut c);
+        assert_eq!(c.to_vec(), y);
+    }
+
+    #[test]
+    fn a_piecewise_linear_horizon_is_fitted_exactly() {
+        for (d, s) in [(4usize, 3usize), (8, 2), (8, 4), (16, 3)] {
+            let nodes: Vec<f32> = (0..d).map(|k| 0.3 * ((k * 7 % 5) as f32) - 0.4).collect();
+            let y: Vec<f32> = (0..d * s).map(|i| lerp(&nodes, i as f64 / s as f64) as f32).collect();
+            let mut c = vec![0.0f32; d];
+            LerpFit::new(d, s).solve(&y, &mut c);
+            for (a, b) in c.iter().zip(&nodes) {
+                assert!((a - b).abs() < 1e-5, "d {d} s {s}: {c:?} vs {nodes:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_narrow_notch_costs_less_fitted_than_sampled() {
+        // High everywhere but a notch 1/10 of an interval wide at a stored azimuth: the pole
+        // texels of a UV sphere look like this.
+        let (d, s) = (8usize, 4usize);
+        let truth = |x: f64| if (x - 2.0).abs() < 0.05 { 0.0 } else { 0.6 };
+        let y: Vec<f32> = (0..d * s).map(|i| truth(i as f64 / s as f64) as f32).collect();
+        let exact: Vec<f32> = (0..d).map(|k| truth(k as f64) as f32).collect();
+        let mut fitted = vec![0.0f32; d];
+        LerpFit::new(d, s).solve(&y, &mut fitted);
+        let err = |c: &[f32]| {
+            let n = 8000;
+            (0..n).map(|i| (lerp(c, i as f64 * d as f64 / n as f64) - truth(i as f64 * d as f64 / n as f64)).abs()).sum::<f64>() / n as f64
+        };
+        let (e_exact, e_fit) = (err(&exact), err(&fitted));
+        assert!(e_fit < 0.6 * e_exact, "fitted {e_fit} vs exact nodes {e_exact}");
+    }
 }

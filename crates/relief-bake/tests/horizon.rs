@@ -145,6 +145,15 @@ fn sphere_is_exact_at_the_stored_azimuths_and_within_the_goal_by_latitude() {
         polar.mean_err <= 0.6 && polar.mismatch_outside_band < 0.01,
         "{polar:?}"
     );
+    // Three horizons per interval, the stored values their least-squares lerp: better in every
+    // band, and most where the horizon turns fastest (the poles).
+    let fitted = bake(&mesh, &surface, &MeshHorizonOptions { azimuth_samples: 3, ..opts }).unwrap();
+    for band in [(0.0, 45.0), (70.0, 90.0)] {
+        let exact = hcommon::validate::validate_sphere(&surface, &baked.map, band, 400, 9).score;
+        let fit = hcommon::validate::validate_sphere(&surface, &fitted.map, band, 400, 9).score;
+        assert!(fit.mean_err < 0.85 * exact.mean_err, "{band:?}: fitted {fit:?} vs exact {exact:?}");
+        assert!(fit.mismatch_outside_band <= exact.mismatch_outside_band, "{band:?}: {fit:?} vs {exact:?}");
+    }
 }
 
 #[test]

@@ -117,6 +117,8 @@ fn bad_meshes_and_flags_fail_in_one_line() {
         (vec![os("--mesh"), missing.as_os_str()], 1),
         (vec![os("--mesh"), os("sphere"), os("--max-distance"), os("0.1")], 2),
         (vec![os("--world-scale"), os("2")], 2),
+        (vec![os("--azimuth-samples"), os("3")], 2),
+        (vec![os("--mesh"), os("sphere"), os("--azimuth-samples"), os("0")], 2),
         (vec![os("--mesh"), os("sphere"), os("--world-scale"), os("-1")], 2),
     ] {
         let out = run(&extra);
@@ -127,4 +129,34 @@ fn bad_meshes_and_flags_fail_in_one_line() {
         }
     }
     assert!(!d.join("hz_0.png").exists());
+}
+
+#[test]
+fn azimuth_samples_fit_the_stored_values() {
+    let d = dir("fit");
+    let height = d.join("h.png");
+    bumps(&height);
+    let bake = |samples: &str| {
+        let prefix = d.join(format!("s{samples}"));
+        let out = relief(&[
+            os("horizon"),
+            height.as_os_str(),
+            os("--mesh"),
+            os("sphere"),
+            os("-o"),
+            prefix.as_os_str(),
+            os("--amplitude"),
+            os("0.05"),
+            os("--format"),
+            os("exr"),
+            os("--azimuth-samples"),
+            os(samples),
+        ]);
+        assert!(out.status.success(), "{samples}: {}", String::from_utf8_lossy(&out.stderr));
+        (0..2).flat_map(|t| read(&d.join(format!("s{samples}_{t}.exr"))).data).collect::<Vec<f32>>()
+    };
+    let (exact, fitted) = (bake("1"), bake("3"));
+    assert!(fitted.iter().all(|v| v.is_finite() && (-1.0..=1.0).contains(v)));
+    let changed = exact.iter().zip(&fitted).filter(|(a, b)| (*a - *b).abs() > 1e-4).count();
+    assert!(changed > exact.len() / 10, "the fit moves the stored values: {changed} of {}", exact.len());
 }

@@ -137,11 +137,39 @@ fn zeroed_vec3s(n: usize) -> Vec<Vec3> {
         drop(std::mem::ManuallyDrop::into_inner(floats));
         return vec![Vec3::ZERO; n];
     }
+    advise_huge_pages(&floats);
     let ptr = floats.as_ptr().cast_mut().cast::<Vec3>();
     // SAFETY: the allocation holds 3n f32 = n Vec3 (glam's Vec3 is three f32, `repr(C)`, size 12
     // and align 4, checked above), every bit pattern of zeroes is a valid Vec3, and the layout
     // (12n bytes, align 4) is the one the allocation was made with, so the Vec may free it.
     unsafe { Vec::from_raw_parts(ptr, n, n) }
+}
+
+/// Asks Linux to back `buf`'s untouched pages with 2 MiB pages. A fresh 4096² map is 200 MB: in
+/// 4 KiB pages that is 49,152 page faults, which made `normal_map` 2-3x slower than
+/// [`normal_map_into`] with a reused buffer; in huge pages it is under a hundred, each zeroed by
+/// the kernel in one go. Only the 2 MiB-aligned interior is advised (the advice covers whole
+/// pages of the allocation, never memory beside it); it changes no contents, and where
+/// transparent huge pages are off, or on other systems, it is a no-op and the map is the same.
+fn advise_huge_pages(buf: &[f32]) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let start = buf.as_ptr() as usize;
+        let end = start + std::mem::size_of_val(buf);
+        let (first, last) = (start.next_multiple_of(HUGE), end / HUGE * HUGE);
+        if last > first {
+            // SAFETY: [first, last) lies inside `buf`'s allocation, which this thread owns;
+            // MADV_HUGEPAGE only changes how its not yet faulted pages are backed, never what they
+            // hold, so no Rust-visible memory changes. A refusal (EINVAL where THP is compiled
+            // out) leaves the small pages: the result is ignored on purpose.
+            unsafe {
+                libc::madvise(first as *mut libc::c_void, last - first, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = buf;
 }
 
 /// [`normal_map`] written into `map`, reusing its buffer: no allocation (and none of the page

@@ -72,6 +72,11 @@ pub struct Args {
     /// area over its UV area), `island` (the same per UV island) or a number.
     #[arg(long, value_parser = crate::cmd::mesh_horizon::world_scale_arg, default_value = "mesh", requires = "mesh")]
     pub world_scale: relief_bake::WorldScale,
+    /// With --mesh: horizons traced per interval between stored azimuths, the stored values
+    /// fitted to them (least squares of the shader's lerp); 1 stores the traced horizons. Costs
+    /// N times the rays; 3 helps where the UV layout is stretched (a UV sphere's poles).
+    #[arg(long, value_name = "N", default_value_t = relief_bake::horizon::MeshHorizonOptions::DEFAULT_AZIMUTH_SAMPLES, value_parser = clap::value_parser!(u32).range(1..=16), requires = "mesh")]
+    pub azimuth_samples: u32,
 }
 
 /// `PREFIX_t.ext`.
@@ -302,7 +307,7 @@ pub fn run(args: Args) -> CliResult {
     let files = Files { textures: &outputs, ao: args.ao.as_deref(), encoding, range };
     match &mesh {
         Some(m) => {
-            let baked = crate::cmd::mesh_horizon::bake(m, &surface, directions, args.world_scale, args.ao.is_some())?;
+            let baked = crate::cmd::mesh_horizon::bake(m, &surface, directions, args.world_scale, args.azimuth_samples, args.ao.is_some())?;
             if let Some(b) = &bar {
                 b.finish_and_clear();
             }

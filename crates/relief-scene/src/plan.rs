@@ -194,6 +194,8 @@ pub enum Recipe {
         mesh: MeshSource,
         /// The material's UV scale, applied to the mesh's UVs.
         uv_scale: f32,
+        /// Horizons traced per interval between stored azimuths (0 or 1: the traced ones stored).
+        azimuth_samples: u32,
         /// The mesh's identity in the cache key: its primitive's name or its files' contents.
         mesh_key: Key,
     },
@@ -466,8 +468,12 @@ impl Builder<'_> {
                     h.f32("max_distance", *d);
                 }
             }
-            Recipe::MeshHorizonMaps { directions, uv_scale, mesh_key, .. } => {
+            Recipe::MeshHorizonMaps { directions, uv_scale, mesh_key, azimuth_samples, .. } => {
                 h.u64("directions", (*directions).into()).key("mesh", *mesh_key).f32("uv_scale", *uv_scale);
+                // Only a fit changes the bake: the keys of exact bakes stay what they were.
+                if *azimuth_samples > 1 {
+                    h.u64("azimuth_samples", (*azimuth_samples).into());
+                }
             }
             _ => {}
         }
@@ -575,7 +581,8 @@ impl Plan {
                         // Baked on the mesh, which searches the whole mesh (no distance limit).
                         let mesh = scene.mesh.clone();
                         let (uv_scale, mesh_key) = (m.uv_scale, mesh_key(&mesh)?);
-                        let recipe = Recipe::MeshHorizonMaps { height: hi, amplitude, edge, directions, mesh, uv_scale, mesh_key };
+                        let azimuth_samples = scene.options.azimuth_samples;
+                        let recipe = Recipe::MeshHorizonMaps { height: hi, amplitude, edge, directions, mesh, uv_scale, mesh_key, azimuth_samples };
                         (recipe, "horizon shadows, baked on the mesh")
                     } else {
                         (Recipe::HorizonMaps { height: hi, amplitude, edge, directions, max_distance }, "horizon shadows")

@@ -65,3 +65,40 @@ fn a_sphere_scene_runs_the_mesh_bake() {
     let again = execute(&plan, &cache, &StageBakers, &mut |_, _| {}).unwrap();
     assert_eq!(again.products[at], baked.products[at]);
 }
+
+#[test]
+fn azimuth_samples_fit_the_mesh_bake_under_their_own_key() {
+    let d = dir("fit");
+    let cache = Cache::new(d.join("cache"));
+    let with = |extra: &str| {
+        let text = format!(
+            "[mesh]\nprimitive = \"sphere\"\n[material]\namplitude = 0.03\n[material.procedural]\nsize = 16\n\
+             bricks = {{ columns = 2, rows = 4 }}\n[technique]\nname = \"normal\"\n[shadows]\nkind = \"horizon\"\n{extra}"
+        );
+        Scene::from_toml(&text, &d.join("scene.toml"))
+    };
+    let plan = |s: &Scene| Plan::new(s, &cache, Purpose::Render).unwrap();
+    let (exact, one, three) = (with("").unwrap(), with("azimuth_samples = 1\n").unwrap(), with("azimuth_samples = 3\n").unwrap());
+    assert_eq!(three.options.azimuth_samples, 3);
+    let (pe, p1, p3) = (plan(&exact), plan(&one), plan(&three));
+    // 1 is the exact bake (same key); a fit is another product.
+    assert_eq!(horizon_bake(&pe).key, horizon_bake(&p1).key);
+    assert_ne!(horizon_bake(&pe).key, horizon_bake(&p3).key);
+    let map = |p: &Plan| {
+        let baked = execute(p, &cache, &StageBakers, &mut |_, _| {}).unwrap();
+        let at = p.bakes.iter().position(|b| matches!(b.product, Product::HorizonMaps { .. })).unwrap();
+        let ProductData::HorizonMap(m) = &baked.products[at] else { panic!("not a horizon map") };
+        m.as_slice().to_vec()
+    };
+    let (a, b) = (map(&pe), map(&p3));
+    assert!(b.iter().all(|v| v.is_finite() && (-1.0..=1.0).contains(v)));
+    assert!(a.iter().zip(&b).any(|(x, y)| (x - y).abs() > 1e-4), "the fit moves stored values");
+    for (bad, says) in [("azimuth_samples = 0\n", "1 to 16"), ("azimuth_samples = 17\n", "1 to 16")] {
+        let e = with(bad).unwrap_err().to_string();
+        assert!(e.contains(says), "{e}");
+    }
+    let text = "[mesh]\nprimitive = \"sphere\"\n[material]\namplitude = 0.03\n[material.procedural]\nsize = 16\n\
+                bricks = { columns = 2, rows = 4 }\n[technique]\nname = \"normal\"\n[shadows]\nkind = \"parallax\"\nazimuth_samples = 3\n";
+    let e = Scene::from_toml(text, &d.join("scene.toml")).unwrap_err().to_string();
+    assert!(e.contains("kind = \"horizon\""), "{e}");
+}

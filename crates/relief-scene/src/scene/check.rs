@@ -295,6 +295,15 @@ fn check_options(
             let formats: Vec<(&str, HorizonFormat)> = HorizonFormat::ALL.iter().map(|f| (f.name(), *f)).collect();
             o.horizon_format = choice(src, f, "shadows.format", &formats)?;
         }
+        if let Some(a) = &raw.azimuth_samples {
+            if !horizon {
+                return Err(src.invalid(&a.span(), "`shadows.azimuth_samples` fits the horizon maps baked on a mesh (kind = \"horizon\")"));
+            }
+            if !(1..=16).contains(a.get_ref()) {
+                return Err(src.invalid(&a.span(), format!("shadows.azimuth_samples must be 1 to 16, got {}", a.get_ref())));
+            }
+            o.azimuth_samples = *a.get_ref();
+        }
     }
     Ok(o)
 }

@@ -66,6 +66,10 @@ pub struct RenderOptions {
     pub parallax_shadows: bool,
     /// How horizon maps are stored on the GPU.
     pub horizon_format: relief_render::HorizonFormat,
+    /// Horizons traced per interval between stored azimuths when the horizon maps are baked on a
+    /// mesh, the stored values fitted to them (relief-bake's `azimuth_samples`); 0 and 1 store
+    /// the traced horizons. A plane's flat bake is exact at its azimuths and takes no fit.
+    pub azimuth_samples: u32,
 }
 
 /// A built-in mesh.

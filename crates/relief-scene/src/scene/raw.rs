@@ -143,6 +143,7 @@ pub(super) struct RawShadows {
     pub(super) max_distance: Option<S<f32>>,
     pub(super) parallax: Option<S<bool>>,
     pub(super) format: Option<S<String>>,
+    pub(super) azimuth_samples: Option<S<u32>>,
 }
 
 #[derive(Debug, Deserialize)]

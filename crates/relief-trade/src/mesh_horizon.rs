@@ -35,6 +35,8 @@ pub struct MeshHorizonRow {
     pub flat: HorizonScore,
     /// The mesh bake's score.
     pub mesh: HorizonScore,
+    /// The mesh bake fitted to three horizons per interval (`azimuth_samples = 3`).
+    pub fitted: HorizonScore,
 }
 
 /// The study.
@@ -46,8 +48,9 @@ pub struct MeshHorizonStudy {
     pub samples: usize,
     /// Rows.
     pub rows: Vec<MeshHorizonRow>,
-    /// Bake times (flat sweep, mesh bake) per direction count, milliseconds, both threads.
-    pub times_ms: Vec<(u32, f64, f64)>,
+    /// Bake times (flat sweep, mesh bake, fitted mesh bake) per direction count, milliseconds,
+    /// both threads.
+    pub times_ms: Vec<(u32, f64, f64, f64)>,
 }
 
 /// Runs it: the trade study's rocks at its horizon size on the unit-equator sphere.
@@ -69,11 +72,14 @@ pub fn measure(cfg: &Config) -> MeshHorizonStudy {
         let opts = MeshHorizonOptions { directions: d, scale: WorldScale::Fixed(1.0), ..MeshHorizonOptions::default() };
         let Ok(meshed) = bake_on_mesh(&base, &surface, &opts) else { continue };
         let t2 = Instant::now();
-        out.times_ms.push((d.count(), (t1 - t0).as_secs_f64() * 1e3, (t2 - t1).as_secs_f64() * 1e3));
+        let Ok(fitted) = bake_on_mesh(&base, &surface, &MeshHorizonOptions { azimuth_samples: 3, ..opts }) else { continue };
+        let t3 = Instant::now();
+        let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+        out.times_ms.push((d.count(), ms(t0, t1), ms(t1, t2), ms(t2, t3)));
         for (k, &band) in BANDS.iter().enumerate() {
             let samples = truth.samples_between_latitudes(band, cfg.horizon_samples, &mut SplitMix64::new(cfg.seed ^ k as u64));
             let sc = |map: &HorizonMap| score(&samples, |i, j| map.sin_alpha(i, j), |v, l| shadow(v, l, 0.0) == 1.0);
-            out.rows.push(MeshHorizonRow { directions: d.count(), band, flat: sc(&flat), mesh: sc(&meshed.map) });
+            out.rows.push(MeshHorizonRow { directions: d.count(), band, flat: sc(&flat), mesh: sc(&meshed.map), fitted: sc(&fitted.map) });
         }
     }
     out
@@ -87,8 +93,10 @@ pub fn write(md: &mut Markdown, study: &MeshHorizonStudy) {
          unit of length at the equator). *flat*: relief-horizon's sweep, which assumes the texture lies on a plane; *mesh*: \
          relief-bake's bake on the mesh displaced along its normals (a {0}^2-texel base sphere, one vertex per texel). Both \
          scored by relief-truth against the analytically displaced sphere: true horizons by bisection on shadow rays, and \
-         the lit/shadowed verdict of one shadow ray; {1} samples per band. Mean and p95 error in degrees; *wrong* is the \
-         share of wrong verdicts, *wrong >2°* among lights more than 2° from the true horizon.",
+         the lit/shadowed verdict of one shadow ray; {1} samples per band. *fit 3*: the mesh bake with three horizons \
+         traced per interval between stored azimuths and the stored values their least-squares lerp (the shader's \
+         interpolation). Mean and p95 error in degrees; *wrong* is the share of wrong verdicts, *wrong >2°* among lights \
+         more than 2° from the true horizon.",
         study.size, study.samples
     ));
     let rows: Vec<Vec<String>> = study
@@ -102,14 +110,15 @@ pub fn write(md: &mut Markdown, study: &MeshHorizonStudy) {
                 format!("{:.2}% / {:.2}%", 100.0 * r.flat.mismatch, 100.0 * r.flat.mismatch_outside_band),
                 format!("{} / {}", sig(r.mesh.mean_err, 3), sig(r.mesh.p95_err, 3)),
                 format!("{:.2}% / {:.2}%", 100.0 * r.mesh.mismatch, 100.0 * r.mesh.mismatch_outside_band),
+                format!("{} / {:.2}%", sig(r.fitted.mean_err, 3), 100.0 * r.fitted.mismatch_outside_band),
             ]
         })
         .collect();
-    md.table(&["latitude", "D", "flat mean / p95 °", "flat wrong / wrong >2°", "mesh mean / p95 °", "mesh wrong / wrong >2°"], &rows);
+    md.table(&["latitude", "D", "flat mean / p95 °", "flat wrong / wrong >2°", "mesh mean / p95 °", "mesh wrong / wrong >2°", "fit 3 mean ° / wrong >2°"], &rows);
     let times: Vec<String> = study
         .times_ms
         .iter()
-        .map(|(d, f, m)| format!("D = {d}: flat sweep {} ms, mesh bake {} ms", sig(*f, 3), sig(*m, 3)))
+        .map(|(d, f, m, q)| format!("D = {d}: flat sweep {} ms, mesh bake {} ms, fitted {} ms", sig(*f, 3), sig(*m, 3), sig(*q, 3)))
         .collect();
     md.para(&format!("Bake times, one run, all threads: {}.", times.join("; ")));
 }
@@ -127,6 +136,7 @@ mod tests {
         for r in &s.rows {
             eprintln!("{:?}: flat {:.2} deg, mesh {:.2} deg", r.band, r.flat.mean_err, r.mesh.mean_err);
             assert!(r.mesh.mean_err < r.flat.mean_err, "{r:?}");
+            assert!(r.fitted.mean_err <= r.mesh.mean_err * 1.05, "{r:?}");
         }
         assert!(s.rows[0].mesh.mean_err * 4.0 < s.rows[0].flat.mean_err, "{:?}", s.rows[0]);
     }

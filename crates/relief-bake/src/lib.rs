@@ -14,7 +14,9 @@
 //!   resolution island by island, and the horizon search on it (a climb of any-hit rays on
 //!   relief-truth's watertight `Scene`).
 //! * [`horizon`]: mesh-exact horizon maps in relief-horizon's `HorizonMap` (the renderer reads
-//!   them unchanged) and ambient occlusion from the same queries.
+//!   them unchanged) and ambient occlusion from the same queries; optionally the stored values
+//!   fitted to several horizons per interval between azimuths (`azimuth_samples`), for layouts
+//!   stretched enough that the horizon turns faster than the stored azimuths follow.
 //! * [`normals`]: normal maps baked from a detailed mesh onto a low-poly one's atlas, in the low
 //!   mesh's MikkTSpace frame with the exact inverse of the renderer's transform.
 //!

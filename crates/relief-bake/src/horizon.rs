@@ -26,13 +26,15 @@ use crate::displaced::{BakeError, DisplacedMesh, WorldScale};
 /// # Errors
 /// [`BakeError::Horizon`] only if a value left `[-1, 1]` (it cannot: sines of searched angles).
 pub fn bake_horizon(mesh: &DisplacedMesh, directions: Directions) -> Result<HorizonMap, BakeError> {
-    bake_horizon_fitted(mesh, directions, 1)
+    bake_horizon_fitted(mesh, directions, 1, None)
 }
 
 /// The horizon map of `mesh` whose lerp between stored azimuths (the shader's interpolation, see
 /// [`relief_horizon::shadow`]) best fits the horizon traced at `samples` evenly spaced azimuths in
 /// every interval (the stored azimuth itself among them), in the least-squares sense on
 /// `sin(alpha)`. With `samples = 1` (or 0) the stored values are the traced horizons themselves.
+/// `max_distance` limits the search as [`DisplacedMesh::horizons_within`] does (`None`: the
+/// whole mesh).
 ///
 /// Why: where the mesh's UV layout is stretched (a UV sphere near its poles squeezes `u` by
 /// `cos(latitude)`), the field seen in the tangent frame is stretched too, and the horizon as a
@@ -42,11 +44,16 @@ pub fn bake_horizon(mesh: &DisplacedMesh, directions: Directions) -> Result<Hori
 ///
 /// # Errors
 /// [`BakeError::Horizon`] only if a value left `[-1, 1]` (it cannot: fitted values are clamped).
-pub fn bake_horizon_fitted(mesh: &DisplacedMesh, directions: Directions, samples: u32) -> Result<HorizonMap, BakeError> {
+pub fn bake_horizon_fitted(
+    mesh: &DisplacedMesh,
+    directions: Directions,
+    samples: u32,
+    max_distance: Option<f32>,
+) -> Result<HorizonMap, BakeError> {
     let d = directions.count();
     let s = samples.max(1);
     let fit = LerpFit::new(d as usize, s as usize);
-    let values = per_texel(mesh, d, s, |dense, out| {
+    let values = per_texel(mesh, d, s, max_distance, |dense, out| {
         for v in dense.iter_mut() {
             *v = v.sin();
         }
@@ -63,8 +70,15 @@ pub fn bake_horizon_fitted(mesh: &DisplacedMesh, directions: Directions, samples
 /// horizons at `azimuths` evenly spaced azimuths (at least 1; 16 is a good default).
 #[must_use]
 pub fn bake_ao(mesh: &DisplacedMesh, azimuths: u32) -> Vec<f32> {
+    bake_ao_within(mesh, azimuths, None)
+}
+
+/// [`bake_ao`] from horizons searched within `max_distance` (UV units, see
+/// [`DisplacedMesh::horizons_within`]).
+#[must_use]
+pub fn bake_ao_within(mesh: &DisplacedMesh, azimuths: u32, max_distance: Option<f32>) -> Vec<f32> {
     let d = azimuths.max(1) as usize;
-    let s = per_texel(mesh, d as u32, 1, |dense, out| {
+    let s = per_texel(mesh, d as u32, 1, max_distance, |dense, out| {
         for (o, v) in out.iter_mut().zip(dense.iter()) {
             *o = v.sin().clamp(0.0, 1.0);
         }
@@ -155,7 +169,13 @@ impl LerpFit {
 /// `d` values per texel from the horizons at `d s` azimuths (`2 pi i / (d s)`, the stored ones
 /// exactly as relief-horizon's directions are), reduced by `reduce(dense, texel)`; gutter texels
 /// copied from their sources, 0 where there is none.
-fn per_texel(mesh: &DisplacedMesh, d: u32, s: u32, reduce: impl Fn(&mut [f32], &mut [f32]) + Sync) -> Vec<f32> {
+fn per_texel(
+    mesh: &DisplacedMesh,
+    d: u32,
+    s: u32,
+    max_distance: Option<f32>,
+    reduce: impl Fn(&mut [f32], &mut [f32]) + Sync,
+) -> Vec<f32> {
     let (w, h) = (mesh.width() as usize, mesh.height() as usize);
     let du = d as usize;
     let dense = du * s as usize;
@@ -175,7 +195,7 @@ fn per_texel(mesh: &DisplacedMesh, d: u32, s: u32, reduce: impl Fn(&mut [f32], &
         || vec![0.0f32; dense],
         |buf, (j, row)| {
             for (i, texel) in row.chunks_exact_mut(du).enumerate() {
-                if mesh.horizons(j * w + i, &azimuths, buf) {
+                if mesh.horizons_within(j * w + i, &azimuths, max_distance, buf) {
                     reduce(buf, texel);
                 }
             }
@@ -208,6 +228,10 @@ pub struct MeshHorizonOptions {
     /// Horizons traced per interval between stored azimuths, fitted by
     /// [`bake_horizon_fitted`]; 1 stores the traced horizons themselves.
     pub azimuth_samples: u32,
+    /// Look for occluders only this far away (UV units, horizontal, turned into world units by
+    /// the texel's island scale: see [`DisplacedMesh::horizons_within`]); `None` searches the
+    /// whole mesh. On a plane spanning the texture this is relief-horizon's `max_distance`.
+    pub max_distance: Option<f32>,
 }
 
 impl MeshHorizonOptions {
@@ -223,6 +247,7 @@ impl Default for MeshHorizonOptions {
             gutter: AtlasOptions::DEFAULT_GUTTER,
             ao_azimuths: None,
             azimuth_samples: Self::DEFAULT_AZIMUTH_SAMPLES,
+            max_distance: None,
         }
     }
 }
@@ -248,12 +273,18 @@ pub struct MeshHorizon {
 /// and (if asked) the AO map.
 ///
 /// # Errors
+/// [`BakeError::MaxDistance`] for a `max_distance` that is not finite and above 0,
 /// [`BakeError::Atlas`] for a mesh the atlas refuses, or the errors of [`DisplacedMesh::new`].
 pub fn bake(
     mesh: &SplitMesh,
     surface: &Surface,
     options: &MeshHorizonOptions,
 ) -> Result<MeshHorizon, BakeError> {
+    if let Some(t) = options.max_distance {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(BakeError::MaxDistance(t));
+        }
+    }
     let (w, h) = surface.field.size();
     let atlas = Atlas::new(
         mesh,
@@ -265,8 +296,8 @@ pub fn bake(
     )
     .map_err(BakeError::Atlas)?;
     let displaced = DisplacedMesh::new(mesh, surface, &atlas, options.scale)?;
-    let map = bake_horizon_fitted(&displaced, options.directions, options.azimuth_samples)?;
-    let ao = options.ao_azimuths.map(|n| bake_ao(&displaced, n));
+    let map = bake_horizon_fitted(&displaced, options.directions, options.azimuth_samples, options.max_distance)?;
+    let ao = options.ao_azimuths.map(|n| bake_ao_within(&displaced, n, options.max_distance));
     Ok(MeshHorizon {
         map,
         ao,

@@ -11,13 +11,15 @@ use relief_truth::horizon::{HIGHEST_DEG, LOWEST_DEG};
 use super::{DisplacedMesh, MAX_WALK, NONE};
 
 /// The plane of one azimuth through the receiver `o` (normal `m = d x n`), and the elevations
-/// seen from `o` in the `(d, n)` frame.
+/// seen from `o` in the `(d, n)` frame; only points within `reach` of `o` along `d` (the
+/// horizontal distance in the tangent plane) count.
 struct Cut<'a> {
     mesh: &'a Triangulation,
     o: DVec3,
     m: DVec3,
     d: DVec3,
     n: DVec3,
+    reach: f64,
 }
 
 impl Cut<'_> {
@@ -32,12 +34,38 @@ impl Cut<'_> {
         self.at(v).dot(self.m) >= 0.0
     }
 
+    /// Where the edge `v w` (its ends on opposite sides) crosses the plane, relative to `o`.
+    fn crossing(&self, v: u32, w: u32) -> DVec3 {
+        let (p, q) = (self.at(v), self.at(w));
+        let (sp, sq) = (p.dot(self.m), q.dot(self.m));
+        p + (q - p) * (sp / (sp - sq))
+    }
+
+    /// Whether the crossing of edge `v w` lies within the reach.
+    fn within(&self, v: u32, w: u32) -> bool {
+        self.reach == f64::INFINITY || self.crossing(v, w).dot(self.d) <= self.reach
+    }
+
+    /// The elevation (unwrapped about `e`) of the point of the cut's piece from edge `a b`'s
+    /// crossing (within the reach) to edge `x y`'s (beyond it) at the reach itself.
+    fn at_reach(&self, a: u32, b: u32, x: u32, y: u32, e: f64) -> f64 {
+        let (p, q) = (self.crossing(a, b), self.crossing(x, y));
+        let (dp, dq) = (p.dot(self.d), q.dot(self.d));
+        let t = if dq > dp { ((self.reach - dp) / (dq - dp)).clamp(0.0, 1.0) } else { 0.0 };
+        let r = p + (q - p) * t;
+        let mut delta = r.dot(self.n).atan2(r.dot(self.d)) - e;
+        if delta > PI {
+            delta -= TAU;
+        } else if delta <= -PI {
+            delta += TAU;
+        }
+        e + delta
+    }
+
     /// The elevation of the point where the edge `v w` (its ends on opposite sides) crosses the
     /// plane, unwrapped into `(e - pi, e + pi]`.
     fn elevation(&self, v: u32, w: u32, e: f64) -> f64 {
-        let (p, q) = (self.at(v), self.at(w));
-        let (sp, sq) = (p.dot(self.m), q.dot(self.m));
-        let x = p + (q - p) * (sp / (sp - sq));
+        let x = self.crossing(v, w);
         let mut delta = x.dot(self.n).atan2(x.dot(self.d)) - e;
         if delta > PI {
             delta -= TAU;
@@ -49,20 +77,23 @@ impl Cut<'_> {
 }
 
 impl DisplacedMesh {
-    /// The horizon (radians) from `o` (receiver vertex `v`) along `d`, normal `n`; the ray at
-    /// the search's ceiling is cast first when `zenith` says to.
-    pub(super) fn climb(&self, o: Vec3, d: Vec3, n: Vec3, v: u32, zenith: bool) -> f32 {
+    /// The horizon (radians) from `o` (receiver vertex `v`) along `d`, normal `n`, over the
+    /// surface within `reach` (world units, horizontal: along `d`; infinite for the whole mesh);
+    /// the ray at the search's ceiling is cast first when `zenith` says to.
+    pub(super) fn climb(&self, o: Vec3, d: Vec3, n: Vec3, v: u32, zenith: bool, reach: f32) -> f32 {
         const STEP: f32 = 2e-6;
         let (lowest, highest) = (LOWEST_DEG.to_radians(), HIGHEST_DEG.to_radians());
         let (dd, nd) = (d.as_dvec3(), n.as_dvec3());
-        let cut = Cut { mesh: self.scene.mesh(), o: o.as_dvec3(), m: dd.cross(nd), d: dd, n: nd };
+        let cut = Cut { mesh: self.scene.mesh(), o: o.as_dvec3(), m: dd.cross(nd), d: dd, n: nd, reach: f64::from(reach) };
+        // A ray at elevation `e` leaves the reach at `reach / cos(e)`.
+        let tmax = |e: f32| if reach == f32::INFINITY { f32::INFINITY } else { reach / e.cos().max(1e-6) };
         // Straight up first, as relief-truth's bisection does: where something blocks the sky
         // around the normal (the far side of a torus's hole, a deep pit) the horizon is at its
         // ceiling, even where lower rays escape beneath the blocker.
         if zenith {
             let (sh, ch) = highest.sin_cos();
             self.rays.fetch_add(1, Ordering::Relaxed);
-            if self.scene.occluded(o, d * ch + n * sh, f32::INFINITY) {
+            if self.scene.occluded(o, d * ch + n * sh, tmax(highest)) {
                 return highest;
             }
         }
@@ -79,12 +110,12 @@ impl DisplacedMesh {
         let result = loop {
             if rays >= 64 {
                 // Far more ridges than a climb meets: finish by bisection.
-                break self.bisect(o, d, n, e, highest, &mut rays);
+                break self.bisect(o, d, n, e, highest, &mut rays, &tmax);
             }
             let (se, ce) = e.sin_cos();
             rays += 1;
             // Any blocking triangle will do: the walk finds the top of its ridge.
-            let Some(hit) = self.scene.any_hit(o, d * ce + n * se, f32::INFINITY) else {
+            let Some(hit) = self.scene.any_hit(o, d * ce + n * se, tmax(e)) else {
                 break e;
             };
             let next = (self.walk(&cut, hit, f64::from(e)) as f32).max(e) + STEP;
@@ -107,7 +138,7 @@ impl DisplacedMesh {
         let mut up: Option<(usize, f64)> = None;
         for k in 0..3 {
             let (a, b) = (tri[k], tri[(k + 1) % 3]);
-            if cut.side(a) != cut.side(b) {
+            if cut.side(a) != cut.side(b) && cut.within(a, b) {
                 let x = cut.elevation(a, b, e);
                 if up.is_none_or(|u| x > u.1) {
                     up = Some((k, x));
@@ -138,7 +169,7 @@ impl DisplacedMesh {
             }
             let (p, q) = (cut.at(a), cut.at(b));
             let (sp, sq) = (p.dot(cut.m), q.dot(cut.m));
-            if (p + (q - p) * (sp / (sp - sq)) - pv).dot(cut.d) <= 0.0 {
+            if (p + (q - p) * (sp / (sp - sq)) - pv).dot(cut.d) <= 0.0 || !cut.within(a, b) {
                 continue;
             }
             return Some(self.walk_on(cut, t, edge, cut.elevation(a, b, e), e));
@@ -170,6 +201,12 @@ impl DisplacedMesh {
             if cut.side(x) == cut.side(y) {
                 break;
             }
+            if !cut.within(x, y) {
+                // The piece leaves the reach inside this triangle: its last point within is
+                // where it crosses the reach.
+                best = best.max(cut.at_reach(a, b, x, y, e));
+                break;
+            }
             let here = cut.elevation(x, y, e);
             if here < best {
                 break;
@@ -182,20 +219,22 @@ impl DisplacedMesh {
         best
     }
 
-    /// The horizon between `lo` (blocked) and `hi` by bisection on shadow rays.
-    fn bisect(&self, o: Vec3, d: Vec3, n: Vec3, mut lo: f32, mut hi: f32, rays: &mut u64) -> f32 {
+    /// The horizon between `lo` (blocked) and `hi` by bisection on shadow rays, each as long as
+    /// `tmax` of its elevation allows.
+    #[allow(clippy::too_many_arguments)]
+    fn bisect(&self, o: Vec3, d: Vec3, n: Vec3, mut lo: f32, mut hi: f32, rays: &mut u64, tmax: &dyn Fn(f32) -> f32) -> f32 {
         let dir = |e: f32| {
             let (se, ce) = e.sin_cos();
             d * ce + n * se
         };
         *rays += 1;
-        if self.scene.occluded(o, dir(hi), f32::INFINITY) {
+        if self.scene.occluded(o, dir(hi), tmax(hi)) {
             return hi;
         }
         for _ in 0..22 {
             let mid = 0.5 * (lo + hi);
             *rays += 1;
-            if self.scene.occluded(o, dir(mid), f32::INFINITY) {
+            if self.scene.occluded(o, dir(mid), tmax(mid)) {
                 lo = mid;
             } else {
                 hi = mid;

@@ -90,6 +90,9 @@ pub enum BakeError {
     /// A fixed world scale that is not finite or not above 0.
     #[error("world scale {0} is not a finite number above 0")]
     BadScale(f32),
+    /// A search distance that is not finite or not above 0.
+    #[error("max distance {0} is not a finite number above 0")]
+    MaxDistance(f32),
     /// The displaced surface could not be traced.
     #[error("the displaced mesh cannot be traced")]
     Trace(#[source] TruthError),
@@ -108,8 +111,9 @@ pub enum BakeError {
 /// for horizon queries from the atlas's texels (see the module docs).
 pub struct DisplacedMesh {
     scene: Scene,
-    /// Per atlas texel (covered ones only): the ray origin and the frame `(t, b, n)`.
-    receivers: Vec<Option<(Vec3, [Vec3; 3], u32)>>,
+    /// Per atlas texel (covered ones only): the ray origin, the frame `(t, b, n)`, the displaced
+    /// vertex and the UV-to-world scale of its island.
+    receivers: Vec<Option<Receiver>>,
     /// Per atlas texel: the covered texel whose values it takes (itself, or a gutter's source).
     source: Vec<Option<u32>>,
     width: u32,
@@ -133,6 +137,9 @@ impl std::fmt::Debug for DisplacedMesh {
             .finish()
     }
 }
+
+/// A covered texel's ray origin, frame `(t, b, n)`, displaced vertex and UV-to-world scale.
+type Receiver = (Vec3, [Vec3; 3], u32, f32);
 
 const NONE: u32 = u32::MAX;
 
@@ -605,9 +612,10 @@ impl DisplacedMesh {
                 t_axis = Vec3::from_slice(&relief_tangent::fallback_tangent(n.to_array())[..3]);
             }
             let b_axis = n.cross(t_axis) * smp.tangent.w;
-            let texel = scale_of(island[t]) / w.max(h) as f32;
+            let scale = scale_of(island[t]);
+            let texel = scale / w.max(h) as f32;
             let origin = mesh_out.positions[v as usize] + n * (1e-4 * texel);
-            receivers[k] = Some((origin, [t_axis, b_axis, n], v));
+            receivers[k] = Some((origin, [t_axis, b_axis, n], v, scale));
         }
         let neighbours = neighbours(&mesh_out.triangles);
         let (fan_start, fan) = fans(&mesh_out.triangles, mesh_out.positions.len());
@@ -676,9 +684,9 @@ impl DisplacedMesh {
     /// `azimuth` (radians from its `t` toward its `b`); `None` for a texel that is not a receiver.
     #[must_use]
     pub fn horizon(&self, k: usize, azimuth: f32) -> Option<f32> {
-        let (o, [t, b, n], v) = self.receivers.get(k).copied().flatten()?;
+        let (o, [t, b, n], v, _) = self.receivers.get(k).copied().flatten()?;
         let (sa, ca) = azimuth.sin_cos();
-        Some(self.climb(o, t * ca + b * sa, n, v, true))
+        Some(self.climb(o, t * ca + b * sa, n, v, true, f32::INFINITY))
     }
 
     /// The horizons of covered texel `k` at every azimuth of `azimuths` into `out` (radians),
@@ -688,12 +696,23 @@ impl DisplacedMesh {
     /// not seen; it saves nearly a ray per horizon). False (and `out` untouched) for a texel that
     /// is not a receiver.
     pub fn horizons(&self, k: usize, azimuths: &[f32], out: &mut [f32]) -> bool {
-        let Some((o, [t, b, n], v)) = self.receivers.get(k).copied().flatten() else { return false };
+        self.horizons_within(k, azimuths, None, out)
+    }
+
+    /// [`horizons`](Self::horizons) over the surface within `max_distance` of the texel (UV
+    /// units, as relief-horizon's `HorizonOptions::max_distance`; `None` for the whole mesh):
+    /// distances are horizontal, along the azimuth in the texel's tangent plane, and turned into
+    /// world units by the texel's island scale, so on a plane spanning the texture this is the
+    /// flat bake's limit. What lies straight above the texel is at no distance (the ray along the
+    /// normal is unlimited).
+    pub fn horizons_within(&self, k: usize, azimuths: &[f32], max_distance: Option<f32>, out: &mut [f32]) -> bool {
+        let Some((o, [t, b, n], v, scale)) = self.receivers.get(k).copied().flatten() else { return false };
+        let reach = max_distance.map_or(f32::INFINITY, |d| d * scale);
         self.rays.fetch_add(1, Ordering::Relaxed);
         let overhead = self.scene.occluded(o, n, f32::INFINITY);
         for (slot, &azimuth) in out.iter_mut().zip(azimuths) {
             let (sa, ca) = azimuth.sin_cos();
-            *slot = self.climb(o, t * ca + b * sa, n, v, overhead);
+            *slot = self.climb(o, t * ca + b * sa, n, v, overhead, reach);
         }
         true
     }

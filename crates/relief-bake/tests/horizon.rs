@@ -290,3 +290,45 @@ fn scales_gutter_values_and_bad_input() {
     );
     assert!(baked.ao.unwrap().iter().all(|&v| (v - 1.0).abs() < 1e-6));
 }
+
+#[test]
+fn a_search_distance_on_a_plane_is_the_flat_bakes() {
+    let n = 32;
+    let surface = Surface::new(windowed(n), 0.03, Edge::Clamp).unwrap();
+    let mesh = common::split(&shapes::plane(1, 1));
+    let whole = bake(&mesh, &surface, &MeshHorizonOptions::default()).unwrap().map;
+    // Far enough to take in the whole plane: the same bake.
+    let far = MeshHorizonOptions { max_distance: Some(2.0), ..MeshHorizonOptions::default() };
+    assert_eq!(bake(&mesh, &surface, &far).unwrap().map.as_slice(), whole.as_slice());
+    // Four texels: against the sweep with the same limit, away from the border (where the sweep
+    // sees the clamped border extruded and the mesh nothing).
+    let t = 4.0 / n as f32;
+    let near = bake(&mesh, &surface, &MeshHorizonOptions { max_distance: Some(t), ..MeshHorizonOptions::default() }).unwrap().map;
+    let sweep = bake_sweep(&surface, &HorizonOptions::new(Directions::Eight).try_with_max_distance(t).unwrap());
+    let (mut diffs, mut lower) = (Vec::new(), 0usize);
+    for j in 5..n - 5 {
+        for i in 5..n - 5 {
+            for k in 0..8 {
+                let (m, w, a) = (near.alpha_degrees(i, j, k), sweep.alpha_degrees(i, j, k), whole.alpha_degrees(i, j, k));
+                assert!(m.is_finite());
+                // A limited search never sees more than the whole one.
+                assert!(m <= a + 1e-3, "texel ({i}, {j}) direction {k}: {m} > {a}");
+                lower += usize::from(m < a - 0.5);
+                // The axis directions' limit is a whole number of samples for the sweep too.
+                if k % 2 == 0 {
+                    diffs.push((m - w).abs());
+                }
+            }
+        }
+    }
+    let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;
+    let max = diffs.iter().copied().fold(0.0f32, f32::max);
+    println!("limited mesh vs sweep on the axes: mean {mean}°, max {max}°; {lower} horizons lowered");
+    assert!(mean < 0.1 && max < 1.0, "mean {mean} max {max}");
+    assert!(lower > 100, "the limit cuts far ridges off: {lower}");
+    // Bad distances are typed errors.
+    for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+        let o = MeshHorizonOptions { max_distance: Some(bad), ..MeshHorizonOptions::default() };
+        assert!(matches!(bake(&mesh, &surface, &o), Err(BakeError::MaxDistance(_))), "{bad}");
+    }
+}

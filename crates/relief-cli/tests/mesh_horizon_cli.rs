@@ -115,7 +115,8 @@ fn bad_meshes_and_flags_fail_in_one_line() {
     let missing = d.join("missing.glb");
     for (extra, code) in [
         (vec![os("--mesh"), missing.as_os_str()], 1),
-        (vec![os("--mesh"), os("sphere"), os("--max-distance"), os("0.1")], 2),
+        (vec![os("--mesh"), os("sphere"), os("--method"), os("march")], 2),
+        (vec![os("--mesh"), os("sphere"), os("--max-distance"), os("0")], 2),
         (vec![os("--world-scale"), os("2")], 2),
         (vec![os("--azimuth-samples"), os("3")], 2),
         (vec![os("--mesh"), os("sphere"), os("--azimuth-samples"), os("0")], 2),
@@ -156,6 +157,26 @@ fn azimuth_samples_fit_the_stored_values() {
         (0..2).flat_map(|t| read(&d.join(format!("s{samples}_{t}.exr"))).data).collect::<Vec<f32>>()
     };
     let (exact, fitted) = (bake("1"), bake("3"));
+    // A search distance reaches the mesh bake: a short one lowers horizons, never raises them.
+    let prefix = d.join("near");
+    let out = relief(&[
+        os("horizon"),
+        height.as_os_str(),
+        os("--mesh"),
+        os("sphere"),
+        os("-o"),
+        prefix.as_os_str(),
+        os("--amplitude"),
+        os("0.05"),
+        os("--format"),
+        os("exr"),
+        os("--max-distance"),
+        os("0.05"),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let near: Vec<f32> = (0..2).flat_map(|t| read(&d.join(format!("near_{t}.exr"))).data).collect();
+    assert!(near.iter().zip(&exact).all(|(n, e)| *n <= *e + 1e-5));
+    assert!(near.iter().zip(&exact).any(|(n, e)| *n < *e - 1e-3), "the limit cuts something off");
     assert!(fitted.iter().all(|v| v.is_finite() && (-1.0..=1.0).contains(v)));
     let changed = exact.iter().zip(&fitted).filter(|(a, b)| (*a - *b).abs() > 1e-4).count();
     assert!(changed > exact.len() / 10, "the fit moves the stored values: {changed} of {}", exact.len());

@@ -133,7 +133,8 @@ pub trait Bakers {
     fn horizon(&self, surface: &Surface, directions: Directions, max_distance: Option<f32>) -> Result<HorizonMap, BakeError>;
     /// Horizon maps with `directions` azimuths baked on `mesh` displaced by `surface`
     /// (relief-bake; the atlas at the field's size, the amplitude turned into world units by the
-    /// mesh's own UV-to-world scale), fitted to `azimuth_samples` horizons per interval.
+    /// mesh's own UV-to-world scale), fitted to `azimuth_samples` horizons per interval, searched
+    /// within `max_distance` (UV units) or over the whole mesh.
     ///
     /// # Errors
     /// The stage fails.
@@ -143,9 +144,10 @@ pub trait Bakers {
         surface: &Surface,
         directions: Directions,
         azimuth_samples: u32,
+        max_distance: Option<f32>,
     ) -> Result<HorizonMap, BakeError> {
         let azimuth_samples = azimuth_samples.max(1);
-        let options = relief_bake::horizon::MeshHorizonOptions { directions, azimuth_samples, ..Default::default() };
+        let options = relief_bake::horizon::MeshHorizonOptions { directions, azimuth_samples, max_distance, ..Default::default() };
         Ok(relief_bake::horizon::bake(mesh, surface, &options)?.map)
     }
     /// A normal map of `size` x `size` texels baked from the detailed mesh `high` onto `low`'s
@@ -297,10 +299,10 @@ fn run_one(bake: &Bake, done: &[ProductData], bakers: &dyn Bakers) -> Result<Pro
             let d = Directions::try_from_count(*directions)?;
             ProductData::HorizonMap(bakers.horizon(&surface(*height, *amplitude, *edge)?, d, *max_distance)?)
         }
-        Recipe::MeshHorizonMaps { height, amplitude, edge, directions, mesh, uv_scale, azimuth_samples, .. } => {
+        Recipe::MeshHorizonMaps { height, amplitude, edge, directions, mesh, uv_scale, azimuth_samples, max_distance, .. } => {
             let d = Directions::try_from_count(*directions)?;
             let split = crate::mesh_bake::split_mesh(mesh, *uv_scale)?;
-            ProductData::HorizonMap(bakers.mesh_horizon(&split, &surface(*height, *amplitude, *edge)?, d, *azimuth_samples)?)
+            ProductData::HorizonMap(bakers.mesh_horizon(&split, &surface(*height, *amplitude, *edge)?, d, *azimuth_samples, *max_distance)?)
         }
         Recipe::NormalFromMesh { high, mesh, uv_scale, size } => {
             let low = crate::mesh_bake::split_mesh(mesh, *uv_scale)?;

@@ -196,6 +196,8 @@ pub enum Recipe {
         uv_scale: f32,
         /// Horizons traced per interval between stored azimuths (0 or 1: the traced ones stored).
         azimuth_samples: u32,
+        /// Search distance (UV units, horizontal), or the whole mesh.
+        max_distance: Option<f32>,
         /// The mesh's identity in the cache key: its primitive's name or its files' contents.
         mesh_key: Key,
     },
@@ -468,11 +470,14 @@ impl Builder<'_> {
                     h.f32("max_distance", *d);
                 }
             }
-            Recipe::MeshHorizonMaps { directions, uv_scale, mesh_key, azimuth_samples, .. } => {
+            Recipe::MeshHorizonMaps { directions, uv_scale, mesh_key, azimuth_samples, max_distance, .. } => {
                 h.u64("directions", (*directions).into()).key("mesh", *mesh_key).f32("uv_scale", *uv_scale);
                 // Only a fit changes the bake: the keys of exact bakes stay what they were.
                 if *azimuth_samples > 1 {
                     h.u64("azimuth_samples", (*azimuth_samples).into());
+                }
+                if let Some(d) = max_distance {
+                    h.f32("max_distance", *d);
                 }
             }
             _ => {}
@@ -578,11 +583,21 @@ impl Plan {
                         _ => None,
                     };
                     let (recipe, why) = if crate::mesh_bake::bakes_on_mesh(&scene.mesh) {
-                        // Baked on the mesh, which searches the whole mesh (no distance limit).
+                        // Baked on the mesh displaced by the heights.
                         let mesh = scene.mesh.clone();
                         let (uv_scale, mesh_key) = (m.uv_scale, mesh_key(&mesh)?);
                         let azimuth_samples = scene.options.azimuth_samples;
-                        let recipe = Recipe::MeshHorizonMaps { height: hi, amplitude, edge, directions, mesh, uv_scale, mesh_key, azimuth_samples };
+                        let recipe = Recipe::MeshHorizonMaps {
+                            height: hi,
+                            amplitude,
+                            edge,
+                            directions,
+                            mesh,
+                            uv_scale,
+                            mesh_key,
+                            azimuth_samples,
+                            max_distance,
+                        };
                         (recipe, "horizon shadows, baked on the mesh")
                     } else {
                         (Recipe::HorizonMaps { height: hi, amplitude, edge, directions, max_distance }, "horizon shadows")

@@ -97,6 +97,14 @@ fn azimuth_samples_fit_the_mesh_bake_under_their_own_key() {
         let e = with(bad).unwrap_err().to_string();
         assert!(e.contains(says), "{e}");
     }
+    // A search distance reaches the mesh bake too: its own key, horizons no higher.
+    let near = with("max_distance = 0.05\n").unwrap();
+    let pn = plan(&near);
+    assert!(matches!(horizon_bake(&pn).recipe, Recipe::MeshHorizonMaps { max_distance: Some(_), .. }));
+    assert_ne!(horizon_bake(&pn).key, horizon_bake(&pe).key);
+    let c = map(&pn);
+    assert!(c.iter().zip(&a).all(|(n, e)| *n <= *e + 1e-5));
+    assert!(c.iter().zip(&a).any(|(n, e)| *n < *e - 1e-3), "the limit cuts something off");
     let text = "[mesh]\nprimitive = \"sphere\"\n[material]\namplitude = 0.03\n[material.procedural]\nsize = 16\n\
                 bricks = { columns = 2, rows = 4 }\n[technique]\nname = \"normal\"\n[shadows]\nkind = \"parallax\"\nazimuth_samples = 3\n";
     let e = Scene::from_toml(text, &d.join("scene.toml")).unwrap_err().to_string();

@@ -331,16 +331,3 @@ fn shading_changes_no_bake() {
     assert!(plain.len() >= 3, "{plain:?}");
     assert_eq!(keys(&pbr), plain);
 }
-
-#[test]
-fn a_search_distance_on_a_mesh_bake_is_refused() {
-    // Horizon maps on a non-plane mesh are baked on the mesh, which takes no distance limit: the
-    // scene says so rather than dropping the key.
-    let text = "[mesh]\nprimitive = \"sphere\"\n[material.procedural]\nsize = 8\nwaves = {}\n\
-                [shadows]\nkind = \"horizon\"\nmax_distance = 0.1\n";
-    let e = parse(&dir("maxdist"), text).unwrap_err();
-    assert!(e.to_string().contains("max_distance") && e.to_string().contains("plane"), "{e}");
-    let plane = text.replace("\"sphere\"", "\"plane\"");
-    let s = parse(&dir("maxdist-plane"), &plane).unwrap();
-    assert_eq!(s.shadows, Shadows::Horizon { directions: 8, softness: 0.05, max_distance: Some(0.1) });
-}

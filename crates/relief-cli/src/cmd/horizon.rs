@@ -52,7 +52,8 @@ pub struct Args {
     /// Reads past the border.
     #[arg(long, value_parser = edge_arg, default_value = "wrap")]
     pub edge: Edge,
-    /// Look for occluders only this far away, in UV units.
+    /// Look for occluders only this far away, in UV units (with --mesh: horizontally, along the
+    /// azimuth, turned into world units by the world scale).
     #[arg(long, value_name = "T")]
     pub max_distance: Option<f32>,
     /// Which baker.
@@ -263,8 +264,8 @@ pub fn run(args: Args) -> CliResult {
         all_outputs.push(ao);
     }
     let mesh = args.mesh.as_deref().map(crate::cmd::mesh_horizon::mesh_source).transpose()?;
-    if mesh.is_some() && (args.max_distance.is_some() || args.method != MethodArg::Sweep) {
-        return Err(CliError::usage("--mesh searches the whole mesh: --max-distance and --method do not apply"));
+    if mesh.is_some() && args.method != MethodArg::Sweep {
+        return Err(CliError::usage("--mesh bakes on the mesh with its own search: --method does not apply"));
     }
     let mut inputs: Vec<&Path> = vec![&args.height];
     if let Some(m) = &mesh {
@@ -307,7 +308,15 @@ pub fn run(args: Args) -> CliResult {
     let files = Files { textures: &outputs, ao: args.ao.as_deref(), encoding, range };
     match &mesh {
         Some(m) => {
-            let baked = crate::cmd::mesh_horizon::bake(m, &surface, directions, args.world_scale, args.azimuth_samples, args.ao.is_some())?;
+            let options = relief_bake::horizon::MeshHorizonOptions {
+                directions,
+                scale: args.world_scale,
+                ao_azimuths: args.ao.is_some().then_some(16),
+                azimuth_samples: args.azimuth_samples,
+                max_distance: options.max_distance(),
+                ..relief_bake::horizon::MeshHorizonOptions::default()
+            };
+            let baked = crate::cmd::mesh_horizon::bake(m, &surface, &options)?;
             if let Some(b) = &bar {
                 b.finish_and_clear();
             }

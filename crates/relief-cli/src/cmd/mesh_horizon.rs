@@ -10,7 +10,6 @@ use std::path::{Path, PathBuf};
 use relief_bake::WorldScale;
 use relief_bake::horizon::{MeshHorizon, MeshHorizonOptions};
 use relief_field::Surface;
-use relief_horizon::Directions;
 use relief_scene::{MeshSource, Primitive};
 
 use crate::error::CliError;
@@ -54,25 +53,16 @@ pub fn mesh_files(mesh: &MeshSource) -> Vec<&Path> {
     }
 }
 
-/// Bakes `surface` on `mesh` (`azimuth_samples` horizons per stored interval, see
-/// [`MeshHorizonOptions::azimuth_samples`]); with `ao`, also the AO map from 16 azimuths.
+/// Bakes `surface` on `mesh` with `options` (their AO azimuths, if any, give the AO map too).
 ///
 /// # Errors
 /// The mesh cannot be read, or the bake refuses it (no UVs or normals, a non-finite value).
-pub fn bake(
-    mesh: &MeshSource,
-    surface: &Surface,
-    directions: Directions,
-    scale: WorldScale,
-    azimuth_samples: u32,
-    ao: bool,
-) -> Result<MeshHorizon, CliError> {
+pub fn bake(mesh: &MeshSource, surface: &Surface, options: &MeshHorizonOptions) -> Result<MeshHorizon, CliError> {
     let split = relief_scene::mesh_bake::split_mesh(mesh, 1.0).map_err(|e| match mesh {
         MeshSource::Gltf { path, .. } => CliError::file(path, e),
         MeshSource::Primitive(_) => CliError::failed(e),
     })?;
-    let options = MeshHorizonOptions { directions, scale, ao_azimuths: ao.then_some(16), azimuth_samples, ..MeshHorizonOptions::default() };
-    let baked = relief_bake::horizon::bake(&split, surface, &options).map_err(CliError::usage)?;
+    let baked = relief_bake::horizon::bake(&split, surface, options).map_err(CliError::usage)?;
     let r = &baked.atlas;
     if r.overlapping_texels > 0 || !r.zero_area_triangles.is_empty() {
         // Reported, not refused: each texel takes its first use.

@@ -433,11 +433,6 @@ impl Scene {
             Shadows::Horizon { .. } | Shadows::Parallax { .. } if !self.mesh.has_uv() => Some(
                 "self-shadowing works in tangent space, which needs texture coordinates, but the mesh has none".into(),
             ),
-            Shadows::Horizon { max_distance: Some(_), .. } if crate::mesh_bake::bakes_on_mesh(&self.mesh) => Some(
-                "shadows.max_distance limits the flat bake's search, but this mesh is not a plane: its horizon maps are \
-                 baked on the mesh, which searches the whole mesh; remove max_distance or use primitive = \"plane\""
-                    .into(),
-            ),
             _ => None,
         }
     }

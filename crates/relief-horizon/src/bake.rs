@@ -159,7 +159,7 @@ impl Dir {
 
     /// Physical height at major index `a`, minor coordinate `b` (texel units): relief-field's
     /// bilinear surface on the texel-centre line `a`.
-    #[inline]
+    #[inline(always)]
     fn sample(&self, surface: &Surface, a: i64, b: f64) -> f64 {
         let b0 = floor(b);
         let f = b - b0;
@@ -180,7 +180,7 @@ impl Dir {
 
     /// The field's texel at major index `a`, minor `b`, as `HeightField::texel` reads it, without
     /// its divisions in the common cases: inside the field, or one period out under Wrap.
-    #[inline]
+    #[inline(always)]
     fn texel(&self, surface: &Surface, a: i64, b: i64) -> f32 {
         let (i, j, w, h) =
             if self.along_x { (a, b, self.la, self.lb) } else { (b, a, self.lb, self.la) };
@@ -189,7 +189,7 @@ impl Dir {
     }
 
     /// `x` resolved by the edge rule into `0..n`.
-    #[inline]
+    #[inline(always)]
     fn fold(&self, x: i64, n: i64) -> i64 {
         if (0..n).contains(&x) {
             return x;
@@ -413,9 +413,25 @@ fn sweep_line(surface: &Surface, dir: &Dir, c: i64, cycle: bool, buf: &mut Buffe
         let h0 = dir.sample(surface, a, b as f64);
         let steps = dir.ray_steps(a, b as f64);
         let mut near = f64::NEG_INFINITY;
-        for k in 1..=steps.min(NEAR as i64) {
-            let hk = dir.sample(surface, a + dir.s * k, b as f64 + dir.m_step * k as f64);
-            near = near.max((hk - h0) / k as f64);
+        if steps >= NEAR as i64 {
+            // The common case, the same arithmetic in the same order: the samples first, then
+            // their slopes in one go (the divisions independent, so they vectorise), then the max.
+            let mut hk = [0.0f64; NEAR];
+            for (k, slot) in (1..).zip(hk.iter_mut()) {
+                *slot = dir.sample(surface, a + dir.s * k, b as f64 + dir.m_step * k as f64);
+            }
+            let mut slopes = [0.0f64; NEAR];
+            for (k, (slope, &hk)) in slopes.iter_mut().zip(&hk).enumerate() {
+                *slope = (hk - h0) / (k + 1) as f64;
+            }
+            for &slope in &slopes {
+                near = near.max(slope);
+            }
+        } else {
+            for k in 1..=steps {
+                let hk = dir.sample(surface, a + dir.s * k, b as f64 + dir.m_step * k as f64);
+                near = near.max((hk - h0) / k as f64);
+            }
         }
         buf.best_beside.push(near);
         buf.beside.push(Receiver { p, q: p + NEAR, h: h0, on_line: false, index });
@@ -426,10 +442,16 @@ fn sweep_line(surface: &Surface, dir: &Dir, c: i64, cycle: bool, buf: &mut Buffe
         Edge::Clamp => dir.limit,
         _ => dir.limit.map(|t| t.min(dir.reach)),
     };
-    solve(&buf.h, &buf.receivers, window, &mut buf.stack, &mut buf.hull, &mut buf.best);
     // Those beside the line look at the line from NEAR samples on, up to the same window end.
     let n = buf.h.len();
     let far = buf.beside.iter().take_while(|r| r.q < n).count();
+    if window.is_none() {
+        // No window: the hull of the samples ahead is the same for both kinds of receiver, so
+        // one pass serves both.
+        suffix_hulls_both(&buf.h, &buf.receivers, &mut buf.best, &buf.beside[..far], &mut buf.best_beside, &mut buf.stack);
+        return;
+    }
+    solve(&buf.h, &buf.receivers, window, &mut buf.stack, &mut buf.hull, &mut buf.best);
     if let Some(window) = window.map(|k| k - NEAR as i64) {
         if window > 0 {
             solve(&buf.h, &buf.beside[..far], Some(window), &mut buf.stack, &mut buf.hull, &mut buf.best_beside);
@@ -485,7 +507,19 @@ fn tangent(p: usize, hp: f64, len: usize, v: impl Fn(usize) -> Point) -> f64 {
         return f64::NEG_INFINITY;
     }
     let p = p as f64;
+    // The top is usually near (the next ridge): gallop out from the near end to bracket it, then
+    // bisect the bracket.
     let (mut lo, mut hi) = (0, len - 1);
+    let mut step = 1;
+    while lo < hi {
+        let probe = (lo + step - 1).min(hi - 1);
+        if at_least_as_steep(p, hp, v(probe + 1), v(probe)) {
+            hi = probe;
+            break;
+        }
+        lo = probe + 1;
+        step *= 2;
+    }
     while lo < hi {
         let mid = (lo + hi) / 2;
         if !at_least_as_steep(p, hp, v(mid + 1), v(mid)) {
@@ -533,6 +567,39 @@ fn suffix_hulls(h: &[f64], recv: &[Receiver], block: Option<usize>, stack: &mut 
         if let Some(i) = here.filter(|&i| recv[i].on_line) {
             if let Some(&t) = stack.last() {
                 best[i] = best[i].max(slope(x, hp, t));
+            }
+        }
+        stack.push((x, hp));
+    }
+}
+
+/// [`suffix_hulls`] without blocks for the line's own receivers (`on`, on the line) and those
+/// beside it (`off`) at once: the stack at each sample depends on the profile alone, so each
+/// receiver sees exactly the hull its own pass would have shown it.
+fn suffix_hulls_both(h: &[f64], on: &[Receiver], best_on: &mut [f64], off: &[Receiver], best_off: &mut [f64], stack: &mut Vec<Point>) {
+    stack.clear();
+    let (mut r_on, mut r_off) = (on.len(), off.len());
+    for q in (0..h.len()).rev() {
+        if r_off > 0 && off[r_off - 1].q == q {
+            r_off -= 1;
+            let i = r_off;
+            let len = stack.len();
+            let s = tangent(off[i].p, off[i].h, len, |x| stack[len - 1 - x]);
+            best_off[i] = best_off[i].max(s);
+        }
+        let (x, hp) = point(h, q);
+        while stack.len() >= 2 {
+            let (t1, t2) = (stack[stack.len() - 1], stack[stack.len() - 2]);
+            if at_least_as_steep(x, hp, t1, t2) {
+                stack.pop();
+            } else {
+                break;
+            }
+        }
+        if r_on > 0 && on[r_on - 1].q == q {
+            r_on -= 1;
+            if let Some(&t) = stack.last() {
+                best_on[r_on] = best_on[r_on].max(slope(x, hp, t));
             }
         }
         stack.push((x, hp));
@@ -623,6 +690,43 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn one_pass_for_both_kinds_equals_a_pass_each_bit_for_bit() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for trial in 0..400 {
+            let n = 1 + (rnd() * 80.0) as usize;
+            let h: Vec<f64> =
+                (0..n).map(|_| if trial % 3 == 0 { (rnd() * 4.0).floor() } else { rnd() }).collect();
+            // On the line at some samples, beside it NEAR samples on from others: both kinds
+            // can meet at one sample.
+            let on: Vec<Receiver> = (0..n)
+                .filter(|_| rnd() < 0.3)
+                .map(|q| Receiver { p: q, q, h: h[q], on_line: true, index: q })
+                .collect();
+            let mut off = Vec::new();
+            for p in 0..n.saturating_sub(NEAR) {
+                if rnd() < 0.7 {
+                    off.push(Receiver { p, q: p + NEAR, h: rnd() * 1.5 - 0.2, on_line: false, index: p });
+                }
+            }
+            let mut stack = Vec::new();
+            let (mut a_on, mut a_off) = (vec![f64::NEG_INFINITY; on.len()], vec![-0.25; off.len()]);
+            suffix_hulls(&h, &on, None, &mut stack, &mut a_on);
+            suffix_hulls(&h, &off, None, &mut stack, &mut a_off);
+            let (mut b_on, mut b_off) = (vec![f64::NEG_INFINITY; on.len()], vec![-0.25; off.len()]);
+            suffix_hulls_both(&h, &on, &mut b_on, &off, &mut b_off, &mut stack);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a_on), bits(&b_on), "trial {trial}: on the line");
+            assert_eq!(bits(&a_off), bits(&b_off), "trial {trial}: beside it");
         }
     }
 

@@ -133,51 +133,27 @@ fn bad_meshes_and_flags_fail_in_one_line() {
 }
 
 #[test]
-fn azimuth_samples_fit_the_stored_values() {
+fn azimuth_samples_and_a_search_distance_reach_the_mesh_bake() {
     let d = dir("fit");
     let height = d.join("h.png");
     bumps(&height);
-    let bake = |samples: &str| {
-        let prefix = d.join(format!("s{samples}"));
-        let out = relief(&[
-            os("horizon"),
-            height.as_os_str(),
-            os("--mesh"),
-            os("sphere"),
-            os("-o"),
-            prefix.as_os_str(),
-            os("--amplitude"),
-            os("0.05"),
-            os("--format"),
-            os("exr"),
-            os("--azimuth-samples"),
-            os(samples),
-        ]);
-        assert!(out.status.success(), "{samples}: {}", String::from_utf8_lossy(&out.stderr));
-        (0..2).flat_map(|t| read(&d.join(format!("s{samples}_{t}.exr"))).data).collect::<Vec<f32>>()
+    // Both textures of a sphere bake with `extra` flags, as one list of values.
+    let bake = |name: &str, extra: &[&str]| {
+        let prefix = d.join(name);
+        let mut args = vec![os("horizon"), height.as_os_str(), os("--mesh"), os("sphere"), os("-o"), prefix.as_os_str()];
+        args.extend(["--amplitude", "0.05", "--format", "exr"].map(os));
+        args.extend(extra.iter().map(|a| os(a)));
+        let out = relief(&args);
+        assert!(out.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&out.stderr));
+        (0..2).flat_map(|t| read(&d.join(format!("{name}_{t}.exr"))).data).collect::<Vec<f32>>()
     };
-    let (exact, fitted) = (bake("1"), bake("3"));
-    // A search distance reaches the mesh bake: a short one lowers horizons, never raises them.
-    let prefix = d.join("near");
-    let out = relief(&[
-        os("horizon"),
-        height.as_os_str(),
-        os("--mesh"),
-        os("sphere"),
-        os("-o"),
-        prefix.as_os_str(),
-        os("--amplitude"),
-        os("0.05"),
-        os("--format"),
-        os("exr"),
-        os("--max-distance"),
-        os("0.05"),
-    ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let near: Vec<f32> = (0..2).flat_map(|t| read(&d.join(format!("near_{t}.exr"))).data).collect();
-    assert!(near.iter().zip(&exact).all(|(n, e)| *n <= *e + 1e-5));
-    assert!(near.iter().zip(&exact).any(|(n, e)| *n < *e - 1e-3), "the limit cuts something off");
+    let exact = bake("s1", &["--azimuth-samples", "1"]);
+    let fitted = bake("s3", &["--azimuth-samples", "3"]);
     assert!(fitted.iter().all(|v| v.is_finite() && (-1.0..=1.0).contains(v)));
     let changed = exact.iter().zip(&fitted).filter(|(a, b)| (*a - *b).abs() > 1e-4).count();
     assert!(changed > exact.len() / 10, "the fit moves the stored values: {changed} of {}", exact.len());
+    // A short search distance lowers horizons, never raises them.
+    let near = bake("near", &["--max-distance", "0.05"]);
+    assert!(near.iter().zip(&exact).all(|(n, e)| *n <= *e + 1e-5));
+    assert!(near.iter().zip(&exact).any(|(n, e)| *n < *e - 1e-3), "the limit cuts something off");
 }

@@ -642,6 +642,16 @@ mod tests {
     use super::*;
     use crate::Directions;
 
+    /// Uniform numbers in [0, 1) from a xorshift generator seeded with `state`.
+    fn xorshift(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// Brute force over the same samples, for the 1D solvers.
     fn brute(h: &[f64], recv: &[Receiver], k: Option<usize>) -> Vec<f64> {
         recv.iter()
@@ -654,13 +664,7 @@ mod tests {
 
     #[test]
     fn hull_solvers_equal_brute_force_on_random_profiles() {
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = xorshift(0x9E37_79B9_7F4A_7C15);
         for trial in 0..400 {
             let n = 1 + (rnd() * 60.0) as usize;
             // Some profiles with plateaus and repeats, to exercise ties.
@@ -695,13 +699,7 @@ mod tests {
 
     #[test]
     fn one_pass_for_both_kinds_equals_a_pass_each_bit_for_bit() {
-        let mut state = 0x2545_F491_4F6C_DD1Du64;
-        let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = xorshift(0x2545_F491_4F6C_DD1D);
         for trial in 0..400 {
             let n = 1 + (rnd() * 80.0) as usize;
             let h: Vec<f64> =

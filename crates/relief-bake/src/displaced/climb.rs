@@ -52,20 +52,18 @@ impl Cut<'_> {
         let (p, q) = (self.crossing(a, b), self.crossing(x, y));
         let (dp, dq) = (p.dot(self.d), q.dot(self.d));
         let t = if dq > dp { ((self.reach - dp) / (dq - dp)).clamp(0.0, 1.0) } else { 0.0 };
-        let r = p + (q - p) * t;
-        let mut delta = r.dot(self.n).atan2(r.dot(self.d)) - e;
-        if delta > PI {
-            delta -= TAU;
-        } else if delta <= -PI {
-            delta += TAU;
-        }
-        e + delta
+        self.elevation_of(p + (q - p) * t, e)
     }
 
     /// The elevation of the point where the edge `v w` (its ends on opposite sides) crosses the
     /// plane, unwrapped into `(e - pi, e + pi]`.
     fn elevation(&self, v: u32, w: u32, e: f64) -> f64 {
-        let x = self.crossing(v, w);
+        self.elevation_of(self.crossing(v, w), e)
+    }
+
+    /// The elevation of point `x` (relative to `o`) in the `(d, n)` frame, unwrapped into
+    /// `(e - pi, e + pi]`.
+    fn elevation_of(&self, x: DVec3, e: f64) -> f64 {
         let mut delta = x.dot(self.n).atan2(x.dot(self.d)) - e;
         if delta > PI {
             delta -= TAU;

@@ -242,10 +242,17 @@ fn write_exr(path: &Path, raster: &Raster, values: &[f32]) -> Result<(), IoError
             AnyChannel::new(*name, FlatSamples::F32(samples))
         })
         .collect();
+    // FAST_LOSSLESS leaves the line order unspecified, and the parallel compressor then writes
+    // the tiles as they finish: the same image gave different bytes run to run. Increasing order
+    // sorts them first, so one image is one file.
+    let encoding = exr::prelude::Encoding {
+        line_order: exr::prelude::LineOrder::Increasing,
+        ..exr::prelude::Encoding::FAST_LOSSLESS
+    };
     let layer = Layer::new(
         (raster.width as usize, raster.height as usize),
         LayerAttributes::default(),
-        exr::prelude::Encoding::FAST_LOSSLESS,
+        encoding,
         AnyChannels::sort(list),
     );
     let image = Image::from_layer(layer);

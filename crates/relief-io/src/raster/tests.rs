@@ -62,6 +62,28 @@ fn round_trips_every_encoding_and_channel_count() {
 }
 
 #[test]
+fn one_image_is_one_file_byte_for_byte() {
+    // Many 64² tiles, compressed on several threads: the file must not depend on which finished
+    // first (an EXR with unspecified line order did, run to run).
+    let dir = TempDir::new("same");
+    let n = 300u32;
+    let data = (0..n * n * 4).map(|k| ((k as f32) * 0.618).fract()).collect();
+    let r = Raster::from_data(n, n, 4, data).unwrap();
+    for (name, enc) in [("a.exr", Encoding::F32), ("a.png", Encoding::U16)] {
+        let files: Vec<Vec<u8>> = (0..4)
+            .map(|k| {
+                let p = dir.join(&format!("{k}{name}"));
+                write_raster(&p, &r, enc).unwrap();
+                std::fs::read(&p).unwrap()
+            })
+            .collect();
+        assert!(files.windows(2).all(|w| w[0] == w[1]), "{name}: the same raster wrote different files");
+        let back = read_raster(&dir.join(&format!("0{name}")), &Limits::default()).unwrap();
+        assert_eq!(back.data.len(), r.data.len());
+    }
+}
+
+#[test]
 fn u16_and_f32_keep_fine_values() {
     let dir = TempDir::new("fine");
     let r = Raster::from_data(4, 1, 1, vec![0.0, 1.0 / 65535.0, 0.123_456_7, 1.0]).unwrap();

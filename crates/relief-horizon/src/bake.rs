@@ -321,7 +321,6 @@ struct Receiver {
     p: usize,
     q: usize,
     h: f64,
-    on_line: bool,
     index: usize,
 }
 
@@ -406,7 +405,7 @@ fn sweep_line(surface: &Surface, dir: &Dir, c: i64, cycle: bool, buf: &mut Buffe
         let p = ((a - a_back) * dir.s) as usize;
         let index = dir.texel_index(a, b);
         if delta == 0.0 {
-            buf.receivers.push(Receiver { p, q: p, h: buf.h[p], on_line: true, index });
+            buf.receivers.push(Receiver { p, q: p, h: buf.h[p], index });
             continue;
         }
         // Beside the line: the near samples on the texel's own ray, exactly as the march takes them.
@@ -434,7 +433,7 @@ fn sweep_line(surface: &Surface, dir: &Dir, c: i64, cycle: bool, buf: &mut Buffe
             }
         }
         buf.best_beside.push(near);
-        buf.beside.push(Receiver { p, q: p + NEAR, h: h0, on_line: false, index });
+        buf.beside.push(Receiver { p, q: p + NEAR, h: h0, index });
     }
     buf.best.clear();
     buf.best.resize(buf.receivers.len(), f64::NEG_INFINITY);
@@ -445,37 +444,39 @@ fn sweep_line(surface: &Surface, dir: &Dir, c: i64, cycle: bool, buf: &mut Buffe
     // Those beside the line look at the line from NEAR samples on, up to the same window end.
     let n = buf.h.len();
     let far = buf.beside.iter().take_while(|r| r.q < n).count();
-    if window.is_none() {
+    let beside = &buf.beside[..far];
+    match window {
         // No window: the hull of the samples ahead is the same for both kinds of receiver, so
         // one pass serves both.
-        suffix_hulls_both(&buf.h, &buf.receivers, &mut buf.best, &buf.beside[..far], &mut buf.best_beside, &mut buf.stack);
-        return;
-    }
-    solve(&buf.h, &buf.receivers, window, &mut buf.stack, &mut buf.hull, &mut buf.best);
-    if let Some(window) = window.map(|k| k - NEAR as i64) {
-        if window > 0 {
-            solve(&buf.h, &buf.beside[..far], Some(window), &mut buf.stack, &mut buf.hull, &mut buf.best_beside);
+        None => suffix_hulls(&buf.h, &buf.receivers, &mut buf.best, beside, &mut buf.best_beside, None, &mut buf.stack),
+        Some(k) => {
+            solve_windowed(&buf.h, &buf.receivers, true, k, &mut buf.stack, &mut buf.hull, &mut buf.best);
+            solve_windowed(&buf.h, beside, false, k - NEAR as i64, &mut buf.stack, &mut buf.hull, &mut buf.best_beside);
         }
-    } else {
-        solve(&buf.h, &buf.beside[..far], None, &mut buf.stack, &mut buf.hull, &mut buf.best_beside);
     }
 }
 
-/// The steepest slope per step from every receiver to the samples in its window: beyond `q`, up
-/// to `q + window` when a window is given.
-fn solve(h: &[f64], recv: &[Receiver], window: Option<i64>, stack: &mut Vec<Point>, hull: &mut Vec<usize>, best: &mut [f64]) {
-    if recv.is_empty() {
+/// The steepest slope per step from every receiver of one kind (`on_line`: the line's own, else
+/// beside it) to the samples in its window, beyond `q` up to `q + window`.
+fn solve_windowed(
+    h: &[f64],
+    recv: &[Receiver],
+    on_line: bool,
+    window: i64,
+    stack: &mut Vec<Point>,
+    hull: &mut Vec<usize>,
+    best: &mut [f64],
+) {
+    if recv.is_empty() || window <= 0 {
         return;
     }
-    match window {
-        None => suffix_hulls(h, recv, None, stack, best),
-        Some(k) if k <= 0 => {}
-        Some(k) => {
-            let k = k as usize;
-            suffix_hulls(h, recv, Some(k), stack, best);
-            prefix_hulls(h, recv, k, hull, best);
-        }
+    let k = window as usize;
+    if on_line {
+        suffix_hulls(h, recv, best, &[], &mut [], Some(k), stack);
+    } else {
+        suffix_hulls(h, &[], &mut [], recv, best, Some(k), stack);
     }
+    prefix_hulls(h, recv, k, hull, best);
 }
 
 /// A sample as the hulls hold it: its position (an integer, exact in f64) and height, side by side
@@ -532,61 +533,36 @@ fn tangent(p: usize, hp: f64, len: usize, v: impl Fn(usize) -> Point) -> f64 {
     slope(p, hp, v(lo))
 }
 
-/// Timonen's sweep from the far end back: the stack is the upper hull of the samples ahead. With
+/// Timonen's sweep from the far end back: the stack is the upper hull of the samples ahead. It
+/// serves the receivers on the line (`on`: the slope to the hull's first vertex once the sample
+/// is pushed) and those beside it (`off`: a tangent query on the hull before), each list sorted by
+/// `q`; the stack depends on the profile alone, so one pass serves both as two would. With
 /// `block = Some(k)` the hull is restarted at the end of every block of `k` samples, so it only
 /// holds the samples ahead within the receiver's block.
-fn suffix_hulls(h: &[f64], recv: &[Receiver], block: Option<usize>, stack: &mut Vec<Point>, best: &mut [f64]) {
+fn suffix_hulls(
+    h: &[f64],
+    on: &[Receiver],
+    best_on: &mut [f64],
+    off: &[Receiver],
+    best_off: &mut [f64],
+    block: Option<usize>,
+    stack: &mut Vec<Point>,
+) {
     stack.clear();
-    let mut r = recv.len();
+    let (mut r_on, mut r_off) = (on.len(), off.len());
     for q in (0..h.len()).rev() {
         if let Some(k) = block {
             if (q + 1) % k == 0 {
                 stack.clear();
             }
         }
-        let here = (r > 0 && recv[r - 1].q == q).then(|| {
-            r -= 1;
-            r
-        });
-        let off_line = here.filter(|&i| !recv[i].on_line);
-        if let Some(i) = off_line {
-            let len = stack.len();
-            let s = tangent(recv[i].p, recv[i].h, len, |x| stack[len - 1 - x]);
-            best[i] = best[i].max(s);
-        }
-        // Pop what the new sample hides (Timonen's Algorithm 1), then push it.
-        let (x, hp) = point(h, q);
-        while stack.len() >= 2 {
-            let (t1, t2) = (stack[stack.len() - 1], stack[stack.len() - 2]);
-            if at_least_as_steep(x, hp, t1, t2) {
-                stack.pop();
-            } else {
-                break;
-            }
-        }
-        if let Some(i) = here.filter(|&i| recv[i].on_line) {
-            if let Some(&t) = stack.last() {
-                best[i] = best[i].max(slope(x, hp, t));
-            }
-        }
-        stack.push((x, hp));
-    }
-}
-
-/// [`suffix_hulls`] without blocks for the line's own receivers (`on`, on the line) and those
-/// beside it (`off`) at once: the stack at each sample depends on the profile alone, so each
-/// receiver sees exactly the hull its own pass would have shown it.
-fn suffix_hulls_both(h: &[f64], on: &[Receiver], best_on: &mut [f64], off: &[Receiver], best_off: &mut [f64], stack: &mut Vec<Point>) {
-    stack.clear();
-    let (mut r_on, mut r_off) = (on.len(), off.len());
-    for q in (0..h.len()).rev() {
         if r_off > 0 && off[r_off - 1].q == q {
             r_off -= 1;
-            let i = r_off;
             let len = stack.len();
-            let s = tangent(off[i].p, off[i].h, len, |x| stack[len - 1 - x]);
-            best_off[i] = best_off[i].max(s);
+            let s = tangent(off[r_off].p, off[r_off].h, len, |x| stack[len - 1 - x]);
+            best_off[r_off] = best_off[r_off].max(s);
         }
+        // Pop what the new sample hides (Timonen's Algorithm 1), then push it.
         let (x, hp) = point(h, q);
         while stack.len() >= 2 {
             let (t1, t2) = (stack[stack.len() - 1], stack[stack.len() - 2]);
@@ -670,28 +646,33 @@ mod tests {
             // Some profiles with plateaus and repeats, to exercise ties.
             let h: Vec<f64> =
                 (0..n).map(|_| if trial % 3 == 0 { (rnd() * 4.0).floor() } else { rnd() }).collect();
-            let mut recv = Vec::new();
+            // At most one receiver per sample, on the line or beside it.
+            let (mut on, mut off) = (Vec::new(), Vec::new());
             for q in 0..n {
                 if rnd() < 0.7 {
                     let on_line = rnd() < 0.5;
                     let hr = if on_line { h[q] } else { rnd() * 1.5 - 0.2 };
                     let p = if on_line { q } else { q.saturating_sub((rnd() * 3.0) as usize) };
-                    recv.push(Receiver { p, q, h: hr, on_line, index: recv.len() });
+                    let list = if on_line { &mut on } else { &mut off };
+                    list.push(Receiver { p, q, h: hr, index: list.len() });
                 }
             }
             for k in [None, Some(1), Some(2), Some(3), Some(7), Some(100)] {
-                let mut best = vec![f64::NEG_INFINITY; recv.len()];
+                let (mut best_on, mut best_off) = (vec![f64::NEG_INFINITY; on.len()], vec![f64::NEG_INFINITY; off.len()]);
                 let (mut stack, mut hull) = (Vec::new(), Vec::new());
-                suffix_hulls(&h, &recv, k, &mut stack, &mut best);
+                suffix_hulls(&h, &on, &mut best_on, &off, &mut best_off, k, &mut stack);
                 if let Some(k) = k {
-                    prefix_hulls(&h, &recv, k, &mut hull, &mut best);
+                    prefix_hulls(&h, &on, k, &mut hull, &mut best_on);
+                    prefix_hulls(&h, &off, k, &mut hull, &mut best_off);
                 }
-                let want = brute(&h, &recv, k);
-                for (i, (g, w)) in best.iter().zip(&want).enumerate() {
-                    assert!(
-                        g == w || (g - w).abs() < 1e-12,
-                        "trial {trial} window {k:?} receiver {i}: got {g}, want {w}"
-                    );
+                for (kind, recv, best) in [("on", &on, &best_on), ("beside", &off, &best_off)] {
+                    let want = brute(&h, recv, k);
+                    for (i, (g, w)) in best.iter().zip(&want).enumerate() {
+                        assert!(
+                            g == w || (g - w).abs() < 1e-12,
+                            "trial {trial} window {k:?} receiver {i} {kind}: got {g}, want {w}"
+                        );
+                    }
                 }
             }
         }
@@ -708,20 +689,20 @@ mod tests {
             // can meet at one sample.
             let on: Vec<Receiver> = (0..n)
                 .filter(|_| rnd() < 0.3)
-                .map(|q| Receiver { p: q, q, h: h[q], on_line: true, index: q })
+                .map(|q| Receiver { p: q, q, h: h[q], index: q })
                 .collect();
             let mut off = Vec::new();
             for p in 0..n.saturating_sub(NEAR) {
                 if rnd() < 0.7 {
-                    off.push(Receiver { p, q: p + NEAR, h: rnd() * 1.5 - 0.2, on_line: false, index: p });
+                    off.push(Receiver { p, q: p + NEAR, h: rnd() * 1.5 - 0.2, index: p });
                 }
             }
             let mut stack = Vec::new();
             let (mut a_on, mut a_off) = (vec![f64::NEG_INFINITY; on.len()], vec![-0.25; off.len()]);
-            suffix_hulls(&h, &on, None, &mut stack, &mut a_on);
-            suffix_hulls(&h, &off, None, &mut stack, &mut a_off);
+            suffix_hulls(&h, &on, &mut a_on, &[], &mut [], None, &mut stack);
+            suffix_hulls(&h, &[], &mut [], &off, &mut a_off, None, &mut stack);
             let (mut b_on, mut b_off) = (vec![f64::NEG_INFINITY; on.len()], vec![-0.25; off.len()]);
-            suffix_hulls_both(&h, &on, &mut b_on, &off, &mut b_off, &mut stack);
+            suffix_hulls(&h, &on, &mut b_on, &off, &mut b_off, None, &mut stack);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&a_on), bits(&b_on), "trial {trial}: on the line");
             assert_eq!(bits(&a_off), bits(&b_off), "trial {trial}: beside it");

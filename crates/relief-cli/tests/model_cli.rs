@@ -6,6 +6,7 @@ use std::process::{Command, Output};
 
 use relief_io::gltf::{GltfFile, ImageSource, PrimitiveSpec, json};
 use relief_tangent::shapes;
+use relief_testkit::gltf::two_quads;
 
 fn relief(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_relief")).args(args).output().expect("relief runs")
@@ -38,25 +39,6 @@ fn material(name: &str, factor: [f32; 4], texture: Option<usize>) -> json::Mater
         },
         ..Default::default()
     }
-}
-
-/// Two unit quads facing +Z, side by side along x, with materials `left` and `right`.
-fn two_quads(left: json::Material, right: json::Material, textures: Vec<ImageSource>) -> GltfFile {
-    let quad = |dx: f32| {
-        let mut m = shapes::plane(1, 1);
-        m.positions.iter_mut().for_each(|p| p[0] += dx);
-        m
-    };
-    let (a, b) = (quad(-0.6), quad(0.6));
-    let spec = |m| PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(m) };
-    let mut f = GltfFile::from_primitives(&[spec(&a), spec(&b)]);
-    for t in textures {
-        f.add_texture(t, None).unwrap();
-    }
-    let (l, r) = (f.add_material(left), f.add_material(right));
-    f.set_material(0, 0, Some(l));
-    f.set_material(0, 1, Some(r));
-    f
 }
 
 /// Mean RGB (0..1) of the pixels in columns `xs` that differ from the corner (the background),

@@ -9,7 +9,7 @@ use glam::{Vec3, Vec4Swizzles};
 use relief_io::gltf::{GltfFile, ImageSource, PrimitiveSpec, json};
 use relief_render::{Renderer, Technique};
 use relief_scene::{Model, Scene, SceneError, error_chain};
-use relief_tangent::shapes;
+use relief_testkit::gltf::{quad, two_quads};
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("relief-scene-model-{name}-{}", std::process::id()));
@@ -19,13 +19,6 @@ fn dir(name: &str) -> PathBuf {
 }
 
 use relief_testkit::renderer;
-
-/// A unit quad in the XY plane facing +Z, moved along x.
-fn quad(dx: f32) -> relief_tangent::Mesh {
-    let mut m = shapes::plane(1, 1);
-    m.positions.iter_mut().for_each(|p| p[0] += dx);
-    m
-}
 
 fn pbr(factor: [f32; 4], texture: Option<usize>) -> json::material::PbrMetallicRoughness {
     json::material::PbrMetallicRoughness {
@@ -39,21 +32,6 @@ fn pbr(factor: [f32; 4], texture: Option<usize>) -> json::material::PbrMetallicR
         metallic_factor: json::material::StrengthFactor(0.0),
         ..Default::default()
     }
-}
-
-/// Two quads side by side: the left one (x < 0) drawn with material `left`, the right one with
-/// `right`.
-fn two_quads(left: json::Material, right: json::Material, textures: Vec<ImageSource>) -> GltfFile {
-    let (a, b) = (quad(-0.6), quad(0.6));
-    let spec = |m| PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(m) };
-    let mut f = GltfFile::from_primitives(&[spec(&a), spec(&b)]);
-    for t in textures {
-        f.add_texture(t, None).unwrap();
-    }
-    let (l, r) = (f.add_material(left), f.add_material(right));
-    f.set_material(0, 0, Some(l));
-    f.set_material(0, 1, Some(r));
-    f
 }
 
 fn named(name: &str, pbr: json::material::PbrMetallicRoughness) -> json::Material {

@@ -20,6 +20,7 @@ use relief_render::twin::{pbr, pbr_ambient, srgb_decode, srgb_encode};
 use relief_render::{Camera, Light, Lights, RgbaImage};
 use relief_scene::Model;
 use relief_tangent::shapes;
+use relief_testkit::gltf::two_quads;
 
 const SIZE: u32 = 96;
 /// relief-render's limits for lit goldens, which hold across lavapipe and llvmpipe-GL.
@@ -49,25 +50,6 @@ fn material(name: &str, base: [f32; 4], base_texture: Option<usize>, metallic: f
         },
         ..Default::default()
     }
-}
-
-/// Two unit quads facing +Z, centred at x = -0.6 and x = +0.6, drawn with `left` and `right`.
-fn two_quads(left: json::Material, right: json::Material, textures: Vec<ImageSource>) -> GltfFile {
-    let quad = |dx: f32| {
-        let mut m = shapes::plane(1, 1);
-        m.positions.iter_mut().for_each(|p| p[0] += dx);
-        m
-    };
-    let (a, b) = (quad(-0.6), quad(0.6));
-    let spec = |m| PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(m) };
-    let mut f = GltfFile::from_primitives(&[spec(&a), spec(&b)]);
-    for t in textures {
-        f.add_texture(t, None).unwrap();
-    }
-    let (l, r) = (f.add_material(left), f.add_material(right));
-    f.set_material(0, 0, Some(l));
-    f.set_material(0, 1, Some(r));
-    f
 }
 
 /// The model written to `d/name`, loaded, seen head-on from +Z and lit by `lights`.

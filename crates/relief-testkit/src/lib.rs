@@ -1,5 +1,6 @@
 //! What relief's tests, benchmarks and trade study share, written once: FLIP image comparison
-//! ([`Flip`]), the height-coloured albedo ([`height_colors`]) and the switch that makes a skipped
+//! ([`Flip`]), the height-coloured albedo ([`height_colors`]), the model tests' glTF assets
+//! ([`gltf`], feature `gltf`) and the switch that makes a skipped
 //! GPU or display test a failure ([`skip`], [`REQUIRE_GPU`]). Not published.
 //!
 //! The renderer's and the viewer's tests skip, with a printed line, on a machine with no graphics
@@ -17,6 +18,10 @@ mod images;
 
 #[cfg(feature = "images")]
 pub use images::{Flip, SizeMismatch, height_color, height_colors, renderer};
+
+/// The glTF assets the model tests build (feature `gltf`).
+#[cfg(feature = "gltf")]
+pub mod gltf;
 
 /// The environment variable that, set to `1`, turns every skip for a missing GPU adapter or Xvfb
 /// into a failure. `.ci/run` sets it.

@@ -248,31 +248,22 @@ mod tests {
 
     /// Two quads: `plain` (no maps) and `ridged` (a normal texture of ridges along u).
     fn two_material_model(dir: &Path) -> Model {
-        use relief_io::gltf::{GltfFile, ImageSource, PrimitiveSpec, json};
-        let quad = |dx: f32| {
-            let mut m = relief_tangent::shapes::plane(1, 1);
-            m.positions.iter_mut().for_each(|p| p[0] += dx);
-            m
-        };
-        let (a, b) = (quad(-0.6), quad(0.6));
-        let spec = |m| PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(m) };
-        let mut f = GltfFile::from_primitives(&[spec(&a), spec(&b)]);
+        use relief_io::gltf::{ImageSource, json};
         let texels = (0..16 * 16).map(|k| if (k % 16) / 4 % 2 == 0 { [166, 128, 244, 255] } else { [89, 128, 244, 255] }).collect();
-        let t = f.add_texture(ImageSource::Embedded { width: 16, height: 16, texels }, None).unwrap();
-        let plain = f.add_material(json::Material { name: Some("plain".into()), ..Default::default() });
-        let ridged = f.add_material(json::Material {
+        let plain = json::Material { name: Some("plain".into()), ..Default::default() };
+        let ridged = json::Material {
             name: Some("ridged".into()),
             normal_texture: Some(json::material::NormalTexture {
-                index: json::Index::new(t as u32),
+                // The one texture.
+                index: json::Index::new(0),
                 scale: 1.0,
                 tex_coord: 0,
                 extensions: None,
                 extras: Default::default(),
             }),
             ..Default::default()
-        });
-        f.set_material(0, 0, Some(plain));
-        f.set_material(0, 1, Some(ridged));
+        };
+        let f = relief_testkit::gltf::two_quads(plain, ridged, vec![ImageSource::Embedded { width: 16, height: 16, texels }]);
         let path = dir.join("two.glb");
         f.write(&path).unwrap();
         Model::load(&path).unwrap()

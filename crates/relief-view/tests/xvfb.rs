@@ -486,15 +486,7 @@ fn window_matches_headless_render() {
 
 /// Two quads side by side, the left red, the right blue (each by its own material's factor).
 fn red_and_blue(path: &Path) {
-    use relief_io::gltf::{GltfFile, PrimitiveSpec, json};
-    let quad = |dx: f32| {
-        let mut m = relief_tangent::shapes::plane(1, 1);
-        m.positions.iter_mut().for_each(|p| p[0] += dx);
-        m
-    };
-    let (a, b) = (quad(-0.6), quad(0.6));
-    let spec = |m| PrimitiveSpec { normal_texture: false, ..PrimitiveSpec::new(m) };
-    let mut f = GltfFile::from_primitives(&[spec(&a), spec(&b)]);
+    use relief_io::gltf::json;
     let colour = |name: &str, c: [f32; 4]| json::Material {
         name: Some(name.into()),
         pbr_metallic_roughness: json::material::PbrMetallicRoughness {
@@ -504,9 +496,7 @@ fn red_and_blue(path: &Path) {
         },
         ..Default::default()
     };
-    let (l, r) = (f.add_material(colour("red", [1.0, 0.0, 0.0, 1.0])), f.add_material(colour("blue", [0.0, 0.0, 1.0, 1.0])));
-    f.set_material(0, 0, Some(l));
-    f.set_material(0, 1, Some(r));
+    let f = relief_testkit::gltf::two_quads(colour("red", [1.0, 0.0, 0.0, 1.0]), colour("blue", [0.0, 0.0, 1.0, 1.0]), Vec::new());
     f.write(path).unwrap();
 }
 

@@ -79,12 +79,7 @@ impl DrawMesh {
     /// [`RenderError::Invalid`] for a count other than the vertex count or a colour that is not
     /// finite.
     pub fn with_colors(mut self, colors: Vec<[f32; 4]>) -> Result<Self, RenderError> {
-        if colors.len() != self.vertices.len() {
-            return Err(RenderError::invalid("mesh", format!("{} colours for {} vertices", colors.len(), self.vertices.len())));
-        }
-        if let Some(k) = colors.iter().position(|c| !c.iter().all(|x| x.is_finite())) {
-            return Err(RenderError::invalid("mesh", format!("colour {k} is not finite")));
-        }
+        self.check_per_vertex(&colors, "colour", "colours")?;
         self.colors = Some(colors);
         Ok(self)
     }
@@ -96,14 +91,21 @@ impl DrawMesh {
     /// [`RenderError::Invalid`] for a count other than the vertex count or a UV that is not
     /// finite.
     pub fn with_second_uvs(mut self, uvs: Vec<[f32; 2]>) -> Result<Self, RenderError> {
-        if uvs.len() != self.vertices.len() {
-            return Err(RenderError::invalid("mesh", format!("{} second UVs for {} vertices", uvs.len(), self.vertices.len())));
-        }
-        if let Some(k) = uvs.iter().position(|c| !c.iter().all(|x| x.is_finite())) {
-            return Err(RenderError::invalid("mesh", format!("second UV {k} is not finite")));
-        }
+        self.check_per_vertex(&uvs, "second UV", "second UVs")?;
         self.second_uvs = Some(uvs);
         Ok(self)
+    }
+
+    /// An extra vertex attribute must have one finite value per vertex (`one` and `many` name
+    /// it in messages).
+    fn check_per_vertex<const N: usize>(&self, values: &[[f32; N]], one: &str, many: &str) -> Result<(), RenderError> {
+        if values.len() != self.vertices.len() {
+            return Err(RenderError::invalid("mesh", format!("{} {many} for {} vertices", values.len(), self.vertices.len())));
+        }
+        if let Some(k) = values.iter().position(|c| !c.iter().all(|x| x.is_finite())) {
+            return Err(RenderError::invalid("mesh", format!("{one} {k} is not finite")));
+        }
+        Ok(())
     }
 
     /// The same mesh with every triangle's winding reversed: for a mirroring model matrix

@@ -146,7 +146,6 @@ pub trait Bakers {
         azimuth_samples: u32,
         max_distance: Option<f32>,
     ) -> Result<HorizonMap, BakeError> {
-        let azimuth_samples = azimuth_samples.max(1);
         let options = relief_bake::horizon::MeshHorizonOptions { directions, azimuth_samples, max_distance, ..Default::default() };
         Ok(relief_bake::horizon::bake(mesh, surface, &options)?.map)
     }

@@ -194,7 +194,7 @@ pub enum Recipe {
         mesh: MeshSource,
         /// The material's UV scale, applied to the mesh's UVs.
         uv_scale: f32,
-        /// Horizons traced per interval between stored azimuths (0 or 1: the traced ones stored).
+        /// Horizons traced per interval between stored azimuths (1: the traced ones stored).
         azimuth_samples: u32,
         /// Search distance (UV units, horizontal), or the whole mesh.
         max_distance: Option<f32>,
@@ -578,15 +578,14 @@ impl Plan {
                     maps.min_max = Some(b.derived(recipe, scene, "maxmip traverses it".into()));
                 }
                 if let Some(directions) = horizon_dirs {
-                    let max_distance = match scene.shadows {
-                        Shadows::Horizon { max_distance, .. } => max_distance,
-                        _ => None,
+                    let (max_distance, azimuth_samples) = match scene.shadows {
+                        Shadows::Horizon { max_distance, azimuth_samples, .. } => (max_distance, azimuth_samples),
+                        _ => (None, 1),
                     };
                     let (recipe, why) = if crate::mesh_bake::bakes_on_mesh(&scene.mesh) {
                         // Baked on the mesh displaced by the heights.
                         let mesh = scene.mesh.clone();
                         let (uv_scale, mesh_key) = (m.uv_scale, mesh_key(&mesh)?);
-                        let azimuth_samples = scene.options.azimuth_samples;
                         let recipe = Recipe::MeshHorizonMaps {
                             height: hi,
                             amplitude,

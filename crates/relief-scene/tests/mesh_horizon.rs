@@ -79,7 +79,7 @@ fn azimuth_samples_fit_the_mesh_bake_under_their_own_key() {
     };
     let plan = |s: &Scene| Plan::new(s, &cache, Purpose::Render).unwrap();
     let (exact, one, three) = (with("").unwrap(), with("azimuth_samples = 1\n").unwrap(), with("azimuth_samples = 3\n").unwrap());
-    assert_eq!(three.options.azimuth_samples, 3);
+    assert!(matches!(three.shadows, relief_scene::Shadows::Horizon { azimuth_samples: 3, .. }), "{:?}", three.shadows);
     let (pe, p1, p3) = (plan(&exact), plan(&one), plan(&three));
     // 1 is the exact bake (same key); a fit is another product.
     assert_eq!(horizon_bake(&pe).key, horizon_bake(&p1).key);

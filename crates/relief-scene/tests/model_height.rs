@@ -246,7 +246,7 @@ fn horizon_shadows_from_extras_heights_darken_behind_the_wall() {
     let cache = Cache::new(d.join("cache"));
     let mut lit = stage(model.clone().with_technique(Technique::Normal).unwrap(), eye, light);
     lit.bake(&cache, &StageBakers).unwrap();
-    let shadows = Shadows::Horizon { directions: 8, softness: 0.02, max_distance: None };
+    let shadows = Shadows::Horizon { directions: 8, softness: 0.02, max_distance: None, azimuth_samples: 1 };
     let mut shadowed = stage(model.with_technique(Technique::Normal).unwrap().with_shadows(shadows).unwrap(), eye, light);
     let (plan, _) = shadowed.bake(&cache, &StageBakers).unwrap();
     assert!(plan.bakes.iter().any(|b| matches!(b.recipe, Recipe::HorizonMaps { directions: 8, .. })), "{plan}");
@@ -281,7 +281,7 @@ fn a_missing_height_map_names_the_file_and_the_material() {
     assert!(line.contains("no material \"brick\"") && line.contains("\"wall\""), "{line}");
     // Nothing to trace: parallax and shadows are refused with what to do.
     assert!(matches!(model.clone().with_technique(Technique::Occlusion), Err(SceneError::Conflict { .. })));
-    let shadows = Shadows::Horizon { directions: 8, softness: 0.02, max_distance: None };
+    let shadows = Shadows::Horizon { directions: 8, softness: 0.02, max_distance: None, azimuth_samples: 1 };
     assert!(matches!(model.with_shadows(shadows), Err(SceneError::Conflict { .. })));
     assert_eq!(MaterialKey::parse("3"), MaterialKey::Index(3));
     let _ = std::fs::remove_dir_all(&d);

@@ -87,7 +87,7 @@ fn a_full_scene_reads_as_written() {
     }
     assert_eq!(s.technique, Technique::Occlusion);
     assert_eq!((s.params.min_steps, s.params.max_steps), (4, 16));
-    assert_eq!(s.shadows, Shadows::Horizon { directions: 16, softness: 0.1, max_distance: None });
+    assert_eq!(s.shadows, Shadows::Horizon { directions: 16, softness: 0.1, max_distance: None, azimuth_samples: 1 });
     assert_eq!(s.lights.lights.len(), 2);
     // The renderer's terms: towards the light, the intensity folded into the colour.
     assert_eq!(s.lights.lights[0], Light::Directional { towards: glam::Vec3::Y, color: glam::Vec3::splat(2.0) });

@@ -264,7 +264,7 @@ impl ViewState {
             Action::AmplitudeDown => self.amplitude(1.0 / AMPLITUDE_FACTOR),
             Action::ToggleHorizon => self.shadows(match self.scene.shadows {
                 Shadows::Horizon { .. } => Shadows::None,
-                _ => Shadows::Horizon { directions: HORIZON_DIRECTIONS, softness: SHADOW_SOFTNESS, max_distance: None },
+                _ => Shadows::Horizon { directions: HORIZON_DIRECTIONS, softness: SHADOW_SOFTNESS, max_distance: None, azimuth_samples: 1 },
             }),
             Action::ToggleParallaxShadows => self.shadows(match self.scene.shadows {
                 Shadows::Parallax { .. } => Shadows::None,
@@ -274,7 +274,7 @@ impl ViewState {
                 let mut s = self.scene.clone();
                 let both = matches!(s.shadows, Shadows::Horizon { .. }) && s.options.parallax_shadows;
                 if !matches!(s.shadows, Shadows::Horizon { .. }) {
-                    s.shadows = Shadows::Horizon { directions: HORIZON_DIRECTIONS, softness: SHADOW_SOFTNESS, max_distance: None };
+                    s.shadows = Shadows::Horizon { directions: HORIZON_DIRECTIONS, softness: SHADOW_SOFTNESS, max_distance: None, azimuth_samples: 1 };
                 }
                 s.options.parallax_shadows = !both;
                 self.take(s)

@@ -280,7 +280,7 @@ mod tests {
         assert!(depth > 0.01 && depth != relief_scene::model_height::DEFAULT_AMPLITUDE, "{depth}");
         let mut scene = Scene { model_materials: Some(Vec::new()), ..model.scene.clone() };
         scene.technique = relief_render::Technique::Occlusion;
-        scene.shadows = relief_scene::Shadows::Horizon { directions: 4, softness: 0.05, max_distance: None };
+        scene.shadows = relief_scene::Shadows::Horizon { directions: 4, softness: 0.05, max_distance: None, azimuth_samples: 1 };
         let (tx, rx) = mpsc::channel();
         let baker = Baker::spawn_for(Cache::new(dir.join("cache")), Some(model), move |u| {
             let _ = tx.send(u);

@@ -463,6 +463,7 @@ fn window_matches_headless_render() {
         directions: relief_view::state::HORIZON_DIRECTIONS,
         softness: relief_view::state::SHADOW_SOFTNESS,
         max_distance: None,
+        azimuth_samples: 1,
     };
     rebaked.material.amplitude = 0.0625;
     let reference = render_scene(&renderer, &rebaked, &cache, small);

@@ -118,7 +118,7 @@ pub fn run(args: Args) -> CliResult {
                 Shadows::None
             }
             ShadowsArg::Parallax => Shadows::Parallax { softness: 0.05 },
-            ShadowsArg::Horizon => Shadows::Horizon { directions, softness: 0.05, max_distance: None },
+            ShadowsArg::Horizon => Shadows::Horizon { directions, softness: 0.05, max_distance: None, azimuth_samples: 1 },
         };
         let edge = args.edge.unwrap_or(Edge::Wrap);
         let amplitude = args.amplitude.unwrap_or(0.05);

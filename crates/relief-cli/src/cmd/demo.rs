@@ -94,7 +94,7 @@ fn model_tile(renderer: &relief_render::Renderer, cache: &relief_scene::Cache, a
     let model = Model::load(&path).map_err(CliError::failed)?;
     let mut model = model
         .with_technique(relief_render::Technique::Occlusion)
-        .and_then(|m| m.with_shadows(Shadows::Horizon { directions: 8, softness: 0.04, max_distance: None }))
+        .and_then(|m| m.with_shadows(Shadows::Horizon { directions: 8, softness: 0.04, max_distance: None, azimuth_samples: 1 }))
         .map_err(CliError::failed)?;
     let plan = model.plan(cache).map_err(CliError::failed)?;
     let run = bake(&plan, cache)?;

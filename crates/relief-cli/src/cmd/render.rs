@@ -130,7 +130,7 @@ pub fn shadows_arg(text: &str) -> Result<Shadows, CliError> {
     match text {
         "none" => Ok(Shadows::None),
         "parallax" => Ok(Shadows::Parallax { softness: 0.05 }),
-        "horizon" => Ok(Shadows::Horizon { directions: 8, softness: 0.05, max_distance: None }),
+        "horizon" => Ok(Shadows::Horizon { directions: 8, softness: 0.05, max_distance: None, azimuth_samples: 1 }),
         _ => Err(CliError::usage(format!("--shadows `{text}` is not one of none, parallax, horizon"))),
     }
 }

@@ -295,15 +295,6 @@ fn check_options(
             let formats: Vec<(&str, HorizonFormat)> = HorizonFormat::ALL.iter().map(|f| (f.name(), *f)).collect();
             o.horizon_format = choice(src, f, "shadows.format", &formats)?;
         }
-        if let Some(a) = &raw.azimuth_samples {
-            if !horizon {
-                return Err(src.invalid(&a.span(), "`shadows.azimuth_samples` fits the horizon maps baked on a mesh (kind = \"horizon\")"));
-            }
-            if !(1..=16).contains(a.get_ref()) {
-                return Err(src.invalid(&a.span(), format!("shadows.azimuth_samples must be 1 to 16, got {}", a.get_ref())));
-            }
-            o.azimuth_samples = *a.get_ref();
-        }
     }
     Ok(o)
 }
@@ -326,6 +317,7 @@ fn check_shadows(src: &Source<'_>, raw: &RawShadows) -> Result<Shadows, SceneErr
     if !matches!(kind, K::Horizon) {
         only_horizon(raw.directions.as_ref().map(S::span), "directions")?;
         only_horizon(raw.max_distance.as_ref().map(S::span), "max_distance")?;
+        only_horizon(raw.azimuth_samples.as_ref().map(S::span), "azimuth_samples")?;
     }
     Ok(match kind {
         K::None => {
@@ -347,10 +339,18 @@ fn check_shadows(src: &Source<'_>, raw: &RawShadows) -> Result<Shadows, SceneErr
                 None => None,
                 Some(_) => Some(ranged(src, &raw.max_distance, "shadows.max_distance", 1e-6, 1e6, 1.0)?),
             };
+            let azimuth_samples = match &raw.azimuth_samples {
+                None => 1,
+                Some(a) if (1..=16).contains(a.get_ref()) => *a.get_ref(),
+                Some(a) => {
+                    return Err(src.invalid(&a.span(), format!("shadows.azimuth_samples must be 1 to 16, got {}", a.get_ref())));
+                }
+            };
             Shadows::Horizon {
                 directions,
                 softness: ranged(src, &raw.softness, "shadows.softness", 0.0, 1.0, 0.05)?,
                 max_distance,
+                azimuth_samples,
             }
         }
     })

@@ -66,10 +66,6 @@ pub struct RenderOptions {
     pub parallax_shadows: bool,
     /// How horizon maps are stored on the GPU.
     pub horizon_format: relief_render::HorizonFormat,
-    /// Horizons traced per interval between stored azimuths when the horizon maps are baked on a
-    /// mesh, the stored values fitted to them (relief-bake's `azimuth_samples`); 0 and 1 store
-    /// the traced horizons. A plane's flat bake is exact at its azimuths and takes no fit.
-    pub azimuth_samples: u32,
 }
 
 /// A built-in mesh.
@@ -272,6 +268,11 @@ pub enum Shadows {
         softness: f32,
         /// How far (UV units) a texel looks for its horizon; `None` for the whole field.
         max_distance: Option<f32>,
+        /// Horizons traced per interval between stored azimuths when the maps are baked on a
+        /// mesh, the stored values fitted to them (relief-bake's `azimuth_samples`, 1 to 16); 1
+        /// stores the traced horizons. A plane's flat bake is exact at its azimuths and takes no
+        /// fit.
+        azimuth_samples: u32,
     },
 }
 
